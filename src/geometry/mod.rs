@@ -1,0 +1,13 @@
+//! Geometry of trajectories: the curve a `translation` channel traces, and its arc length.
+//!
+//! - [`segment`]: one piece between two keys: a line (LINEAR) or the glTF cubic Hermite
+//!   (CUBICSPLINE), with the [`ParamCurveArclen`] trait (explicit `accuracy`, as in kurbo).
+//! - [`gauss_legendre`]: the quadrature rule used for Hermite lengths.
+//! - [`path`]: a whole channel: segments, a cumulative arc-length table, time ↔ arc length.
+
+pub mod gauss_legendre;
+pub mod path;
+pub mod segment;
+
+pub use path::Path;
+pub use segment::{Hermite, Line, ParamCurve, ParamCurveArclen, Segment};

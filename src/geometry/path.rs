@@ -1,0 +1,210 @@
+//! A channel's trajectory: the segments between its keys and a cumulative arc-length table.
+//!
+//! Arc length at time t is `cum[i] + L_i(u)` for the segment i holding t; the inverse walks
+//! the table (binary search, or a forward walk for sorted queries) and inverts one segment.
+//! LINEAR lengths are exact (up to rounding); CUBICSPLINE lengths are accurate to 1e-9 of the
+//! path length (see [`super::segment::Hermite`] and its tests).
+
+use super::segment::{Hermite, Line, ParamCurve, ParamCurveArclen, Segment};
+use glam::DVec3;
+
+/// Relative accuracy requested from segment inverses (of the segment's length).
+const INVERSE_REL_ACCURACY: f64 = 1e-13;
+
+/// A trajectory through keys at strictly increasing times.
+#[derive(Clone, Debug)]
+pub struct Path {
+    times: Vec<f64>,
+    segments: Vec<Segment>,
+    /// Arc length at each key; `cum[0] = 0`.
+    cum: Vec<f64>,
+}
+
+impl Path {
+    /// A polyline through `points` at `times` (LINEAR interpolation).
+    pub fn linear(times: Vec<f64>, points: &[DVec3]) -> Self {
+        let segments = points
+            .windows(2)
+            .map(|p| Segment::Line(Line { p0: p[0], p1: p[1] }))
+            .collect();
+        Self::from_segments(times, segments)
+    }
+
+    /// The glTF CUBICSPLINE curve: per key an in-tangent a_k, a value v_k and an out-tangent b_k;
+    /// the segment k → k+1 uses Δt·b_k and Δt·a_{k+1}.
+    pub fn cubic(
+        times: Vec<f64>,
+        in_tangents: &[DVec3],
+        values: &[DVec3],
+        out_tangents: &[DVec3],
+    ) -> Self {
+        let segments = (0..values.len().saturating_sub(1))
+            .map(|k| {
+                let dt = times[k + 1] - times[k];
+                Segment::Hermite(Box::new(Hermite::new(
+                    values[k],
+                    out_tangents[k] * dt,
+                    values[k + 1],
+                    in_tangents[k + 1] * dt,
+                )))
+            })
+            .collect();
+        Self::from_segments(times, segments)
+    }
+
+    fn from_segments(times: Vec<f64>, segments: Vec<Segment>) -> Self {
+        assert_eq!(
+            times.len(),
+            segments.len() + 1,
+            "one segment between each two keys"
+        );
+        let mut cum = Vec::with_capacity(times.len());
+        cum.push(0.0);
+        for s in &segments {
+            cum.push(cum.last().unwrap() + s.length());
+        }
+        Path {
+            times,
+            segments,
+            cum,
+        }
+    }
+
+    /// Key times.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Total arc length.
+    pub fn length(&self) -> f64 {
+        *self.cum.last().unwrap()
+    }
+
+    /// Arc length at each key.
+    pub fn key_arclens(&self) -> &[f64] {
+        &self.cum
+    }
+
+    /// The segment index and local parameter of time `t` (clamped to the path's span).
+    fn locate_time(&self, t: f64) -> (usize, f64) {
+        let n = self.segments.len();
+        if n == 0 {
+            return (0, 0.0);
+        }
+        let i = self
+            .times
+            .partition_point(|&x| x <= t)
+            .saturating_sub(1)
+            .min(n - 1);
+        let (t0, t1) = (self.times[i], self.times[i + 1]);
+        (i, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+    }
+
+    /// The original motion's position at time `t`: exactly the key value at a key time.
+    pub fn point_at_time(&self, t: f64) -> DVec3 {
+        if self.segments.is_empty() {
+            return DVec3::NAN;
+        }
+        let (i, u) = self.locate_time(t);
+        self.segments[i].eval(u)
+    }
+
+    /// Arc length travelled by time `t`: exactly the table's value at a key time.
+    pub fn arclen_at_time(&self, t: f64) -> f64 {
+        if self.segments.is_empty() {
+            return 0.0;
+        }
+        let (i, u) = self.locate_time(t);
+        match u {
+            0.0 => self.cum[i],
+            1.0 => self.cum[i + 1],
+            _ => self.cum[i] + self.segments[i].arclen_to(u, self.accuracy(i)),
+        }
+    }
+
+    fn accuracy(&self, i: usize) -> f64 {
+        self.segments[i].length() * INVERSE_REL_ACCURACY
+    }
+
+    /// Points at the non-decreasing arc lengths `w`, walking the table forward once; the
+    /// parameters found never decrease, so the motion never runs backwards along the path.
+    pub fn points_at_arclens(&self, w: &[f64]) -> Vec<DVec3> {
+        let n = self.segments.len();
+        let mut out = Vec::with_capacity(w.len());
+        if n == 0 {
+            return out;
+        }
+        let first = w.first().copied().unwrap_or(0.0);
+        // First segment whose end reaches `first`.
+        let mut i = self.cum[1..].partition_point(|&c| c < first).min(n - 1);
+        let mut last_u = 0.0f64;
+        for &s in w {
+            let mut moved = false;
+            while i + 1 < n && self.cum[i + 1] < s {
+                i += 1;
+                moved = true;
+            }
+            if moved {
+                last_u = 0.0;
+            }
+            let u = self.segments[i]
+                .inv_arclen(s - self.cum[i], self.accuracy(i))
+                .max(last_u);
+            last_u = u;
+            out.push(self.segments[i].eval(u));
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bent() -> Path {
+        Path::linear(
+            vec![0.0, 1.0, 2.0, 3.0],
+            &[
+                DVec3::ZERO,
+                DVec3::new(3.0, 4.0, 0.0),
+                DVec3::new(3.0, 4.0, 12.0),
+                DVec3::new(3.0, 4.0, 12.0),
+            ],
+        )
+    }
+
+    #[test]
+    fn polyline_lengths_are_exact() {
+        let p = bent();
+        assert_eq!(p.key_arclens(), &[0.0, 5.0, 17.0, 17.0]);
+        assert_eq!(p.arclen_at_time(1.5), 11.0);
+        assert_eq!(p.point_at_time(2.0), DVec3::new(3.0, 4.0, 12.0));
+    }
+
+    #[test]
+    fn inverse_walk_hits_keys_and_interpolates() {
+        let p = bent();
+        let pts = p.points_at_arclens(&[0.0, 2.5, 5.0, 11.0, 17.0]);
+        assert_eq!(pts[0], DVec3::ZERO);
+        assert!((pts[1] - DVec3::new(1.5, 2.0, 0.0)).length() < 1e-15);
+        assert_eq!(pts[2], DVec3::new(3.0, 4.0, 0.0));
+        assert!((pts[3] - DVec3::new(3.0, 4.0, 6.0)).length() < 1e-15);
+        assert_eq!(pts[4], DVec3::new(3.0, 4.0, 12.0));
+    }
+
+    #[test]
+    fn cubic_path_is_continuous_at_keys() {
+        let times = vec![0.0, 0.5, 1.5];
+        let v = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 1.0)];
+        let a = [DVec3::Y, DVec3::Z, DVec3::X];
+        let b = [DVec3::X, DVec3::Y, DVec3::Z];
+        let p = Path::cubic(times, &a, &v, &b);
+        assert_eq!(p.point_at_time(0.5), DVec3::X);
+        let near = p.point_at_time(0.5 - 1e-9);
+        assert!((near - DVec3::X).length() < 1e-8);
+        let w = p.arclen_at_time(0.5);
+        assert_eq!(w, p.key_arclens()[1]);
+        let back = p.points_at_arclens(&[w])[0];
+        assert!((back - DVec3::X).length() < 1e-9);
+    }
+}

@@ -1,0 +1,327 @@
+//! Curve segments between two keys, parameterized by u ∈ [0, 1].
+
+use super::gauss_legendre::integrate8;
+use glam::DVec3;
+
+/// A curve parameterized on [0, 1].
+pub trait ParamCurve {
+    /// The point at parameter `u`; `eval(0)` and `eval(1)` are the end points exactly.
+    fn eval(&self, u: f64) -> DVec3;
+}
+
+/// Arc length of a curve and its inverse, to a stated accuracy (kurbo's `ParamCurveArclen`).
+pub trait ParamCurveArclen: ParamCurve {
+    /// Length of the curve on [0, u], with absolute error at most `accuracy`.
+    fn arclen_to(&self, u: f64, accuracy: f64) -> f64;
+    /// Total length.
+    fn arclen(&self, accuracy: f64) -> f64 {
+        self.arclen_to(1.0, accuracy)
+    }
+    /// The parameter u at which the length from 0 is `s` (clamped to [0, length]), with the
+    /// length at the answer within `accuracy` of `s`. Monotone in `s`.
+    fn inv_arclen(&self, s: f64, accuracy: f64) -> f64;
+}
+
+/// A straight segment (LINEAR interpolation).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Line {
+    pub p0: DVec3,
+    pub p1: DVec3,
+}
+
+impl ParamCurve for Line {
+    fn eval(&self, u: f64) -> DVec3 {
+        // (1-u) p0 + u p1 gives the end points exactly at u = 0 and u = 1.
+        (1.0 - u) * self.p0 + u * self.p1
+    }
+}
+
+impl ParamCurveArclen for Line {
+    fn arclen_to(&self, u: f64, _accuracy: f64) -> f64 {
+        u.clamp(0.0, 1.0) * self.p0.distance(self.p1)
+    }
+    fn inv_arclen(&self, s: f64, _accuracy: f64) -> f64 {
+        let len = self.p0.distance(self.p1);
+        if len > 0.0 {
+            (s / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The glTF CUBICSPLINE segment: p(u) = h00 v_k + h10 Δt b_k + h01 v_{k+1} + h11 Δt a_{k+1}
+/// (glTF 2.0 spec, Appendix C), with the tangents already multiplied by the duration Δt.
+///
+/// Its length is computed once by adaptive 8-point Gauss–Legendre on a subdivision of [0, 1]
+/// (halve an interval until the rule on it and on its halves agree to `tol`), and kept as a
+/// table of (u, length) knots; lengths inside a knot interval use the rule on the part, and
+/// the inverse is a Newton iteration safeguarded by bisection on that interval.
+#[derive(Clone, Debug)]
+pub struct Hermite {
+    pub p0: DVec3,
+    /// Out-tangent of the first key × Δt.
+    pub m0: DVec3,
+    pub p1: DVec3,
+    /// In-tangent of the second key × Δt.
+    pub m1: DVec3,
+    /// Knots (u_j, length on [0, u_j]), u_0 = 0, last = (1, total length).
+    knots: Vec<(f64, f64)>,
+}
+
+/// Relative accuracy the Hermite table is built to (of the segment's control-polygon length).
+const HERMITE_REL_TOL: f64 = 1e-13;
+
+impl Hermite {
+    /// Builds the segment and its length table.
+    pub fn new(p0: DVec3, m0: DVec3, p1: DVec3, m1: DVec3) -> Self {
+        let mut h = Hermite {
+            p0,
+            m0,
+            p1,
+            m1,
+            knots: Vec::new(),
+        };
+        // Control polygon of the equivalent Bézier bounds the length from above.
+        let (b1, b2) = (p0 + m0 / 3.0, p1 - m1 / 3.0);
+        let bound = p0.distance(b1) + b1.distance(b2) + b2.distance(p1);
+        let tol = (bound * HERMITE_REL_TOL).max(1e-300);
+        let mut knots = vec![(0.0, 0.0)];
+        if bound > 0.0 {
+            h.subdivide(0.0, 1.0, h.gl(0.0, 1.0), tol, 0, &mut knots);
+        } else {
+            knots.push((1.0, 0.0));
+        }
+        h.knots = knots;
+        h
+    }
+
+    /// p'(u).
+    pub fn deriv(&self, u: f64) -> DVec3 {
+        let u2 = u * u;
+        (6.0 * u2 - 6.0 * u) * self.p0
+            + (3.0 * u2 - 4.0 * u + 1.0) * self.m0
+            + (-6.0 * u2 + 6.0 * u) * self.p1
+            + (3.0 * u2 - 2.0 * u) * self.m1
+    }
+
+    fn gl(&self, a: f64, b: f64) -> f64 {
+        integrate8(|u| self.deriv(u).length(), a, b)
+    }
+
+    fn subdivide(
+        &self,
+        a: f64,
+        b: f64,
+        whole: f64,
+        tol: f64,
+        depth: u32,
+        knots: &mut Vec<(f64, f64)>,
+    ) {
+        let m = 0.5 * (a + b);
+        let (left, right) = (self.gl(a, m), self.gl(m, b));
+        // Scale the tolerance with the interval so the errors of the pieces add up to ≤ tol.
+        if depth >= 40 || (whole - (left + right)).abs() <= tol * (b - a) {
+            let base = knots.last().unwrap().1;
+            knots.push((m, base + left));
+            knots.push((b, base + left + right));
+        } else {
+            self.subdivide(a, m, left, tol, depth + 1, knots);
+            self.subdivide(m, b, right, tol, depth + 1, knots);
+        }
+    }
+
+    /// Index j of the knot interval [u_j, u_{j+1}] holding u.
+    fn interval_of_u(&self, u: f64) -> usize {
+        let i = self.knots.partition_point(|k| k.0 <= u);
+        i.saturating_sub(1).min(self.knots.len() - 2)
+    }
+
+    /// Total length from the table.
+    pub fn length(&self) -> f64 {
+        self.knots.last().unwrap().1
+    }
+}
+
+impl ParamCurve for Hermite {
+    fn eval(&self, u: f64) -> DVec3 {
+        let (u2, u3) = (u * u, u * u * u);
+        let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+        let h10 = u3 - 2.0 * u2 + u;
+        let h01 = -2.0 * u3 + 3.0 * u2;
+        let h11 = u3 - u2;
+        h00 * self.p0 + h10 * self.m0 + h01 * self.p1 + h11 * self.m1
+    }
+}
+
+impl ParamCurveArclen for Hermite {
+    fn arclen_to(&self, u: f64, _accuracy: f64) -> f64 {
+        let u = u.clamp(0.0, 1.0);
+        if u == 1.0 {
+            return self.length();
+        }
+        let j = self.interval_of_u(u);
+        let (uj, lj) = self.knots[j];
+        lj + self.gl(uj, u)
+    }
+
+    fn inv_arclen(&self, s: f64, accuracy: f64) -> f64 {
+        let total = self.length();
+        if s <= 0.0 || total <= 0.0 {
+            return 0.0;
+        }
+        if s >= total {
+            return 1.0;
+        }
+        let j = self
+            .knots
+            .partition_point(|k| k.1 < s)
+            .clamp(1, self.knots.len() - 1)
+            - 1;
+        let (mut lo, llo) = self.knots[j];
+        let (mut hi, _) = self.knots[j + 1];
+        let target = s - llo;
+        let base = lo;
+        let mut u = lo + (hi - lo) * 0.5;
+        for _ in 0..100 {
+            let f = self.gl(base, u) - target;
+            if f.abs() <= accuracy {
+                break;
+            }
+            if f > 0.0 {
+                hi = u
+            } else {
+                lo = u
+            }
+            let speed = self.deriv(u).length();
+            let newton = if speed > 0.0 { u - f / speed } else { f64::NAN };
+            u = if newton > lo && newton < hi {
+                newton
+            } else {
+                0.5 * (lo + hi)
+            };
+            if hi - lo <= f64::EPSILON * 4.0 {
+                break;
+            }
+        }
+        u
+    }
+}
+
+/// One segment of a path.
+#[derive(Clone, Debug)]
+pub enum Segment {
+    Line(Line),
+    Hermite(Box<Hermite>),
+}
+
+impl Segment {
+    /// Length of the whole segment.
+    pub fn length(&self) -> f64 {
+        match self {
+            Segment::Line(l) => l.arclen(0.0),
+            Segment::Hermite(h) => h.length(),
+        }
+    }
+}
+
+impl ParamCurve for Segment {
+    fn eval(&self, u: f64) -> DVec3 {
+        match self {
+            Segment::Line(l) => l.eval(u),
+            Segment::Hermite(h) => h.eval(u),
+        }
+    }
+}
+
+impl ParamCurveArclen for Segment {
+    fn arclen_to(&self, u: f64, accuracy: f64) -> f64 {
+        match self {
+            Segment::Line(l) => l.arclen_to(u, accuracy),
+            Segment::Hermite(h) => h.arclen_to(u, accuracy),
+        }
+    }
+    fn inv_arclen(&self, s: f64, accuracy: f64) -> f64 {
+        match self {
+            Segment::Line(l) => l.inv_arclen(s, accuracy),
+            Segment::Hermite(h) => h.inv_arclen(s, accuracy),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Reference length by composite Simpson on 2^18 intervals with Richardson extrapolation.
+    fn reference_length(h: &Hermite) -> f64 {
+        let simpson = |n: usize| {
+            let dx = 1.0 / n as f64;
+            let mut s = h.deriv(0.0).length() + h.deriv(1.0).length();
+            for i in 1..n {
+                let w = if i % 2 == 1 { 4.0 } else { 2.0 };
+                s += w * h.deriv(i as f64 * dx).length();
+            }
+            s * dx / 3.0
+        };
+        let (a, b) = (simpson(1 << 17), simpson(1 << 18));
+        b + (b - a) / 15.0
+    }
+
+    #[test]
+    fn straight_hermite_has_chord_length() {
+        let p0 = DVec3::new(1.0, 2.0, 3.0);
+        let p1 = DVec3::new(4.0, 6.0, 3.0);
+        let d = p1 - p0;
+        let h = Hermite::new(p0, d, p1, d); // tangents = chord: uniform motion on the line
+        assert!((h.length() - 5.0).abs() < 1e-12);
+        assert!((h.inv_arclen(2.5, 1e-12) - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn end_points_are_exact() {
+        let h = Hermite::new(
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::X,
+            DVec3::new(0.7, -0.2, 0.9),
+            DVec3::Y,
+        );
+        assert_eq!(h.eval(0.0), h.p0);
+        assert_eq!(h.eval(1.0), h.p1);
+        let l = Line { p0: h.p0, p1: h.p1 };
+        assert_eq!(l.eval(0.0), l.p0);
+        assert_eq!(l.eval(1.0), l.p1);
+    }
+
+    fn vec3() -> impl Strategy<Value = DVec3> {
+        (-10.0f64..10.0, -10.0f64..10.0, -10.0f64..10.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Stated bound: the table's length is within 1e-9 of the true length (relative).
+        #[test]
+        fn hermite_length_within_1e9(p0 in vec3(), m0 in vec3(), p1 in vec3(), m1 in vec3()) {
+            let h = Hermite::new(p0, m0, p1, m1);
+            let r = reference_length(&h);
+            prop_assert!((h.length() - r).abs() <= 1e-9 * r.max(1e-12), "{} vs {}", h.length(), r);
+        }
+
+        /// The inverse hits the requested length to 1e-9 of the segment length and is monotone.
+        #[test]
+        fn hermite_inverse_is_accurate_and_monotone(p0 in vec3(), m0 in vec3(), p1 in vec3(), m1 in vec3()) {
+            let h = Hermite::new(p0, m0, p1, m1);
+            let total = h.length();
+            let acc = 1e-12 * total.max(1e-300);
+            let mut prev = 0.0;
+            for i in 0..=40 {
+                let s = total * i as f64 / 40.0;
+                let u = h.inv_arclen(s, acc);
+                prop_assert!(u + 1e-12 >= prev, "not monotone at {}", i);
+                prev = u;
+                prop_assert!((h.arclen_to(u, acc) - s).abs() <= 1e-9 * total.max(1e-300));
+            }
+        }
+    }
+}

@@ -1,0 +1,321 @@
+//! Accessors: typed views into buffers (glTF 2.0 spec, 3.6), decoded to f64.
+//!
+//! Handles every component type, `normalized` integers, `byteStride`, accessors without a
+//! bufferView (zeros) and sparse substitution; every read is bounds-checked.
+
+use super::document::{get_usize, number, Document};
+use serde_json::{Map, Value};
+
+/// Component type codes.
+pub const FLOAT: u64 = 5126;
+
+/// Number of components of an accessor `type`.
+pub fn components_of(kind: &str) -> Option<usize> {
+    Some(match kind {
+        "SCALAR" => 1,
+        "VEC2" => 2,
+        "VEC3" => 3,
+        "VEC4" => 4,
+        "MAT2" => 4,
+        "MAT3" => 9,
+        "MAT4" => 16,
+        _ => return None,
+    })
+}
+
+/// Byte size of a component type.
+pub fn component_size(code: u64) -> Option<usize> {
+    Some(match code {
+        5120 | 5121 => 1,
+        5122 | 5123 => 2,
+        5125 | 5126 => 4,
+        _ => return None,
+    })
+}
+
+/// The layout facts of an accessor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    pub count: usize,
+    pub components: usize,
+    pub component_type: u64,
+    pub normalized: bool,
+}
+
+/// Reads the layout of accessor `index`.
+pub fn layout(doc: &Document, index: usize) -> Result<Layout, String> {
+    let acc = doc
+        .get("accessors", index)
+        .ok_or_else(|| format!("accessor {index} does not exist"))?;
+    let count = get_usize(acc, "count").ok_or_else(|| format!("accessor {index} has no count"))?;
+    let kind = acc.get("type").and_then(Value::as_str).unwrap_or("");
+    let components =
+        components_of(kind).ok_or_else(|| format!("accessor {index} has unknown type '{kind}'"))?;
+    let component_type = acc
+        .get("componentType")
+        .and_then(Value::as_u64)
+        .unwrap_or(0);
+    component_size(component_type)
+        .ok_or_else(|| format!("accessor {index} has unknown componentType {component_type}"))?;
+    let normalized = acc
+        .get("normalized")
+        .and_then(Value::as_bool)
+        .unwrap_or(false);
+    Ok(Layout {
+        count,
+        components,
+        component_type,
+        normalized,
+    })
+}
+
+fn decode_component(bytes: &[u8], code: u64, normalized: bool) -> f64 {
+    let v = match code {
+        5120 => bytes[0] as i8 as f64,
+        5121 => bytes[0] as f64,
+        5122 => i16::from_le_bytes([bytes[0], bytes[1]]) as f64,
+        5123 => u16::from_le_bytes([bytes[0], bytes[1]]) as f64,
+        5125 => u32::from_le_bytes(bytes[..4].try_into().unwrap()) as f64,
+        _ => return f32::from_le_bytes(bytes[..4].try_into().unwrap()) as f64,
+    };
+    if !normalized {
+        return v;
+    }
+    // glTF 2.0 spec 3.11: normalized integers to [0, 1] / [-1, 1].
+    match code {
+        5120 => (v / 127.0).max(-1.0),
+        5121 => v / 255.0,
+        5122 => (v / 32767.0).max(-1.0),
+        5123 => v / 65535.0,
+        _ => v,
+    }
+}
+
+/// The bytes `[start, start+len)` of bufferView `view` plus its stride, bounds-checked.
+fn view_slice<'a>(
+    doc: &'a Document,
+    view: usize,
+    what: &str,
+) -> Result<(&'a [u8], Option<usize>), String> {
+    let v = doc
+        .get("bufferViews", view)
+        .ok_or_else(|| format!("{what}: bufferView {view} does not exist"))?;
+    let buffer =
+        get_usize(v, "buffer").ok_or_else(|| format!("bufferView {view} has no buffer"))?;
+    let offset = get_usize(v, "byteOffset").unwrap_or(0);
+    let length =
+        get_usize(v, "byteLength").ok_or_else(|| format!("bufferView {view} has no byteLength"))?;
+    let data = doc
+        .buffers
+        .get(buffer)
+        .ok_or_else(|| format!("bufferView {view}: buffer {buffer} does not exist"))?;
+    let end = offset.checked_add(length).filter(|&e| e <= data.len()).ok_or_else(|| {
+        format!("bufferView {view} (bytes {offset}..{}) is out of bounds of buffer {buffer} ({} bytes)", offset + length, data.len())
+    })?;
+    Ok((&data[offset..end], get_usize(v, "byteStride")))
+}
+
+/// Decodes accessor `index` to f64, flattened (`count * components` values).
+pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), String> {
+    let l = layout(doc, index)?;
+    let acc = &doc.array("accessors")[index];
+    let csize = component_size(l.component_type).unwrap();
+    let elem = csize * l.components;
+    let mut out = vec![0.0; l.count * l.components];
+    if let Some(view) = get_usize(acc, "bufferView") {
+        let (bytes, stride) = view_slice(doc, view, &format!("accessor {index}"))?;
+        let offset = get_usize(acc, "byteOffset").unwrap_or(0);
+        let stride = stride.unwrap_or(elem);
+        if stride < elem {
+            return Err(format!(
+                "accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"
+            ));
+        }
+        if l.count > 0 {
+            let needed = offset + stride * (l.count - 1) + elem;
+            if needed > bytes.len() {
+                return Err(format!(
+                    "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
+                    bytes.len()
+                ));
+            }
+        }
+        for i in 0..l.count {
+            let base = offset + i * stride;
+            for c in 0..l.components {
+                let at = base + c * csize;
+                out[i * l.components + c] =
+                    decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
+            }
+        }
+    }
+    if let Some(sparse) = acc.get("sparse") {
+        apply_sparse(doc, index, sparse, &l, &mut out)?;
+    }
+    Ok((out, l))
+}
+
+fn apply_sparse(
+    doc: &Document,
+    index: usize,
+    sparse: &Value,
+    l: &Layout,
+    out: &mut [f64],
+) -> Result<(), String> {
+    let what = format!("accessor {index} sparse");
+    let n = get_usize(sparse, "count").ok_or_else(|| format!("{what}: no count"))?;
+    let ind = sparse
+        .get("indices")
+        .ok_or_else(|| format!("{what}: no indices"))?;
+    let val = sparse
+        .get("values")
+        .ok_or_else(|| format!("{what}: no values"))?;
+    let ind_type = ind
+        .get("componentType")
+        .and_then(Value::as_u64)
+        .unwrap_or(0);
+    let isize = match ind_type {
+        5121 => 1,
+        5123 => 2,
+        5125 => 4,
+        t => {
+            return Err(format!(
+                "{what}: indices componentType {t} is not an unsigned integer type"
+            ))
+        }
+    };
+    let iview = get_usize(ind, "bufferView")
+        .ok_or_else(|| format!("{what}: indices have no bufferView"))?;
+    let vview =
+        get_usize(val, "bufferView").ok_or_else(|| format!("{what}: values have no bufferView"))?;
+    let (ibytes, _) = view_slice(doc, iview, &what)?;
+    let (vbytes, _) = view_slice(doc, vview, &what)?;
+    let ioff = get_usize(ind, "byteOffset").unwrap_or(0);
+    let voff = get_usize(val, "byteOffset").unwrap_or(0);
+    let csize = component_size(l.component_type).unwrap();
+    let elem = csize * l.components;
+    if ioff + n * isize > ibytes.len() || voff + n * elem > vbytes.len() {
+        return Err(format!(
+            "{what}: indices or values are out of bounds of their bufferView"
+        ));
+    }
+    let mut prev: Option<usize> = None;
+    for k in 0..n {
+        let at = ioff + k * isize;
+        let target = decode_component(&ibytes[at..at + isize], ind_type, false) as usize;
+        if target >= l.count || prev.is_some_and(|p| target <= p) {
+            return Err(format!(
+                "{what}: index {target} at position {k} is out of range or not increasing"
+            ));
+        }
+        prev = Some(target);
+        for c in 0..l.components {
+            let at = voff + k * elem + c * csize;
+            out[target * l.components + c] =
+                decode_component(&vbytes[at..at + csize], l.component_type, l.normalized);
+        }
+    }
+    Ok(())
+}
+
+/// Encodes `values` (flattened, `components` per element) as little-endian f32.
+pub fn encode_f32(values: &[f32]) -> Vec<u8> {
+    let mut out = Vec::with_capacity(values.len() * 4);
+    for v in values {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    out
+}
+
+/// Appends a FLOAT accessor with `min`/`max`, in a bufferView of its own; returns its index.
+pub fn add_f32_accessor(doc: &mut Document, values: &[f32], components: usize) -> usize {
+    let kind = match components {
+        1 => "SCALAR",
+        2 => "VEC2",
+        3 => "VEC3",
+        4 => "VEC4",
+        _ => panic!("unsupported component count {components}"),
+    };
+    let count = values.len() / components;
+    let mut min = vec![f32::INFINITY; components];
+    let mut max = vec![f32::NEG_INFINITY; components];
+    for e in values.chunks_exact(components) {
+        for c in 0..components {
+            min[c] = min[c].min(e[c]);
+            max[c] = max[c].max(e[c]);
+        }
+    }
+    let view = doc.add_view(encode_f32(values));
+    let mut acc = Map::new();
+    acc.insert("bufferView".into(), Value::from(view));
+    acc.insert("componentType".into(), Value::from(FLOAT));
+    acc.insert("count".into(), Value::from(count));
+    acc.insert("type".into(), Value::from(kind));
+    // The exact f32 value widened to f64 reads back identically in any parser.
+    acc.insert(
+        "min".into(),
+        Value::Array(min.iter().map(|&x| number(x as f64)).collect()),
+    );
+    acc.insert(
+        "max".into(),
+        Value::Array(max.iter().map(|&x| number(x as f64)).collect()),
+    );
+    let accessors = doc.array_mut("accessors");
+    accessors.push(Value::Object(acc));
+    accessors.len() - 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gltf::read::parse;
+    use std::path::Path;
+
+    fn doc_with(accessors: &str, views: &str, bytes: &[u8]) -> Document {
+        let uri = crate::gltf::uri::encode_data_uri("application/octet-stream", bytes);
+        let text = format!(
+            r#"{{"asset":{{"version":"2.0"}},"buffers":[{{"byteLength":{},"uri":"{uri}"}}],"bufferViews":{views},"accessors":{accessors}}}"#,
+            bytes.len()
+        );
+        parse(text.as_bytes(), Path::new(".")).unwrap()
+    }
+
+    #[test]
+    fn strided_normalized_and_sparse() {
+        // u8 normalized VEC2 with stride 4; then sparse override of element 1.
+        let bytes = [255u8, 0, 9, 9, 51, 102, 9, 9, 1, 0, 0, 0, 0, 128];
+        let doc = doc_with(
+            r#"[{"bufferView":0,"componentType":5121,"normalized":true,"count":2,"type":"VEC2",
+                 "sparse":{"count":1,"indices":{"bufferView":1,"componentType":5121},"values":{"bufferView":1,"byteOffset":4}}}]"#,
+            r#"[{"buffer":0,"byteLength":8,"byteStride":4},{"buffer":0,"byteOffset":8,"byteLength":6}]"#,
+            &bytes,
+        );
+        let (v, l) = read_f64(&doc, 0).unwrap();
+        assert_eq!(l.count, 2);
+        assert_eq!(v[0], 1.0);
+        assert_eq!(v[1], 0.0);
+        assert_eq!(v[2], 0.0); // sparse value bytes 8+4.. = [0, 128]
+        assert!((v[3] - 128.0 / 255.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn out_of_bounds_is_reported() {
+        let doc = doc_with(
+            r#"[{"bufferView":0,"componentType":5126,"count":3,"type":"SCALAR"}]"#,
+            r#"[{"buffer":0,"byteLength":8}]"#,
+            &[0; 8],
+        );
+        let err = read_f64(&doc, 0).unwrap_err();
+        assert!(err.contains("accessor 0 is out of bounds"), "{err}");
+    }
+
+    #[test]
+    fn no_buffer_view_means_zeros() {
+        let doc = doc_with(
+            r#"[{"componentType":5126,"count":2,"type":"VEC3"}]"#,
+            "[]",
+            &[0; 4],
+        );
+        assert_eq!(read_f64(&doc, 0).unwrap().0, vec![0.0; 6]);
+    }
+}

@@ -1,0 +1,223 @@
+//! Animation objects: channels, samplers and the translation tracks they hold, validated.
+
+use super::accessor::{read_f64, FLOAT};
+use super::document::{get_usize, Document};
+use glam::DVec3;
+use serde_json::{Map, Value};
+
+/// Sampler interpolation (glTF 2.0 spec, 3.11).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Interpolation {
+    Linear,
+    Step,
+    CubicSpline,
+}
+
+impl Interpolation {
+    /// The glTF name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Interpolation::Linear => "LINEAR",
+            Interpolation::Step => "STEP",
+            Interpolation::CubicSpline => "CUBICSPLINE",
+        }
+    }
+}
+
+/// One animation channel.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    pub animation: usize,
+    pub index: usize,
+    pub sampler: usize,
+    /// `target.node`; absent for KHR_animation_pointer channels.
+    pub node: Option<usize>,
+    /// `target.path`.
+    pub path: String,
+}
+
+/// Every channel of animation `a`, with sampler and node indices checked.
+pub fn channels(doc: &Document, a: usize) -> Result<Vec<Channel>, String> {
+    let anim = &doc.array("animations")[a];
+    let nsamplers = anim
+        .get("samplers")
+        .and_then(Value::as_array)
+        .map_or(0, Vec::len);
+    let nnodes = doc.array("nodes").len();
+    let mut out = Vec::new();
+    for (i, ch) in anim
+        .get("channels")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let what = format!("animation {a} channel {i}");
+        let sampler = get_usize(ch, "sampler").ok_or_else(|| format!("{what} has no sampler"))?;
+        if sampler >= nsamplers {
+            return Err(format!(
+                "{what} refers to sampler {sampler}, which does not exist"
+            ));
+        }
+        let target = ch
+            .get("target")
+            .ok_or_else(|| format!("{what} has no target"))?;
+        let node = get_usize(target, "node");
+        if let Some(n) = node {
+            if n >= nnodes {
+                return Err(format!("{what} targets node {n}, which does not exist"));
+            }
+        }
+        let path = target
+            .get("path")
+            .and_then(Value::as_str)
+            .unwrap_or("")
+            .to_string();
+        out.push(Channel {
+            animation: a,
+            index: i,
+            sampler,
+            node,
+            path,
+        });
+    }
+    Ok(out)
+}
+
+/// The interpolation of sampler `s` of animation `a` (LINEAR when absent, as the spec says).
+pub fn interpolation(doc: &Document, a: usize, s: usize) -> Result<Interpolation, String> {
+    let sampler = &doc.array("animations")[a]["samplers"][s];
+    match sampler
+        .get("interpolation")
+        .and_then(Value::as_str)
+        .unwrap_or("LINEAR")
+    {
+        "LINEAR" => Ok(Interpolation::Linear),
+        "STEP" => Ok(Interpolation::Step),
+        "CUBICSPLINE" => Ok(Interpolation::CubicSpline),
+        other => Err(format!(
+            "animation {a} sampler {s}: unknown interpolation '{other}'"
+        )),
+    }
+}
+
+/// A translation track as stored: key times and values (with tangents for CUBICSPLINE).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    pub times: Vec<f64>,
+    pub values: Vec<DVec3>,
+    pub in_tangents: Vec<DVec3>,
+    pub out_tangents: Vec<DVec3>,
+    pub interpolation: Interpolation,
+}
+
+/// Reads the translation track of sampler `s` of animation `a`, checking that times are finite
+/// and strictly increasing and that the output count matches.
+pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
+    let what = format!("animation {a} sampler {s}");
+    let sampler = &doc.array("animations")[a]["samplers"][s];
+    let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
+    let output = get_usize(sampler, "output").ok_or_else(|| format!("{what} has no output"))?;
+    let interpolation = interpolation(doc, a, s)?;
+    let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
+    if tl.components != 1 || tl.component_type != FLOAT {
+        return Err(format!(
+            "{what}: input accessor {input} must be SCALAR FLOAT"
+        ));
+    }
+    for (k, t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!(
+                "{what}: input time {k} is {t} (times must be finite)"
+            ));
+        }
+        if k > 0 && *t <= times[k - 1] {
+            return Err(format!(
+                "{what}: input times are not strictly increasing (key {k} at {t} s follows {} s)",
+                times[k - 1]
+            ));
+        }
+    }
+    let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
+    if ol.components != 3 {
+        return Err(format!(
+            "{what}: translation output accessor {output} must be VEC3"
+        ));
+    }
+    let per_key = if interpolation == Interpolation::CubicSpline {
+        3
+    } else {
+        1
+    };
+    if ol.count != times.len() * per_key {
+        return Err(format!(
+            "{what}: {} input times but {} output values ({} expected for {})",
+            times.len(),
+            ol.count,
+            times.len() * per_key,
+            interpolation.as_str()
+        ));
+    }
+    let v: Vec<DVec3> = flat
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    if let Some(k) = v.iter().position(|p| !p.is_finite()) {
+        return Err(format!("{what}: output value {k} is not finite"));
+    }
+    let (in_tangents, values, out_tangents) = if per_key == 3 {
+        let pick = |o: usize| v.iter().skip(o).step_by(3).copied().collect::<Vec<_>>();
+        (pick(0), pick(1), pick(2))
+    } else {
+        (Vec::new(), v, Vec::new())
+    };
+    Ok(Track {
+        times,
+        values,
+        in_tangents,
+        out_tangents,
+        interpolation,
+    })
+}
+
+/// Points sampler `s` of animation `a` at new accessors with a new interpolation, keeping its
+/// other properties (extras, extensions). Returns the accessors it used before.
+pub fn set_sampler(
+    doc: &mut Document,
+    a: usize,
+    s: usize,
+    input: usize,
+    output: usize,
+    interp: Interpolation,
+) -> [usize; 2] {
+    let sampler = doc.array_mut("animations")[a]["samplers"][s]
+        .as_object_mut()
+        .unwrap();
+    let old = [
+        get_usize_map(sampler, "input"),
+        get_usize_map(sampler, "output"),
+    ];
+    sampler.insert("input".into(), Value::from(input));
+    sampler.insert("output".into(), Value::from(output));
+    sampler.insert("interpolation".into(), Value::from(interp.as_str()));
+    old
+}
+
+fn get_usize_map(m: &Map<String, Value>, key: &str) -> usize {
+    m.get(key).and_then(Value::as_u64).unwrap_or(0) as usize
+}
+
+/// Appends a copy of sampler `s` of animation `a` (for channels that must stop sharing it).
+pub fn duplicate_sampler(doc: &mut Document, a: usize, s: usize) -> usize {
+    let samplers = doc.array_mut("animations")[a]["samplers"]
+        .as_array_mut()
+        .unwrap();
+    let copy = samplers[s].clone();
+    samplers.push(copy);
+    samplers.len() - 1
+}
+
+/// Points channel `c` of animation `a` at sampler `s`.
+pub fn set_channel_sampler(doc: &mut Document, a: usize, c: usize, s: usize) {
+    doc.array_mut("animations")[a]["channels"][c]["sampler"] = Value::from(s);
+}

@@ -1,0 +1,19 @@
+//! glTF I/O, lossless: the document is kept as JSON values (numbers as their original text),
+//! and only what the tool changes is touched.
+//!
+//! - [`document`]: the in-memory asset: JSON + decoded buffers + data waiting to be written.
+//! - [`read`]: bytes → document (GLB container, .gltf, data URIs, external files).
+//! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
+//! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.
+//! - [`repack`]: drop what the edit made unreferenced and lay out the buffers again.
+//! - [`write`]: document → .glb / .gltf (+ .bin, images), written atomically.
+
+pub mod accessor;
+pub mod animation;
+pub mod document;
+pub mod read;
+pub mod repack;
+pub mod uri;
+pub mod write;
+
+pub use document::Document;

@@ -1,0 +1,261 @@
+//! Reading: bytes → [`Document`], with one clear message for whatever is wrong.
+
+use super::document::{get_usize, BufferSource, Document};
+use super::uri::{decode_data_uri, percent_decode};
+use serde_json::Value;
+use std::collections::HashMap;
+use std::path::Path;
+
+const GLB_MAGIC: &[u8; 4] = b"glTF";
+const CHUNK_JSON: u32 = 0x4E4F_534A;
+const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Reads a .glb or .gltf file (the container is recognized by its first bytes, not its name).
+pub fn read(path: &Path) -> Result<Document, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {}", io_reason(&e)))?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse(&bytes, &base)
+}
+
+/// The reason of an I/O error without the OS error number.
+pub fn io_reason(e: &std::io::Error) -> String {
+    match e.kind() {
+        std::io::ErrorKind::NotFound => "no such file".into(),
+        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
+        _ => {
+            let s = e.to_string();
+            s.split(" (os error").next().unwrap_or(&s).to_string()
+        }
+    }
+}
+
+/// Parses a GLB container or glTF JSON; external files resolve against `base_dir`.
+pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
+    let (json_bytes, bin) = if bytes.starts_with(GLB_MAGIC) {
+        split_glb(bytes)?
+    } else {
+        let start = bytes.iter().position(|b| !b.is_ascii_whitespace());
+        let looks_json =
+            start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
+        if !looks_json {
+            return Err("not a glTF file (neither a GLB container nor JSON)".into());
+        }
+        (bytes, None)
+    };
+    let json_bytes = json_bytes
+        .strip_prefix(b"\xEF\xBB\xBF")
+        .unwrap_or(json_bytes);
+    let json: Value = serde_json::from_slice(json_bytes).map_err(|e| {
+        if e.is_eof() {
+            format!("JSON is cut off (line {}, column {})", e.line(), e.column())
+        } else {
+            format!(
+                "invalid JSON at line {}, column {}: {}",
+                e.line(),
+                e.column(),
+                strip_position(&e.to_string())
+            )
+        }
+    })?;
+    check_asset(&json)?;
+    let (buffers, sources) = load_buffers(&json, bin, base_dir)?;
+    Ok(Document {
+        json,
+        buffers,
+        sources,
+        base_dir: base_dir.to_path_buf(),
+        pending_views: HashMap::new(),
+    })
+}
+
+fn strip_position(msg: &str) -> String {
+    msg.split(" at line ").next().unwrap_or(msg).to_string()
+}
+
+/// Splits a GLB into its JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4).
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+    let u32_at = |i: usize| -> Option<u32> {
+        bytes
+            .get(i..i + 4)
+            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+    };
+    let version = u32_at(4).ok_or("truncated GLB: header is shorter than 12 bytes")?;
+    if version != 2 {
+        return Err(format!(
+            "GLB version {version} is not supported (glTF 2.0 uses version 2)"
+        ));
+    }
+    let length = u32_at(8).ok_or("truncated GLB: header is shorter than 12 bytes")? as usize;
+    if length > bytes.len() {
+        return Err(format!(
+            "truncated GLB: header says {length} bytes, file has {}",
+            bytes.len()
+        ));
+    }
+    let mut pos = 12;
+    let mut json = None;
+    let mut bin = None;
+    while pos < length {
+        let (Some(chunk_len), Some(kind)) = (u32_at(pos), u32_at(pos + 4)) else {
+            return Err(format!(
+                "truncated GLB: chunk header at byte {pos} is cut off"
+            ));
+        };
+        let start = pos + 8;
+        let end = start
+            .checked_add(chunk_len as usize)
+            .filter(|&e| e <= length)
+            .ok_or_else(|| {
+                format!(
+                    "truncated GLB: chunk at byte {pos} needs {chunk_len} bytes, {} remain",
+                    length.saturating_sub(start)
+                )
+            })?;
+        match kind {
+            CHUNK_JSON if json.is_none() && pos == 12 => json = Some(&bytes[start..end]),
+            CHUNK_JSON => return Err("GLB has a second JSON chunk".into()),
+            CHUNK_BIN if bin.is_none() => bin = Some(&bytes[start..end]),
+            CHUNK_BIN => return Err("GLB has a second BIN chunk".into()),
+            _ => {} // unknown chunk types must be ignored (spec)
+        }
+        pos = end;
+    }
+    let json = json.ok_or("GLB has no JSON chunk")?;
+    Ok((json, bin))
+}
+
+fn check_asset(json: &Value) -> Result<(), String> {
+    if !json.is_object() {
+        return Err("glTF JSON must be an object".into());
+    }
+    let version = json
+        .get("asset")
+        .and_then(|a| a.get("version"))
+        .and_then(Value::as_str);
+    match version {
+        Some(v) if v.starts_with("2.") => Ok(()),
+        Some(v) => Err(format!("glTF version {v} is not supported (2.x only)")),
+        None => Err("missing asset.version (not a glTF 2.0 file)".into()),
+    }
+}
+
+type Buffers = (Vec<Vec<u8>>, Vec<BufferSource>);
+
+fn load_buffers(json: &Value, bin: Option<&[u8]>, base_dir: &Path) -> Result<Buffers, String> {
+    let mut buffers = Vec::new();
+    let mut sources = Vec::new();
+    let list = json
+        .get("buffers")
+        .and_then(Value::as_array)
+        .cloned()
+        .unwrap_or_default();
+    for (i, b) in list.iter().enumerate() {
+        let declared =
+            get_usize(b, "byteLength").ok_or_else(|| format!("buffer {i} has no byteLength"))?;
+        let (bytes, source) = match b.get("uri").and_then(Value::as_str) {
+            None if i == 0 => {
+                let chunk = bin.ok_or("buffer 0 has no uri and the file has no GLB BIN chunk")?;
+                (chunk.to_vec(), BufferSource::GlbChunk)
+            }
+            None => {
+                return Err(format!(
+                    "buffer {i} has no uri (only buffer 0 may refer to the GLB BIN chunk)"
+                ))
+            }
+            Some(uri) => match decode_data_uri(uri) {
+                Some(decoded) => (
+                    decoded.map_err(|e| format!("buffer {i}: {e}"))?.1,
+                    BufferSource::DataUri,
+                ),
+                None => {
+                    let rel = percent_decode(uri);
+                    let path = base_dir.join(&rel);
+                    let bytes = std::fs::read(&path).map_err(|e| {
+                        format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e))
+                    })?;
+                    (bytes, BufferSource::File(rel))
+                }
+            },
+        };
+        if bytes.len() < declared {
+            return Err(format!(
+                "buffer {i}: byteLength is {declared} but only {} bytes are there",
+                bytes.len()
+            ));
+        }
+        let mut bytes = bytes;
+        bytes.truncate(declared);
+        buffers.push(bytes);
+        sources.push(source);
+    }
+    Ok((buffers, sources))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn glb(json: &str, bin: &[u8]) -> Vec<u8> {
+        let mut j = json.as_bytes().to_vec();
+        while j.len() % 4 != 0 {
+            j.push(b' ');
+        }
+        let mut out = Vec::new();
+        let total = 12 + 8 + j.len() + 8 + bin.len();
+        out.extend_from_slice(b"glTF");
+        out.extend_from_slice(&2u32.to_le_bytes());
+        out.extend_from_slice(&(total as u32).to_le_bytes());
+        out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+        out.extend_from_slice(&CHUNK_JSON.to_le_bytes());
+        out.extend_from_slice(&j);
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(&CHUNK_BIN.to_le_bytes());
+        out.extend_from_slice(bin);
+        out
+    }
+
+    const MIN: &str = r#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":4}]}"#;
+
+    #[test]
+    fn reads_glb_with_bin() {
+        let doc = parse(&glb(MIN, &[1, 2, 3, 4]), Path::new(".")).unwrap();
+        assert_eq!(doc.buffers[0], vec![1, 2, 3, 4]);
+        assert_eq!(doc.sources[0], BufferSource::GlbChunk);
+    }
+
+    #[test]
+    fn truncated_glb_is_named() {
+        let bytes = glb(MIN, &[1, 2, 3, 4]);
+        let err = parse(&bytes[..bytes.len() - 2], Path::new(".")).unwrap_err();
+        assert!(err.starts_with("truncated GLB"), "{err}");
+        assert!(parse(b"glTF\x02\0", Path::new("."))
+            .unwrap_err()
+            .starts_with("truncated GLB"));
+    }
+
+    #[test]
+    fn json_errors_are_located() {
+        let err = parse(b"{\"asset\": {\"version\": \"2.0\"},}", Path::new(".")).unwrap_err();
+        assert!(err.starts_with("invalid JSON at line 1"), "{err}");
+        let err = parse(b"{\"asset\": {\"version\": ", Path::new(".")).unwrap_err();
+        assert!(err.starts_with("JSON is cut off"), "{err}");
+        let err = parse(b"\x89PNG....", Path::new(".")).unwrap_err();
+        assert!(err.starts_with("not a glTF file"), "{err}");
+        let err = parse(b"{\"asset\": {\"version\": \"1.0\"}}", Path::new(".")).unwrap_err();
+        assert!(err.contains("not supported"), "{err}");
+    }
+
+    #[test]
+    fn short_buffer_is_an_error() {
+        let err = parse(&glb(MIN, &[1, 2]), Path::new(".")).unwrap_err();
+        assert!(err.contains("byteLength is 4"), "{err}");
+    }
+
+    #[test]
+    fn numbers_keep_their_text() {
+        let text =
+            r#"{"asset":{"version":"2.0","extras":{"a":0.1,"b":1e-7,"c":12345678901234567}}}"#;
+        let doc = parse(text.as_bytes(), Path::new(".")).unwrap();
+        assert_eq!(serde_json::to_string(&doc.json).unwrap(), text);
+    }
+}

@@ -1,0 +1,602 @@
+//! After an edit: remove the accessors the edit left unreferenced, the bufferViews and bytes
+//! only they used, and lay the buffers out again (4-byte aligned) with the new data appended.
+//!
+//! Indices of accessors and bufferViews are rewritten at every place the glTF 2.0 core and the
+//! known extensions refer to them. When the asset uses an extension this module does not know,
+//! it may refer to accessors, views or buffers in ways we cannot see, so nothing is removed or
+//! moved: the new data is appended to buffer 0 and a warning says the old data was kept.
+
+use super::accessor::{component_size, layout};
+use super::document::{get_usize, Document};
+use serde_json::{Map, Value};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+
+/// Extensions whose index references (if any) this module rewrites.
+pub const KNOWN_EXTENSIONS: &[&str] = &[
+    "KHR_animation_pointer",
+    "KHR_draco_mesh_compression",
+    "EXT_mesh_gpu_instancing",
+    "KHR_lights_punctual",
+    "KHR_materials_anisotropy",
+    "KHR_materials_clearcoat",
+    "KHR_materials_diffuse_transmission",
+    "KHR_materials_dispersion",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_ior",
+    "KHR_materials_iridescence",
+    "KHR_materials_pbrSpecularGlossiness",
+    "KHR_materials_sheen",
+    "KHR_materials_specular",
+    "KHR_materials_transmission",
+    "KHR_materials_unlit",
+    "KHR_materials_variants",
+    "KHR_materials_volume",
+    "KHR_mesh_quantization",
+    "KHR_node_visibility",
+    "KHR_texture_basisu",
+    "KHR_texture_transform",
+    "KHR_xmp_json_ld",
+    "EXT_texture_webp",
+    "EXT_texture_avif",
+    "EXT_lights_image_based",
+];
+
+/// How to lay the buffers out.
+#[derive(Clone, Copy, Debug)]
+pub struct RepackOptions {
+    /// Put every buffer's bytes into buffer 0 (a GLB has one BIN chunk).
+    pub merge_buffers: bool,
+}
+
+/// What the repack did.
+#[derive(Clone, Debug, Default)]
+pub struct RepackStats {
+    pub accessors_removed: usize,
+    pub views_removed: usize,
+    /// Set when unknown extensions kept us from removing anything.
+    pub kept_because_of: Option<String>,
+}
+
+/// Unknown extension names used anywhere in the asset (in `extensionsUsed` or any `extensions`).
+pub fn unknown_extensions(json: &Value) -> BTreeSet<String> {
+    fn walk(v: &Value, out: &mut BTreeSet<String>) {
+        match v {
+            Value::Object(m) => {
+                for (k, child) in m {
+                    if k == "extensions" {
+                        if let Some(ext) = child.as_object() {
+                            out.extend(ext.keys().cloned());
+                        }
+                    }
+                    if k != "extras" {
+                        walk(child, out);
+                    }
+                }
+            }
+            Value::Array(a) => a.iter().for_each(|c| walk(c, out)),
+            _ => {}
+        }
+    }
+    let mut names = BTreeSet::new();
+    walk(json, &mut names);
+    if let Some(used) = json.get("extensionsUsed").and_then(Value::as_array) {
+        names.extend(used.iter().filter_map(|v| v.as_str().map(String::from)));
+    }
+    names.retain(|n| !KNOWN_EXTENSIONS.contains(&n.as_str()));
+    names
+}
+
+/// Calls `f` on every JSON value that holds an accessor index.
+fn accessor_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
+    let each_value = |obj: Option<&mut Value>, f: &mut dyn FnMut(&mut Value)| {
+        if let Some(Value::Object(m)) = obj {
+            m.values_mut().for_each(f);
+        }
+    };
+    if let Some(meshes) = json.get_mut("meshes").and_then(Value::as_array_mut) {
+        for mesh in meshes {
+            for prim in mesh
+                .get_mut("primitives")
+                .and_then(Value::as_array_mut)
+                .into_iter()
+                .flatten()
+            {
+                each_value(prim.get_mut("attributes"), &mut f);
+                if let Some(i) = prim.get_mut("indices") {
+                    f(i);
+                }
+                for t in prim
+                    .get_mut("targets")
+                    .and_then(Value::as_array_mut)
+                    .into_iter()
+                    .flatten()
+                {
+                    each_value(Some(t), &mut f);
+                }
+            }
+        }
+    }
+    for skin in json
+        .get_mut("skins")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(i) = skin.get_mut("inverseBindMatrices") {
+            f(i);
+        }
+    }
+    for anim in json
+        .get_mut("animations")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        for s in anim
+            .get_mut("samplers")
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+        {
+            for key in ["input", "output"] {
+                if let Some(i) = s.get_mut(key) {
+                    f(i);
+                }
+            }
+        }
+    }
+    for node in json
+        .get_mut("nodes")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        let inst = node.pointer_mut("/extensions/EXT_mesh_gpu_instancing/attributes");
+        each_value(inst, &mut f);
+    }
+}
+
+/// Calls `f` on every JSON value that holds a bufferView index.
+fn view_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
+    for acc in json
+        .get_mut("accessors")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        for ptr in [
+            "/bufferView",
+            "/sparse/indices/bufferView",
+            "/sparse/values/bufferView",
+        ] {
+            if let Some(v) = acc.pointer_mut(ptr) {
+                f(v);
+            }
+        }
+    }
+    for img in json
+        .get_mut("images")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        if let Some(v) = img.get_mut("bufferView") {
+            f(v);
+        }
+    }
+    for mesh in json
+        .get_mut("meshes")
+        .and_then(Value::as_array_mut)
+        .into_iter()
+        .flatten()
+    {
+        for prim in mesh
+            .get_mut("primitives")
+            .and_then(Value::as_array_mut)
+            .into_iter()
+            .flatten()
+        {
+            if let Some(v) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression/bufferView") {
+                f(v);
+            }
+        }
+    }
+}
+
+/// Rewrites index values through `map` (old → new); indices not in the map are left alone.
+fn remap(v: &mut Value, map: &HashMap<usize, usize>) {
+    if let Some(old) = v.as_u64() {
+        if let Some(&new) = map.get(&(old as usize)) {
+            *v = Value::from(new);
+        }
+    }
+}
+
+/// Removes the elements of root array `key` at `remove`; returns the old → new index map.
+fn remove_elements(
+    doc: &mut Document,
+    key: &str,
+    remove: &BTreeSet<usize>,
+) -> HashMap<usize, usize> {
+    let list = doc.array_mut(key);
+    let mut map = HashMap::new();
+    let mut kept = Vec::with_capacity(list.len());
+    for (i, v) in std::mem::take(list).into_iter().enumerate() {
+        if !remove.contains(&i) {
+            map.insert(i, kept.len());
+            kept.push(v);
+        }
+    }
+    *list = kept;
+    map
+}
+
+/// One use of a bufferView: a byte range, or "all of it".
+#[derive(Clone, Copy, Debug)]
+enum Use {
+    Range(usize, usize),
+    Whole,
+}
+
+/// Removes the `dropped` accessors nothing refers to any more, and lays out the buffers.
+pub fn repack(
+    doc: &mut Document,
+    dropped: &[usize],
+    opts: RepackOptions,
+) -> Result<RepackStats, String> {
+    let unknown = unknown_extensions(&doc.json);
+    let mut stats = RepackStats::default();
+    let must_merge = opts.merge_buffers && doc.buffers.len() > 1;
+    if dropped.is_empty() && doc.pending_views.is_empty() && !must_merge {
+        return Ok(stats);
+    }
+    if !unknown.is_empty() {
+        stats.kept_because_of = Some(unknown.into_iter().collect::<Vec<_>>().join(", "));
+        append_pending(doc);
+        return Ok(stats);
+    }
+
+    // 1. Accessors the edit left unreferenced.
+    let mut referenced = BTreeSet::new();
+    accessor_refs(&mut doc.json, |v| {
+        if let Some(i) = v.as_u64() {
+            referenced.insert(i as usize);
+        }
+    });
+    let remove: BTreeSet<usize> = dropped
+        .iter()
+        .copied()
+        .filter(|i| !referenced.contains(i))
+        .collect();
+    // Views those accessors used: candidates for removal or compaction.
+    let mut touched_views = BTreeSet::new();
+    for &a in &remove {
+        let acc = &doc.array("accessors")[a];
+        for ptr in [
+            "/bufferView",
+            "/sparse/indices/bufferView",
+            "/sparse/values/bufferView",
+        ] {
+            if let Some(v) = acc.pointer(ptr).and_then(Value::as_u64) {
+                touched_views.insert(v as usize);
+            }
+        }
+    }
+    let amap = remove_elements(doc, "accessors", &remove);
+    accessor_refs(&mut doc.json, |v| remap(v, &amap));
+    stats.accessors_removed = remove.len();
+
+    // 2. Uses of every view by what remains.
+    let uses = view_uses(doc)?;
+    let remove_views: BTreeSet<usize> = touched_views
+        .iter()
+        .copied()
+        .filter(|v| uses.get(v).is_none_or(Vec::is_empty))
+        .collect();
+
+    // 3. Lay out the bytes.
+    layout_buffers(doc, &uses, &touched_views, &remove_views, opts)?;
+    let vmap = remove_elements(doc, "bufferViews", &remove_views);
+    view_refs(&mut doc.json, |v| remap(v, &vmap));
+    stats.views_removed = remove_views.len();
+    drop_empty_arrays(doc);
+    Ok(stats)
+}
+
+/// glTF forbids empty top-level arrays: remove the ones the repack emptied.
+fn drop_empty_arrays(doc: &mut Document) {
+    if let Some(root) = doc.json.as_object_mut() {
+        for key in ["accessors", "bufferViews", "buffers"] {
+            if root
+                .get(key)
+                .and_then(Value::as_array)
+                .is_some_and(Vec::is_empty)
+            {
+                root.remove(key);
+            }
+        }
+    }
+}
+
+/// The byte ranges each bufferView is used for.
+fn view_uses(doc: &Document) -> Result<BTreeMap<usize, Vec<Use>>, String> {
+    let mut uses: BTreeMap<usize, Vec<Use>> = BTreeMap::new();
+    for (i, acc) in doc.array("accessors").iter().enumerate() {
+        let l = layout(doc, i)?;
+        let elem = component_size(l.component_type).unwrap() * l.components;
+        if let Some(v) = get_usize(acc, "bufferView") {
+            let stride = doc
+                .get("bufferViews", v)
+                .and_then(|bv| get_usize(bv, "byteStride"));
+            let off = get_usize(acc, "byteOffset").unwrap_or(0);
+            let u = match stride {
+                Some(_) => Use::Whole,
+                None => Use::Range(off, off + elem * l.count),
+            };
+            uses.entry(v).or_default().push(u);
+        }
+        if let Some(sparse) = acc.get("sparse") {
+            let n = get_usize(sparse, "count").unwrap_or(0);
+            let isize = match sparse
+                .pointer("/indices/componentType")
+                .and_then(Value::as_u64)
+            {
+                Some(5121) => 1,
+                Some(5123) => 2,
+                _ => 4,
+            };
+            for (part, size) in [("indices", isize), ("values", elem)] {
+                if let Some(v) = sparse.get(part).and_then(|p| get_usize(p, "bufferView")) {
+                    let off = sparse
+                        .get(part)
+                        .and_then(|p| get_usize(p, "byteOffset"))
+                        .unwrap_or(0);
+                    uses.entry(v)
+                        .or_default()
+                        .push(Use::Range(off, off + n * size));
+                }
+            }
+        }
+    }
+    for img in doc.array("images") {
+        if let Some(v) = get_usize(img, "bufferView") {
+            uses.entry(v).or_default().push(Use::Whole);
+        }
+    }
+    for mesh in doc.array("meshes") {
+        for prim in mesh
+            .get("primitives")
+            .and_then(Value::as_array)
+            .into_iter()
+            .flatten()
+        {
+            if let Some(v) = prim
+                .pointer("/extensions/KHR_draco_mesh_compression/bufferView")
+                .and_then(Value::as_u64)
+            {
+                uses.entry(v as usize).or_default().push(Use::Whole);
+            }
+        }
+    }
+    Ok(uses)
+}
+
+/// Merged ranges of a view's uses, `None` if the view must be kept whole.
+fn kept_ranges(uses: &[Use]) -> Option<Vec<(usize, usize)>> {
+    let mut ranges = Vec::new();
+    for u in uses {
+        match *u {
+            Use::Whole => return None,
+            Use::Range(a, b) => ranges.push((a, b)),
+        }
+    }
+    ranges.sort_unstable();
+    let mut merged: Vec<(usize, usize)> = Vec::new();
+    for (a, b) in ranges {
+        match merged.last_mut() {
+            Some(last) if a <= last.1 => last.1 = last.1.max(b),
+            _ => merged.push((a, b)),
+        }
+    }
+    Some(merged)
+}
+
+fn align4(x: usize) -> usize {
+    (x + 3) & !3
+}
+
+fn set(obj: &mut Value, key: &str, v: usize) {
+    if let Some(m) = obj.as_object_mut() {
+        m.insert(key.into(), Value::from(v));
+    }
+}
+
+/// Copies every kept view into fresh buffers and rewrites offsets, lengths and buffer indices.
+fn layout_buffers(
+    doc: &mut Document,
+    uses: &BTreeMap<usize, Vec<Use>>,
+    touched: &BTreeSet<usize>,
+    removed: &BTreeSet<usize>,
+    opts: RepackOptions,
+) -> Result<(), String> {
+    let nbuf = doc.buffers.len().max(1);
+    let target = |b: usize| if opts.merge_buffers { 0 } else { b };
+    let mut out: Vec<Vec<u8>> = vec![Vec::new(); nbuf];
+    // Per compacted view: old offset within view → new offset within view, by range start.
+    let mut shifts: HashMap<usize, Vec<(usize, usize, usize)>> = HashMap::new();
+    let views = doc.array("bufferViews").to_vec();
+    let mut new_views = views.clone();
+    for (i, view) in views.iter().enumerate() {
+        if removed.contains(&i) {
+            continue;
+        }
+        let pending = doc.pending_views.get(&i);
+        let (src_buf, bytes): (usize, &[u8]) = match pending {
+            Some(p) => (0, p.as_slice()),
+            None => {
+                let b = get_usize(view, "buffer")
+                    .ok_or_else(|| format!("bufferView {i} has no buffer"))?;
+                let off = get_usize(view, "byteOffset").unwrap_or(0);
+                let len = get_usize(view, "byteLength").unwrap_or(0);
+                let data = doc
+                    .buffers
+                    .get(b)
+                    .ok_or_else(|| format!("bufferView {i}: buffer {b} does not exist"))?;
+                let end = off
+                    .checked_add(len)
+                    .filter(|&e| e <= data.len())
+                    .ok_or_else(|| {
+                        format!(
+                            "bufferView {i} is out of bounds of buffer {b} ({} bytes)",
+                            data.len()
+                        )
+                    })?;
+                (b, &data[off..end])
+            }
+        };
+        let dst = &mut out[target(src_buf)];
+        let start = align4(dst.len());
+        dst.resize(start, 0);
+        let ranges = if touched.contains(&i) && pending.is_none() {
+            uses.get(&i).and_then(|u| kept_ranges(u))
+        } else {
+            None
+        };
+        match ranges {
+            None => dst.extend_from_slice(bytes),
+            Some(ranges) => {
+                let mut map = Vec::new();
+                for (a, b) in ranges {
+                    let b = b.min(bytes.len());
+                    let mut at = dst.len() - start;
+                    // keep each range's alignment (mod 4) relative to the view start
+                    while at % 4 != a % 4 {
+                        at += 1;
+                    }
+                    dst.resize(start + at, 0);
+                    dst.extend_from_slice(&bytes[a.min(b)..b]);
+                    map.push((a, b, at));
+                }
+                shifts.insert(i, map);
+            }
+        }
+        let len = dst.len() - start;
+        set(&mut new_views[i], "buffer", target(src_buf));
+        set(&mut new_views[i], "byteLength", len);
+        if start == 0 {
+            if let Some(m) = new_views[i].as_object_mut() {
+                m.remove("byteOffset");
+            }
+        } else {
+            set(&mut new_views[i], "byteOffset", start);
+        }
+    }
+    *doc.array_mut("bufferViews") = new_views;
+    doc.pending_views.clear();
+    shift_accessor_offsets(doc, &shifts);
+    finish_buffers(doc, out, opts);
+    Ok(())
+}
+
+/// New byteOffsets for accessors inside compacted views.
+fn shift_accessor_offsets(doc: &mut Document, shifts: &HashMap<usize, Vec<(usize, usize, usize)>>) {
+    let moved = |view: Option<usize>, off: usize| -> Option<usize> {
+        let map = shifts.get(&view?)?;
+        map.iter()
+            .find(|(a, b, _)| off >= *a && off < (*b).max(*a + 1))
+            .map(|(a, _, at)| at + (off - a))
+    };
+    for acc in doc.array_mut("accessors").iter_mut() {
+        let view = get_usize(acc, "bufferView");
+        if let Some(new) = moved(view, get_usize(acc, "byteOffset").unwrap_or(0)) {
+            set_offset(acc, new);
+        }
+        for part in ["indices", "values"] {
+            if let Some(p) = acc.get_mut("sparse").and_then(|s| s.get_mut(part)) {
+                let view = get_usize(p, "bufferView");
+                if let Some(new) = moved(view, get_usize(p, "byteOffset").unwrap_or(0)) {
+                    set_offset(p, new);
+                }
+            }
+        }
+    }
+}
+
+fn set_offset(obj: &mut Value, off: usize) {
+    if let Some(m) = obj.as_object_mut() {
+        if off == 0 {
+            m.remove("byteOffset");
+        } else {
+            m.insert("byteOffset".into(), Value::from(off));
+        }
+    }
+}
+
+/// Installs the laid-out bytes; drops buffers left empty and renumbers the views' buffers.
+fn finish_buffers(doc: &mut Document, out: Vec<Vec<u8>>, opts: RepackOptions) {
+    let mut objs = doc.array("buffers").to_vec();
+    if objs.is_empty() {
+        objs.push(Value::Object(Map::new()));
+    }
+    if opts.merge_buffers {
+        objs.truncate(1);
+    }
+    let mut map = HashMap::new();
+    let mut kept_objs = Vec::new();
+    let mut kept_bytes = Vec::new();
+    let mut kept_sources = Vec::new();
+    for (i, (mut obj, bytes)) in objs.into_iter().zip(out).enumerate() {
+        if bytes.is_empty() {
+            continue;
+        }
+        map.insert(i, kept_objs.len());
+        set(&mut obj, "byteLength", bytes.len());
+        kept_objs.push(obj);
+        kept_sources.push(
+            doc.sources
+                .get(i)
+                .cloned()
+                .unwrap_or(super::document::BufferSource::New),
+        );
+        kept_bytes.push(bytes);
+    }
+    for v in doc.array_mut("bufferViews").iter_mut() {
+        if let Some(b) = v.get_mut("buffer") {
+            remap(b, &map);
+        }
+    }
+    if kept_objs.is_empty() {
+        if let Some(m) = doc.json.as_object_mut() {
+            m.remove("buffers");
+        }
+    } else {
+        *doc.array_mut("buffers") = kept_objs;
+    }
+    doc.buffers = kept_bytes;
+    doc.sources = kept_sources;
+}
+
+/// Appends the pending views to the end of buffer 0, leaving all else where it is.
+fn append_pending(doc: &mut Document) {
+    if doc.pending_views.is_empty() {
+        return;
+    }
+    if doc.buffers.is_empty() {
+        doc.buffers.push(Vec::new());
+        doc.sources.push(super::document::BufferSource::New);
+        doc.array_mut("buffers").push(Value::Object(Map::new()));
+    }
+    let mut pending: Vec<(usize, Vec<u8>)> = doc.pending_views.drain().collect();
+    pending.sort_by_key(|p| p.0);
+    for (i, bytes) in pending {
+        let buf = &mut doc.buffers[0];
+        let start = align4(buf.len());
+        buf.resize(start, 0);
+        buf.extend_from_slice(&bytes);
+        let view = &mut doc.array_mut("bufferViews")[i];
+        set(view, "buffer", 0);
+        set(view, "byteOffset", start);
+    }
+    let len = doc.buffers[0].len();
+    set(&mut doc.array_mut("buffers")[0], "byteLength", len);
+}

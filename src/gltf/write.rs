@@ -1,0 +1,302 @@
+//! Writing: [`Document`] → .glb or .gltf (+ .bin files, images), atomically.
+//!
+//! Every file is first written to a temporary file beside its destination, flushed, then
+//! renamed over it; the .gltf (or .glb) itself is renamed last, so an interrupted run leaves
+//! either the old output or the new one, never a partial file.
+
+use super::document::{BufferSource, Document};
+use super::read::io_reason;
+use super::repack::{repack, RepackOptions, RepackStats};
+use super::uri::{decode_data_uri, encode_data_uri, image_mime, percent_decode, percent_encode};
+use serde_json::Value;
+use std::io::Write;
+use std::path::{Component, Path, PathBuf};
+
+/// The output container.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Container {
+    /// Binary glTF: one file, buffer 0 in the BIN chunk.
+    Glb,
+    /// JSON glTF; `embed`: buffers and images as data URIs, else `.bin` files beside it.
+    Gltf { embed: bool },
+}
+
+impl Container {
+    /// The container for an output path, by its extension (`.glb` or `.gltf`).
+    pub fn for_path(path: &Path, embed: bool) -> Option<Self> {
+        match path.extension()?.to_str()?.to_ascii_lowercase().as_str() {
+            "glb" => Some(Container::Glb),
+            "gltf" => Some(Container::Gltf { embed }),
+            _ => None,
+        }
+    }
+}
+
+/// A file to be written: destination and bytes.
+struct Output {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+/// Lays out, serializes and writes `doc` to `path`. `dropped` lists accessors the edit stopped
+/// referencing (removed if nothing else refers to them). Returns the repack statistics and
+/// the paths written.
+pub fn write(
+    doc: &mut Document,
+    dropped: &[usize],
+    path: &Path,
+    container: Container,
+) -> Result<(RepackStats, Vec<PathBuf>), String> {
+    let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mut files = place_images(doc, &out_dir, container)?;
+    let stats = repack(
+        doc,
+        dropped,
+        RepackOptions {
+            merge_buffers: container == Container::Glb,
+        },
+    )?;
+    let main = match container {
+        Container::Glb => glb_bytes(doc)?,
+        Container::Gltf { embed } => {
+            files.extend(place_buffers(doc, path, embed));
+            let mut text = serde_json::to_vec_pretty(&doc.json).map_err(|e| e.to_string())?;
+            text.push(b'\n');
+            text
+        }
+    };
+    files.push(Output {
+        path: path.to_path_buf(),
+        bytes: main,
+    });
+    let written = files.iter().map(|f| f.path.clone()).collect();
+    commit(files)?;
+    Ok((stats, written))
+}
+
+/// Every file the written output would consist of (for refusing to overwrite the input).
+pub fn planned_paths(doc: &Document, path: &Path, container: Container) -> Vec<PathBuf> {
+    let mut out = vec![path.to_path_buf()];
+    if let Container::Gltf { embed: false } = container {
+        let n = doc.buffers.len().max(1);
+        out.extend((0..n).map(|i| buffer_path(path, i)));
+    }
+    out
+}
+
+fn buffer_path(path: &Path, i: usize) -> PathBuf {
+    let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
+    let name = if i == 0 {
+        format!("{stem}.bin")
+    } else {
+        format!("{stem}_{i}.bin")
+    };
+    path.with_file_name(name)
+}
+
+/// Images: into the BIN chunk (GLB), into data URIs (--embed), or copied beside the output.
+fn place_images(
+    doc: &mut Document,
+    out_dir: &Path,
+    container: Container,
+) -> Result<Vec<Output>, String> {
+    let mut copies = Vec::new();
+    let count = doc.array("images").len();
+    for i in 0..count {
+        let Some(uri) = doc.array("images")[i]
+            .get("uri")
+            .and_then(Value::as_str)
+            .map(String::from)
+        else {
+            continue;
+        };
+        if decode_data_uri(&uri).is_some() {
+            continue;
+        }
+        let rel = percent_decode(&uri);
+        let src = doc.base_dir.join(&rel);
+        let read = || {
+            std::fs::read(&src)
+                .map_err(|e| format!("image {i}: cannot read '{rel}': {}", io_reason(&e)))
+        };
+        match container {
+            Container::Glb | Container::Gltf { embed: true } => {
+                let bytes = read()?;
+                let mime = doc.array("images")[i]
+                    .get("mimeType")
+                    .and_then(Value::as_str)
+                    .map(String::from)
+                    .or_else(|| image_mime(&rel).map(String::from))
+                    .ok_or_else(|| format!("image {i}: cannot tell the media type of '{rel}'"))?;
+                let img = doc.array_mut("images")[i].as_object_mut().unwrap();
+                img.remove("uri");
+                if container == Container::Glb {
+                    let view = doc.add_view(bytes);
+                    let img = doc.array_mut("images")[i].as_object_mut().unwrap();
+                    img.insert("bufferView".into(), Value::from(view));
+                    img.insert("mimeType".into(), Value::from(mime));
+                } else {
+                    img.insert("uri".into(), Value::from(encode_data_uri(&mime, &bytes)));
+                }
+            }
+            Container::Gltf { embed: false } => {
+                let inside = Path::new(&rel)
+                    .components()
+                    .all(|c| matches!(c, Component::Normal(_)));
+                let dst_rel = if inside {
+                    rel.clone()
+                } else {
+                    Path::new(&rel)
+                        .file_name()
+                        .and_then(|n| n.to_str())
+                        .unwrap_or("image")
+                        .to_string()
+                };
+                let dst = out_dir.join(&dst_rel);
+                if same_file(&src, &dst) {
+                    continue;
+                }
+                let bytes = read()?;
+                if std::fs::read(&dst).ok().as_deref() != Some(bytes.as_slice()) {
+                    copies.push(Output { path: dst, bytes });
+                }
+                if dst_rel != rel {
+                    doc.array_mut("images")[i]["uri"] = Value::from(percent_encode(&dst_rel));
+                }
+            }
+        }
+    }
+    Ok(copies)
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    }
+}
+
+/// .gltf buffers: `<stem>.bin`, `<stem>_1.bin`, … beside the output, or data URIs.
+fn place_buffers(doc: &mut Document, path: &Path, embed: bool) -> Vec<Output> {
+    let mut files = Vec::new();
+    let bytes = std::mem::take(&mut doc.buffers);
+    for (i, data) in bytes.iter().enumerate() {
+        let uri = if embed {
+            encode_data_uri("application/octet-stream", data)
+        } else {
+            let p = buffer_path(path, i);
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            files.push(Output {
+                path: p,
+                bytes: data.clone(),
+            });
+            percent_encode(&name)
+        };
+        doc.array_mut("buffers")[i]["uri"] = Value::from(uri);
+    }
+    doc.buffers = bytes;
+    doc.sources = vec![
+        if embed {
+            BufferSource::DataUri
+        } else {
+            BufferSource::New
+        };
+        doc.buffers.len()
+    ];
+    files
+}
+
+/// GLB container: 12-byte header, JSON chunk (space padded), BIN chunk (zero padded).
+fn glb_bytes(doc: &mut Document) -> Result<Vec<u8>, String> {
+    // Buffer 0 goes in the BIN chunk; any other buffer (kept apart for an unknown extension)
+    // becomes a data URI so the single file stays self-contained.
+    let bytes = std::mem::take(&mut doc.buffers);
+    for (i, data) in bytes.iter().enumerate() {
+        let obj = doc.array_mut("buffers")[i].as_object_mut().unwrap();
+        if i == 0 {
+            obj.remove("uri");
+        } else {
+            obj.insert(
+                "uri".into(),
+                Value::from(encode_data_uri("application/octet-stream", data)),
+            );
+        }
+    }
+    let mut json = serde_json::to_vec(&doc.json).map_err(|e| e.to_string())?;
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let bin = bytes.first().map(|b| {
+        let mut b = b.clone();
+        while b.len() % 4 != 0 {
+            b.push(0);
+        }
+        b
+    });
+    let total = 12 + 8 + json.len() + bin.as_ref().map_or(0, |b| 8 + b.len());
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
+    out.extend_from_slice(&json);
+    if let Some(b) = bin {
+        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
+        out.extend_from_slice(&b);
+    }
+    doc.buffers = bytes;
+    Ok(out)
+}
+
+/// Writes every file to a temporary sibling, then renames them into place, main file last.
+fn commit(files: Vec<Output>) -> Result<(), String> {
+    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let cleanup = |temps: &[(PathBuf, PathBuf)]| {
+        for (t, _) in temps {
+            let _ = std::fs::remove_file(t);
+        }
+    };
+    for f in &files {
+        let tmp = temp_path(&f.path);
+        if let Err(e) = write_synced(&tmp, &f.bytes) {
+            let _ = std::fs::remove_file(&tmp);
+            cleanup(&temps);
+            return Err(format!(
+                "cannot write '{}': {}",
+                f.path.display(),
+                io_reason(&e)
+            ));
+        }
+        temps.push((tmp, f.path.clone()));
+    }
+    for (i, (tmp, dst)) in temps.iter().enumerate() {
+        if let Err(e) = std::fs::rename(tmp, dst) {
+            cleanup(&temps[i..]);
+            return Err(format!(
+                "cannot write '{}': {}",
+                dst.display(),
+                io_reason(&e)
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    path.with_file_name(format!(".{name}.ease-gltf-{}.tmp", std::process::id()))
+}
+
+fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    let mut f = std::fs::File::create(path)?;
+    f.write_all(bytes)?;
+    f.sync_all()
+}

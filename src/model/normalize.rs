@@ -1,0 +1,118 @@
+//! Eq. 1-2: normalized speed and time, and Δ as the least-squares slope of one over the other.
+//!
+//! A subsequence has N samples (both key-frames included) with times t_k and arc lengths w_k.
+//! Step k (from w_k to w_{k+1}) belongs to t_k; the last sample gets no speed value.
+//!
+//!   δ_k = (w_{k+1} - w_k)/(t_{k+1} - t_k) / (L / T)     (L = w_N - w_1, T = t_N - t_1)
+//!
+//! which on a uniform grid is exactly Eq. 1, (N-1)(w_{k+1} - w_k)/L; for non-uniform steps
+//! (a key-frame between frames) it is the speed normalized by the mean speed.
+//!
+//!   h_k = t_k - mean(t_1..t_{N-1}),   t̂_k = h_k / max_k |h_k|        (Eq. 2)
+
+use glam::DVec3;
+
+/// Eq. 2: t̂_1..t̂_{N-1} for the N sample times `times`. Needs N ≥ 3 (else empty).
+pub fn normalized_time(times: &[f64]) -> Vec<f64> {
+    if times.len() < 3 {
+        return Vec::new();
+    }
+    let steps = &times[..times.len() - 1];
+    let mean = steps.iter().sum::<f64>() / steps.len() as f64;
+    let h: Vec<f64> = steps.iter().map(|t| t - mean).collect();
+    let max = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    h.iter().map(|v| v / max).collect()
+}
+
+/// Eq. 1: δ_1..δ_{N-1} for arc lengths `w` at `times`. `None` if the subsequence has no length.
+pub fn normalized_speed(times: &[f64], w: &[f64]) -> Option<Vec<f64>> {
+    let n = times.len();
+    if n < 2 || w.len() != n {
+        return None;
+    }
+    let length = w[n - 1] - w[0];
+    let duration = times[n - 1] - times[0];
+    if !(length > 0.0) || !(duration > 0.0) {
+        return None;
+    }
+    let mean_speed = length / duration;
+    Some(
+        (0..n - 1)
+            .map(|k| (w[k + 1] - w[k]) / (times[k + 1] - times[k]) / mean_speed)
+            .collect(),
+    )
+}
+
+/// Least-squares slope of `y` over `x`.
+pub fn ls_slope(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len() as f64;
+    let mx = x.iter().sum::<f64>() / n;
+    let my = y.iter().sum::<f64>() / n;
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for (a, b) in x.iter().zip(y) {
+        sxy += (a - mx) * (b - my);
+        sxx += (a - mx) * (a - mx);
+    }
+    sxy / sxx
+}
+
+/// Δ of a subsequence from its sample times and arc lengths; `None` when N < 3 or it has no length.
+pub fn measure_accel(times: &[f64], w: &[f64]) -> Option<f64> {
+    if times.len() < 3 {
+        return None;
+    }
+    let delta = normalized_speed(times, w)?;
+    Some(ls_slope(&normalized_time(times), &delta))
+}
+
+/// Δ of a sampled motion: arc length is the cumulative distance between consecutive positions,
+/// which is what any reader of a baked LINEAR/STEP track sees between its samples.
+pub fn measure_accel_from_positions(times: &[f64], positions: &[DVec3]) -> Option<f64> {
+    let mut w = Vec::with_capacity(positions.len());
+    let mut acc = 0.0;
+    for (i, p) in positions.iter().enumerate() {
+        if i > 0 {
+            acc += p.distance(positions[i - 1]);
+        }
+        w.push(acc);
+    }
+    measure_accel(times, &w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn eq2_worked_example() {
+        let t: Vec<f64> = (0..10).map(|k| k as f64 / 12.0).collect();
+        let th = normalized_time(&t);
+        let want = [-1.0, -0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75, 1.0];
+        assert_eq!(th.len(), 9);
+        for (a, b) in th.iter().zip(want) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn constant_speed_measures_zero_and_mean_one() {
+        let t: Vec<f64> = (0..7).map(|k| k as f64 / 12.0).collect();
+        let w: Vec<f64> = (0..7).map(|k| 0.3 * k as f64).collect();
+        let d = normalized_speed(&t, &w).unwrap();
+        assert!(d.iter().all(|v| (v - 1.0).abs() < 1e-12));
+        assert!(measure_accel(&t, &w).unwrap().abs() < 1e-12);
+    }
+
+    #[test]
+    fn still_and_short_subsequences_have_no_accel() {
+        assert_eq!(measure_accel(&[0.0, 1.0, 2.0], &[1.0, 1.0, 1.0]), None);
+        assert_eq!(measure_accel(&[0.0, 1.0], &[0.0, 1.0]), None);
+    }
+
+    #[test]
+    fn accelerating_motion_has_positive_accel() {
+        let t: Vec<f64> = (0..9).map(|k| k as f64).collect();
+        let w: Vec<f64> = t.iter().map(|t| t * t).collect();
+        assert!(measure_accel(&t, &w).unwrap() > 0.5);
+    }
+}

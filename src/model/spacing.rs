@@ -1,0 +1,180 @@
+//! Eq. 4: from the model's speeds back to arc-length fractions ẇ_1..ẇ_N of a subsequence.
+//!
+//! With model speeds δ_k = δ(t̂_k, Δ) and step durations Δt_k (T = t_N - t_1):
+//!
+//!   s_k = (δ_k - c) Δt_k / T,   c chosen so that Σ s_k = 1,   ẇ_i = Σ_{k<i} s_k.
+//!
+//! On a uniform grid this is MODEL.md's Eq. 4, s_k = (δ_k - (mean δ - 1))/(N-1): the shift
+//! keeps the slope. If a step still comes out negative, the guard uses max(δ_k, 0),
+//! time-weighted and renormalized. ẇ_1 = 0 and ẇ_N = 1 exactly, and ẇ never decreases.
+
+use super::normalize::normalized_time;
+use super::SpeedModel;
+
+/// ẇ_1..ẇ_N for the N sample times `times` (strictly increasing, N ≥ 2) and Δ = `delta`.
+pub fn arc_fractions(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
+    let n = times.len();
+    assert!(n >= 2, "a subsequence has at least its two key-frames");
+    if n == 2 {
+        return vec![0.0, 1.0];
+    }
+    let total = times[n - 1] - times[0];
+    let dt: Vec<f64> = times.windows(2).map(|p| (p[1] - p[0]) / total).collect();
+    let speeds: Vec<f64> = normalized_time(times)
+        .iter()
+        .map(|&t| model.speed(t, delta))
+        .collect();
+    // Σ (δ_k - c) dt_k = 1 with Σ dt_k = 1  ⇒  c = Σ δ_k dt_k - 1
+    let c = speeds.iter().zip(&dt).map(|(d, w)| d * w).sum::<f64>() - 1.0;
+    let mut steps: Vec<f64> = speeds.iter().zip(&dt).map(|(d, w)| (d - c) * w).collect();
+    if steps.iter().any(|s| *s < 0.0) {
+        steps = speeds
+            .iter()
+            .zip(&dt)
+            .map(|(d, w)| d.max(0.0) * w)
+            .collect();
+        let sum: f64 = steps.iter().sum();
+        if sum > 0.0 {
+            steps.iter_mut().for_each(|s| *s /= sum);
+        } else {
+            steps = dt.clone();
+        }
+    }
+    cumulate(&steps)
+}
+
+/// Partial sums 0, s_1, s_1+s_2, …, clamped to [0, 1] and non-decreasing, ending at exactly 1.
+fn cumulate(steps: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(steps.len() + 1);
+    let mut acc = 0.0f64;
+    out.push(0.0);
+    for s in &steps[..steps.len() - 1] {
+        acc = (acc + s).clamp(*out.last().unwrap(), 1.0);
+        out.push(acc);
+    }
+    out.push(1.0);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::measure_accel;
+    use proptest::prelude::*;
+
+    fn uniform(n: usize) -> Vec<f64> {
+        (0..n).map(|k| k as f64 / 12.0).collect()
+    }
+
+    /// MODEL.md's reference values (an independent implementation), to 1e-6.
+    #[test]
+    fn reference_values() {
+        let m = SpeedModel::default();
+        let cases: &[(usize, f64, &[f64], f64)] = &[
+            (5, -0.3, &[0.0, 0.331708, 0.573514, 0.789442, 1.0], -0.2336),
+            (5, 0.0, &[0.0, 0.244167, 0.497407, 0.750833, 1.0], 0.0091),
+            (5, 0.3, &[0.0, 0.203725, 0.413567, 0.656125, 1.0], 0.2719),
+            (
+                13,
+                -0.3,
+                &[
+                    0.0, 0.113131, 0.215144, 0.308412, 0.395012, 0.476727, 0.555048, 0.631168,
+                    0.705989, 0.780118, 0.853866, 0.927252, 1.0,
+                ],
+                -0.2132,
+            ),
+            (
+                13,
+                0.1,
+                &[
+                    0.0, 0.076415, 0.152985, 0.230374, 0.309096, 0.389518, 0.471861, 0.556197,
+                    0.642452, 0.730404, 0.819681, 0.909768, 1.0,
+                ],
+                0.0975,
+            ),
+            (
+                13,
+                0.3,
+                &[
+                    0.0, 0.070793, 0.142063, 0.213711, 0.285923, 0.359170, 0.434206, 0.512068,
+                    0.594079, 0.681846, 0.777258, 0.882490, 1.0,
+                ],
+                0.2522,
+            ),
+        ];
+        for &(n, delta, want, measured) in cases {
+            let t = uniform(n);
+            let w = arc_fractions(&m, &t, delta);
+            assert_eq!(w.len(), n);
+            for (a, b) in w.iter().zip(want) {
+                assert!((a - b).abs() < 1e-6, "N={n} Δ={delta}: {a} vs {b}");
+            }
+            let got = measure_accel(&t, &w).unwrap();
+            assert!(
+                (got - measured).abs() < 1e-4,
+                "N={n} Δ={delta}: measured {got} vs {measured}"
+            );
+        }
+    }
+
+    /// MODEL.md: on a 24 fps grid Δ = 0.2 measures 0.18 and Δ = 0.4 measures 0.30.
+    #[test]
+    fn measured_accel_on_24fps_grid() {
+        let m = SpeedModel::default();
+        let t = uniform(13);
+        let at = |d: f64| measure_accel(&t, &arc_fractions(&m, &t, d)).unwrap();
+        assert!((at(0.2) - 0.18).abs() < 0.006, "{}", at(0.2));
+        assert!((at(0.4) - 0.30).abs() < 0.006, "{}", at(0.4));
+    }
+
+    #[test]
+    fn guard_keeps_steps_non_negative_outside_range() {
+        let m = SpeedModel::default();
+        let t = uniform(13);
+        for d in [-1.5, -0.9, 0.9, 1.5] {
+            let w = arc_fractions(&m, &t, d);
+            assert!(w.windows(2).all(|p| p[1] >= p[0]), "Δ={d}: {w:?}");
+        }
+    }
+
+    fn times_strategy() -> impl Strategy<Value = Vec<f64>> {
+        prop::collection::vec(0.001f64..1.0, 1..40).prop_map(|gaps| {
+            let mut t = vec![0.0];
+            for g in gaps {
+                t.push(t.last().unwrap() + g);
+            }
+            t
+        })
+    }
+
+    proptest! {
+        /// Steps sum to 1; arc length never decreases; ẇ_1 = 0 and ẇ_N = 1 exactly.
+        #[test]
+        fn fractions_are_a_monotone_partition(times in times_strategy(), delta in -0.682f64..0.694) {
+            let m = SpeedModel::default();
+            let w = arc_fractions(&m, &times, delta);
+            prop_assert_eq!(w.len(), times.len());
+            prop_assert_eq!(w[0], 0.0);
+            prop_assert_eq!(*w.last().unwrap(), 1.0);
+            prop_assert!(w.windows(2).all(|p| p[1] >= p[0]));
+        }
+
+        /// On a uniform grid the time-weighted form is exactly Eq. 4 as printed.
+        #[test]
+        fn time_weighted_form_is_eq4_on_uniform_grid(n in 3usize..30, delta in -0.682f64..0.694) {
+            let m = SpeedModel::default();
+            let t = uniform(n);
+            let w = arc_fractions(&m, &t, delta);
+            let speeds: Vec<f64> = crate::model::normalize::normalized_time(&t).iter().map(|&x| m.speed(x, delta)).collect();
+            let mean = speeds.iter().sum::<f64>() / speeds.len() as f64;
+            // where Eq. 4 itself would step backwards the guard takes over (tested above)
+            prop_assume!(speeds.iter().all(|d| d - (mean - 1.0) >= 0.0));
+            let mut acc = 0.0;
+            for k in 0..n - 1 {
+                prop_assert!((w[k] - acc).abs() < 1e-12);
+                acc += (speeds[k] - (mean - 1.0)) / (n - 1) as f64;
+            }
+            prop_assert!((acc - 1.0).abs() < 1e-12);
+        }
+    }
+}

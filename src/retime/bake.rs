@@ -1,0 +1,244 @@
+//! Baking: per subsequence, Eq. 4's arc-length fractions → arc lengths → points on the path.
+//!
+//! The part sits exactly on each key position at its key time (those positions are evaluated
+//! from the path, not inverted), stays on the original path in between, and never moves
+//! backwards (arc lengths are non-decreasing and the path walk is monotone).
+
+use super::samples::sample_times;
+use crate::geometry::Path;
+use crate::model::{arc_fractions, measure_accel_from_positions, Category, SpeedModel};
+use glam::DVec3;
+use serde::Serialize;
+
+/// What happened in one subsequence (between two speed key-frames).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Subsequence {
+    /// Start key-frame time (s).
+    pub start: f64,
+    /// End key-frame time (s).
+    pub end: f64,
+    /// Samples N, both key-frames included.
+    pub samples: usize,
+    /// Duration in frames at the output fps.
+    pub frames: f64,
+    /// Arc length of the path between the key-frames.
+    pub length: f64,
+    /// Requested Δ.
+    pub accel: f64,
+    /// Δ measured from the written (f32) data; `None` when still or N < 3.
+    pub measured_accel: Option<f64>,
+    /// Δ of the input motion sampled at the same times.
+    pub measured_accel_before: Option<f64>,
+    /// Category of the measured Δ.
+    pub category: Category,
+}
+
+/// A retimed track, ready to be written.
+#[derive(Clone, Debug)]
+pub struct Baked {
+    /// Output times (f32, strictly increasing).
+    pub times: Vec<f32>,
+    /// Output positions, x y z per time.
+    pub values: Vec<f32>,
+    /// One entry per subsequence.
+    pub subsequences: Vec<Subsequence>,
+}
+
+/// Bakes `path` between the key-frame times `keys` with one Δ per subsequence (`accels`).
+pub fn bake(
+    path: &Path,
+    keys: &[f64],
+    accels: &[f64],
+    fps: f64,
+    on: u32,
+    model: &SpeedModel,
+) -> Baked {
+    assert_eq!(accels.len() + 1, keys.len(), "one Δ per subsequence");
+    let (times, key_index) = sample_times(keys, fps, on);
+    let mut points = vec![DVec3::ZERO; times.len()];
+    for (j, pair) in key_index.windows(2).enumerate() {
+        let (a, b) = (pair[0], pair[1]);
+        ease_subsequence(path, &times[a..=b], accels[j], model, &mut points[a..=b]);
+    }
+    let values: Vec<f32> = points
+        .iter()
+        .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
+        .collect();
+    let subsequences = key_index
+        .windows(2)
+        .enumerate()
+        .map(|(j, pair)| {
+            report(
+                path, &times, &values, pair[0], pair[1], accels[j], fps, model,
+            )
+        })
+        .collect();
+    Baked {
+        times: times.iter().map(|&t| t as f32).collect(),
+        values,
+        subsequences,
+    }
+}
+
+/// Positions for the samples `ts` of one subsequence.
+fn ease_subsequence(path: &Path, ts: &[f64], delta: f64, model: &SpeedModel, out: &mut [DVec3]) {
+    let n = ts.len();
+    let (start, end) = (path.arclen_at_time(ts[0]), path.arclen_at_time(ts[n - 1]));
+    let length = end - start;
+    out[0] = path.point_at_time(ts[0]);
+    out[n - 1] = path.point_at_time(ts[n - 1]);
+    if n <= 2 {
+        return;
+    }
+    if !(length > 0.0) {
+        // The part stands still: it stays still.
+        let first = out[0];
+        out[1..n - 1].fill(first);
+        return;
+    }
+    let fractions = arc_fractions(model, ts, delta);
+    let w: Vec<f64> = fractions[1..n - 1]
+        .iter()
+        .map(|f| start + f * length)
+        .collect();
+    out[1..n - 1].copy_from_slice(&path.points_at_arclens(&w));
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report(
+    path: &Path,
+    times: &[f64],
+    values: &[f32],
+    a: usize,
+    b: usize,
+    delta: f64,
+    fps: f64,
+    model: &SpeedModel,
+) -> Subsequence {
+    let ts = &times[a..=b];
+    let written: Vec<DVec3> = (a..=b)
+        .map(|i| {
+            DVec3::new(
+                values[3 * i] as f64,
+                values[3 * i + 1] as f64,
+                values[3 * i + 2] as f64,
+            )
+        })
+        .collect();
+    let before: Vec<DVec3> = ts.iter().map(|&t| path.point_at_time(t)).collect();
+    let length = path.arclen_at_time(ts[ts.len() - 1]) - path.arclen_at_time(ts[0]);
+    let measured = measure_accel_from_positions(ts, &written);
+    let category = if !(length > 0.0) {
+        Category::Still
+    } else {
+        measured.map_or(Category::Even, |d| model.category(d))
+    };
+    Subsequence {
+        start: ts[0],
+        end: ts[ts.len() - 1],
+        samples: ts.len(),
+        frames: (ts[ts.len() - 1] - ts[0]) * fps,
+        length,
+        accel: delta,
+        measured_accel: if length > 0.0 { measured } else { None },
+        measured_accel_before: if length > 0.0 {
+            measure_accel_from_positions(ts, &before)
+        } else {
+            None
+        },
+        category,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn bent_path() -> Path {
+        Path::linear(
+            vec![0.0, 0.5, 1.3, 2.0],
+            &[
+                DVec3::ZERO,
+                DVec3::new(1.0, 0.0, 0.0),
+                DVec3::new(1.0, 2.0, 0.5),
+                DVec3::new(-1.0, 2.0, 1.0),
+            ],
+        )
+    }
+
+    #[test]
+    fn keys_are_hit_exactly_and_motion_is_eased() {
+        let p = bent_path();
+        let m = SpeedModel::default();
+        let keys = p.times().to_vec();
+        let baked = bake(&p, &keys, &[0.3, 0.3, 0.3], 24.0, 1, &m);
+        let t: Vec<f64> = baked.times.iter().map(|&x| x as f64).collect();
+        for (k, &kt) in keys.iter().enumerate() {
+            let i = t.iter().position(|&x| x == kt as f32 as f64).unwrap();
+            let want = p.point_at_time(kt);
+            let got = DVec3::new(
+                baked.values[3 * i] as f64,
+                baked.values[3 * i + 1] as f64,
+                baked.values[3 * i + 2] as f64,
+            );
+            assert!((got - want).length() < 1e-6, "key {k}");
+        }
+        for s in &baked.subsequences {
+            assert!(s.measured_accel.unwrap() > 0.11, "{s:?}");
+            assert_eq!(s.category, Category::EaseOut);
+        }
+    }
+
+    #[test]
+    fn still_subsequence_stays_still() {
+        let p = Path::linear(vec![0.0, 1.0], &[DVec3::ONE, DVec3::ONE]);
+        let baked = bake(&p, &[0.0, 1.0], &[0.2], 24.0, 1, &SpeedModel::default());
+        assert!(baked.values.iter().all(|&v| v == 1.0));
+        assert_eq!(baked.subsequences[0].category, Category::Still);
+        assert_eq!(baked.subsequences[0].measured_accel, None);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// On the path, never backwards, monotone arc length; keys exact.
+        #[test]
+        fn baked_motion_stays_on_path_and_never_reverses(delta in -0.68f64..0.69, fps in 10.0f64..60.0,
+                                                        gaps in prop::collection::vec(0.05f64..1.0, 1..6),
+                                                        pts in prop::collection::vec((-5.0f64..5.0, -5.0f64..5.0, -5.0f64..5.0), 7)) {
+            let mut times = vec![0.0];
+            for g in &gaps { times.push(((times.last().unwrap() + g) as f32) as f64); }
+            let points: Vec<DVec3> = pts.iter().take(times.len()).map(|&(x, y, z)| DVec3::new(x, y, z)).collect();
+            let p = Path::linear(times.clone(), &points);
+            let accels = vec![delta; times.len() - 1];
+            let baked = bake(&p, &times, &accels, fps, 1, &SpeedModel::default());
+            let scale = 1e-6 * (1.0 + p.length());
+            // Project each output point onto the path: the arc length of the projection must not
+            // decrease and the point must lie on the path (f32 rounding only).
+            let mut last_w = 0.0f64;
+            for i in 0..baked.times.len() {
+                let q = DVec3::new(baked.values[3*i] as f64, baked.values[3*i+1] as f64, baked.values[3*i+2] as f64);
+                let t = baked.times[i] as f64;
+                let w_expected = p.arclen_at_time(t);
+                let _ = w_expected;
+                // nearest point on the polyline near the previous arc length
+                let (mut best, mut best_w) = (f64::INFINITY, 0.0);
+                for s in 0..points.len() - 1 {
+                    let (a, b) = (points[s], points[s + 1]);
+                    let ab = b - a;
+                    let len2 = ab.length_squared();
+                    let u = if len2 > 0.0 { ((q - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                    let d = (a + u * ab).distance(q);
+                    let w = p.key_arclens()[s] + u * len2.sqrt();
+                    if d < best - 1e-12 || (d <= best + 1e-12 && (w - last_w).abs() < (best_w - last_w).abs()) {
+                        best = d; best_w = w;
+                    }
+                }
+                prop_assert!(best <= scale, "off the path by {}", best);
+                prop_assert!(best_w + 2.0 * scale >= last_w, "moved backwards at sample {}", i);
+                last_w = last_w.max(best_w);
+            }
+            prop_assert!(baked.times.windows(2).all(|w| w[1] > w[0]));
+        }
+    }
+}

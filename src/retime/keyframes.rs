@@ -1,0 +1,80 @@
+//! Speed key-frames: the times between which one Δ governs the spacing.
+
+/// Where the speed key-frames come from.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub enum KeySpec {
+    /// Every input keyframe of the channel is a speed key-frame.
+    #[default]
+    Input,
+    /// These times (seconds); the channel's first and last keys are always key-frames too.
+    Times(Vec<f64>),
+}
+
+impl KeySpec {
+    /// Parses `input` or a comma-separated list of times in seconds.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        if text.trim() == "input" {
+            return Ok(KeySpec::Input);
+        }
+        let mut times = Vec::new();
+        for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+            let t: f64 = part
+                .parse()
+                .map_err(|_| format!("--keys: '{part}' is not a time in seconds"))?;
+            if !t.is_finite() || t < 0.0 {
+                return Err(format!("--keys: {part} is not a time (finite, >= 0)"));
+            }
+            times.push(t);
+        }
+        if times.is_empty() {
+            return Err("--keys: expected 'input' or times in seconds like 0,0.5,1.25".into());
+        }
+        times.sort_by(f64::total_cmp);
+        Ok(KeySpec::Times(times))
+    }
+
+    /// The key-frame times for a channel whose keys are at `track_times` (strictly increasing),
+    /// as f32-representable values (they are written to the file as such).
+    pub fn key_times(&self, track_times: &[f64]) -> Vec<f64> {
+        let (first, last) = (track_times[0], *track_times.last().unwrap());
+        let mut keys = match self {
+            KeySpec::Input => return track_times.to_vec(),
+            KeySpec::Times(list) => {
+                let mut k = vec![first];
+                k.extend(
+                    list.iter()
+                        .map(|&t| t as f32 as f64)
+                        .filter(|&t| t > first && t < last),
+                );
+                k.push(last);
+                k
+            }
+        };
+        keys.dedup();
+        keys
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn parses_lists_and_input() {
+        assert_eq!(KeySpec::parse("input").unwrap(), KeySpec::Input);
+        assert_eq!(
+            KeySpec::parse("1, 0.5").unwrap(),
+            KeySpec::Times(vec![0.5, 1.0])
+        );
+        assert!(KeySpec::parse("a,b").is_err());
+        assert!(KeySpec::parse("-1").is_err());
+        assert!(KeySpec::parse("").is_err());
+    }
+
+    #[test]
+    fn list_is_clipped_to_the_channel_and_bracketed() {
+        let spec = KeySpec::Times(vec![0.0, 0.5, 3.0]);
+        assert_eq!(spec.key_times(&[0.25, 1.0, 2.0]), vec![0.25, 0.5, 2.0]);
+        assert_eq!(KeySpec::Input.key_times(&[0.0, 1.0]), vec![0.0, 1.0]);
+    }
+}

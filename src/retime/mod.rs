@@ -1,0 +1,12 @@
+//! Retiming: which speed key-frames, which output times, and the eased positions.
+//!
+//! - [`keyframes`]: `--keys input` or an explicit list of times → key-frame times per channel.
+//! - [`samples`]: every output frame (or drawing, `--on N`) plus every key-frame time exactly.
+//! - [`bake`]: per subsequence, the model's arc lengths (Eq. 4) → positions on the path.
+
+pub mod bake;
+pub mod keyframes;
+pub mod samples;
+
+pub use bake::{bake, Baked, Subsequence};
+pub use keyframes::KeySpec;
