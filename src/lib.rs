@@ -297,7 +297,7 @@ fn fill_channel_reports(doc: &Document, plan: &Plan, baked: &[Baked], report: &m
                 interpolation: t.track.interpolation.as_str().into(),
                 status: "retimed",
                 reason: None,
-                times: b.times.clone(),
+                times: b.times.iter().map(|&t| t as f64).collect(),
                 subsequences: b.subsequences.clone(),
             });
         }

@@ -16,8 +16,9 @@ pub struct ChannelReport {
     /// "retimed" or "kept".
     pub status: &'static str,
     pub reason: Option<String>,
-    /// Output times as written.
-    pub times: Vec<f32>,
+    /// Output times as written: the f32 values, widened exactly to f64 (so a JSON reader
+    /// gets the stored value, not the shortest f32 text).
+    pub times: Vec<f64>,
     pub subsequences: Vec<Subsequence>,
 }
 

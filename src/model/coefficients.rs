@@ -87,7 +87,7 @@ impl SpeedModel {
             ease_in_below: -0.10,
             ease_out_above: 0.11,
         });
-        if !(thresholds.ease_in_below <= thresholds.ease_out_above) {
+        if thresholds.ease_in_below > thresholds.ease_out_above {
             return Err("thresholds: ease_in_below must not exceed ease_out_above".into());
         }
         let mut rows = file.coefficients.into_iter();

@@ -32,7 +32,7 @@ pub fn normalized_speed(times: &[f64], w: &[f64]) -> Option<Vec<f64>> {
     }
     let length = w[n - 1] - w[0];
     let duration = times[n - 1] - times[0];
-    if !(length > 0.0) || !(duration > 0.0) {
+    if length <= 0.0 || duration <= 0.0 || length.is_nan() {
         return None;
     }
     let mean_speed = length / duration;

@@ -90,7 +90,7 @@ fn ease_subsequence(path: &Path, ts: &[f64], delta: f64, model: &SpeedModel, out
     if n <= 2 {
         return;
     }
-    if !(length > 0.0) {
+    if length <= 0.0 {
         // The part stands still: it stays still.
         let first = out[0];
         out[1..n - 1].fill(first);
@@ -128,7 +128,7 @@ fn report(
     let before: Vec<DVec3> = ts.iter().map(|&t| path.point_at_time(t)).collect();
     let length = path.arclen_at_time(ts[ts.len() - 1]) - path.arclen_at_time(ts[0]);
     let measured = measure_accel_from_positions(ts, &written);
-    let category = if !(length > 0.0) {
+    let category = if length <= 0.0 {
         Category::Still
     } else {
         measured.map_or(Category::Even, |d| model.category(d))
