@@ -16,10 +16,7 @@ pub enum Error {
 impl Error {
     /// A file error.
     pub fn file(file: &Path, message: impl Into<String>) -> Self {
-        Error::File {
-            file: file.to_path_buf(),
-            message: message.into(),
-        }
+        Error::File { file: file.to_path_buf(), message: message.into() }
     }
 
     /// The process exit code for this error.

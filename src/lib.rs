@@ -26,7 +26,7 @@ pub mod retime;
 pub use error::{Error, Result};
 pub use model::SpeedModel;
 pub use report::Report;
-pub use retime::KeySpec;
+pub use retime::{KeySpec, KeyTiming};
 
 use geometry::Path as Trajectory;
 use glam::DVec3;
@@ -63,6 +63,20 @@ pub struct EaseOptions {
     pub embed: bool,
     /// Allow writing over the input.
     pub in_place: bool,
+    /// Per-node timing that overrides `keys`/`accel` (the spacing chart's F and A).
+    pub timings: Vec<NodeTiming>,
+}
+
+/// The timing of one node's translation, as the spacing chart states it: its key-frames on the
+/// input's clock, when they happen in the output, and one Δ per subsequence.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeTiming {
+    /// Node name or index.
+    pub node: String,
+    /// Animation name or index; `None`: every animation that moves the node.
+    pub animation: Option<String>,
+    pub keys: KeyTiming,
+    pub accels: Vec<f64>,
 }
 
 impl Default for EaseOptions {
@@ -77,6 +91,7 @@ impl Default for EaseOptions {
             model: SpeedModel::default(),
             embed: false,
             in_place: false,
+            timings: Vec::new(),
         }
     }
 }
@@ -85,19 +100,12 @@ impl EaseOptions {
     /// Checks the options (usage errors).
     pub fn validate(&self) -> Result<()> {
         let usage = |m: String| Err(Error::Usage(m));
-        self.model
-            .check_accel(self.accel)
-            .map_err(|e| Error::Usage(format!("--accel: {e}")))?;
+        self.model.check_accel(self.accel).map_err(|e| Error::Usage(format!("--accel: {e}")))?;
         for a in self.accels.iter().flatten() {
-            self.model
-                .check_accel(*a)
-                .map_err(|e| Error::Usage(format!("--accels: {e}")))?;
+            self.model.check_accel(*a).map_err(|e| Error::Usage(format!("--accels: {e}")))?;
         }
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
-            return usage(format!(
-                "--fps {} must be a frame rate in (0, 1000]",
-                self.fps
-            ));
+            return usage(format!("--fps {} must be a frame rate in (0, 1000]", self.fps));
         }
         if !(1..=3).contains(&self.on) {
             return usage(format!("--on {} must be 1, 2 or 3", self.on));
@@ -110,21 +118,16 @@ impl EaseOptions {
 /// (unless `in_place` and `output` is the input); nothing is written when an error occurs.
 pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Report> {
     opts.validate()?;
-    let container = Container::for_path(output, opts.embed).ok_or_else(|| {
-        Error::Usage(format!(
-            "{}: output must end in .glb or .gltf",
-            output.display()
-        ))
-    })?;
+    let container = Container::for_path(output, opts.embed)
+        .ok_or_else(|| Error::Usage(format!("{}: output must end in .glb or .gltf", output.display())))?;
     let mut doc = gltf::read::read(input).map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, input)?;
     let mut report = new_report(input, output, opts);
-    let baked = retime_all(&plan, opts, input, &mut report)?;
+    let baked = retime_all(&plan, opts, input, &mut report, &Names::of(&doc))?;
     let dropped = apply(&mut doc, &plan, &baked, opts.on);
     fill_channel_reports(&doc, &plan, &baked, &mut report);
-    let (stats, _) = gltf::write::write(&mut doc, &dropped, output, container)
-        .map_err(|m| Error::file(output, m))?;
+    let (stats, _) = gltf::write::write(&mut doc, &dropped, output, container).map_err(|m| Error::file(output, m))?;
     report.accessors_removed = stats.accessors_removed;
     if let Some(ext) = stats.kept_because_of {
         if !dropped.is_empty() {
@@ -190,14 +193,36 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
 /// The trajectory a track traces.
 pub fn trajectory(track: &gltf::animation::Track) -> Trajectory {
     match track.interpolation {
-        Interpolation::CubicSpline => Trajectory::cubic(
-            track.times.clone(),
-            &track.in_tangents,
-            &track.values,
-            &track.out_tangents,
-        ),
+        Interpolation::CubicSpline => {
+            Trajectory::cubic(track.times.clone(), &track.in_tangents, &track.values, &track.out_tangents)
+        }
         _ => Trajectory::linear(track.times.clone(), &track.values),
     }
+}
+
+/// Names of nodes and animations, for matching timings.
+struct Names {
+    nodes: Vec<Option<String>>,
+    animations: Vec<Option<String>>,
+}
+
+impl Names {
+    fn of(doc: &Document) -> Self {
+        let names =
+            |key| doc.array(key).iter().map(|v| v.get("name").and_then(Value::as_str).map(String::from)).collect();
+        Names { nodes: names("nodes"), animations: names("animations") }
+    }
+}
+
+fn matches(name: &str, index: usize, names: &[Option<String>]) -> bool {
+    names.get(index).and_then(|n| n.as_deref()) == Some(name) || name.parse::<usize>() == Ok(index)
+}
+
+fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Option<&'a NodeTiming> {
+    timings.iter().find(|timing| {
+        t.channels.iter().any(|&(_, node)| matches(&timing.node, node, &names.nodes))
+            && timing.animation.as_ref().is_none_or(|a| matches(a, t.animation, &names.animations))
+    })
 }
 
 fn retime_all(
@@ -205,11 +230,17 @@ fn retime_all(
     opts: &EaseOptions,
     file: &Path,
     report: &mut Report,
+    doc_names: &Names,
 ) -> Result<Vec<Baked>> {
     let mut out = Vec::with_capacity(plan.tracks.len());
     for t in &plan.tracks {
         let path = trajectory(&t.track);
-        let keys = opts.keys.key_times(&t.track.times);
+        if let Some(timing) = timing_for(doc_names, t, &opts.timings) {
+            let baked = bake(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model);
+            out.push(baked);
+            continue;
+        }
+        let keys = opts.keys.key_times(&t.track.times, opts.fps);
         let accels = match &opts.accels {
             Some(list) if list.len() != keys.len() - 1 => {
                 return Err(Error::Usage(format!(
@@ -224,7 +255,7 @@ fn retime_all(
             Some(list) => list.clone(),
             None => vec![opts.accel; keys.len() - 1],
         };
-        let baked = bake(&path, &keys, &accels, opts.fps, opts.on, &opts.model);
+        let baked = bake(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model);
         warn_if_baked(&baked, t, report);
         out.push(baked);
     }
@@ -246,18 +277,12 @@ fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
 
 /// Writes the baked tracks into the document; returns the accessors no longer used by them.
 fn apply(doc: &mut Document, plan: &Plan, baked: &[Baked], on: u32) -> Vec<usize> {
-    let interp = if on == 1 {
-        Interpolation::Linear
-    } else {
-        Interpolation::Step
-    };
+    let interp = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
     let mut time_accessors: HashMap<Vec<u32>, usize> = HashMap::new();
     let mut dropped = Vec::new();
     for (t, b) in plan.tracks.iter().zip(baked) {
         let key: Vec<u32> = b.times.iter().map(|x| x.to_bits()).collect();
-        let input = *time_accessors
-            .entry(key)
-            .or_insert_with(|| add_f32_accessor(doc, &b.times, 1));
+        let input = *time_accessors.entry(key).or_insert_with(|| add_f32_accessor(doc, &b.times, 1));
         let output = add_f32_accessor(doc, &b.values, 3);
         let sampler = if t.shared {
             let s = duplicate_sampler(doc, t.animation, t.sampler);
@@ -279,10 +304,7 @@ fn apply(doc: &mut Document, plan: &Plan, baked: &[Baked], on: u32) -> Vec<usize
 }
 
 fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {
-    doc.get(key, i)
-        .and_then(|v| v.get("name"))
-        .and_then(Value::as_str)
-        .map(String::from)
+    doc.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
 }
 
 fn fill_channel_reports(doc: &Document, plan: &Plan, baked: &[Baked], report: &mut Report) {
@@ -322,8 +344,5 @@ fn fill_channel_reports(doc: &Document, plan: &Plan, baked: &[Baked], report: &m
 
 /// Positions of a baked track as f64 points (for tests and analysis).
 pub fn baked_points(b: &Baked) -> Vec<DVec3> {
-    b.values
-        .chunks_exact(3)
-        .map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64))
-        .collect()
+    b.values.chunks_exact(3).map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)).collect()
 }

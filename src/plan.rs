@@ -46,30 +46,20 @@ pub struct Plan {
 }
 
 fn find_by_name_or_index(list: &[Value], what: &str, key: &str) -> Option<usize> {
-    if let Some(i) = list
-        .iter()
-        .position(|v| v.get("name").and_then(Value::as_str) == Some(key))
-    {
+    if let Some(i) = list.iter().position(|v| v.get("name").and_then(Value::as_str) == Some(key)) {
         return Some(i);
     }
-    key.parse::<usize>()
-        .ok()
-        .filter(|&i| i < list.len())
-        .or_else(|| {
-            let _ = what;
-            None
-        })
+    key.parse::<usize>().ok().filter(|&i| i < list.len()).or_else(|| {
+        let _ = what;
+        None
+    })
 }
 
 fn names(list: &[Value]) -> String {
     let n: Vec<String> = list
         .iter()
         .enumerate()
-        .map(|(i, v)| {
-            v.get("name")
-                .and_then(Value::as_str)
-                .map_or(i.to_string(), |s| format!("'{s}'"))
-        })
+        .map(|(i, v)| v.get("name").and_then(Value::as_str).map_or(i.to_string(), |s| format!("'{s}'")))
         .take(12)
         .collect();
     if n.is_empty() {
@@ -85,11 +75,7 @@ pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<P
     let selected_anims: Vec<usize> = match &sel.animation {
         None => (0..anims.len()).collect(),
         Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
-            Error::Usage(format!(
-                "{}: no animation '{a}' (animations: {})",
-                file.display(),
-                names(anims)
-            ))
+            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
         })?],
     };
     let nodes = doc.array("nodes");
@@ -99,11 +85,7 @@ pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<P
             list.iter()
                 .map(|n| {
                     find_by_name_or_index(nodes, "node", n).ok_or_else(|| {
-                        Error::Usage(format!(
-                            "{}: no node '{n}' (nodes: {})",
-                            file.display(),
-                            names(nodes)
-                        ))
+                        Error::Usage(format!("{}: no node '{n}' (nodes: {})", file.display(), names(nodes)))
                     })
                 })
                 .collect::<Result<_, _>>()?,
@@ -154,13 +136,7 @@ pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<P
                 continue;
             }
             let users = chans.iter().filter(|c| c.sampler == s).count();
-            out.tracks.push(TrackPlan {
-                animation: a,
-                sampler: s,
-                shared: users > list.len(),
-                channels: list,
-                track,
-            });
+            out.tracks.push(TrackPlan { animation: a, sampler: s, shared: users > list.len(), channels: list, track });
         }
     }
     Ok(out)

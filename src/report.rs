@@ -42,9 +42,7 @@ pub struct Report {
 
 fn opt(v: Option<f64>) -> String {
     // Round first so that -0.0004 prints as +0.000, not -0.000.
-    v.map_or("-".into(), |x| {
-        format!("{:+.3}", (x * 1000.0).round() / 1000.0 + 0.0)
-    })
+    v.map_or("-".into(), |x| format!("{:+.3}", (x * 1000.0).round() / 1000.0 + 0.0))
 }
 
 impl Report {
@@ -66,21 +64,11 @@ impl Report {
             self.keys_text()
         );
         for c in &self.channels {
-            let anim = c
-                .animation_name
-                .clone()
-                .unwrap_or_else(|| format!("animation {}", c.animation));
-            let node = c
-                .node_name
-                .clone()
-                .unwrap_or_else(|| format!("node {}", c.node));
+            let anim = c.animation_name.clone().unwrap_or_else(|| format!("animation {}", c.animation));
+            let node = c.node_name.clone().unwrap_or_else(|| format!("node {}", c.node));
             if c.status != "retimed" {
-                let _ = writeln!(
-                    s,
-                    "  {anim} / {node}: {}: {}",
-                    c.interpolation,
-                    c.reason.as_deref().unwrap_or("kept")
-                );
+                let _ =
+                    writeln!(s, "  {anim} / {node}: {}: {}", c.interpolation, c.reason.as_deref().unwrap_or("kept"));
                 continue;
             }
             let _ = writeln!(
@@ -90,10 +78,7 @@ impl Report {
                 c.times.len(),
                 c.subsequences.len()
             );
-            let _ = writeln!(
-                s,
-                "      start     end  frames    length  Δ asked  Δ before  Δ written  category"
-            );
+            let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
             for q in &c.subsequences {
                 let _ = writeln!(
                     s,
@@ -110,11 +95,7 @@ impl Report {
             }
         }
         if self.untouched_channels > 0 {
-            let _ = writeln!(
-                s,
-                "  {} channel(s) of other paths left as they are",
-                self.untouched_channels
-            );
+            let _ = writeln!(s, "  {} channel(s) of other paths left as they are", self.untouched_channels);
         }
         for w in &self.warnings {
             let _ = writeln!(s, "warning: {w}");

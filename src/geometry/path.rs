@@ -23,21 +23,13 @@ pub struct Path {
 impl Path {
     /// A polyline through `points` at `times` (LINEAR interpolation).
     pub fn linear(times: Vec<f64>, points: &[DVec3]) -> Self {
-        let segments = points
-            .windows(2)
-            .map(|p| Segment::Line(Line { p0: p[0], p1: p[1] }))
-            .collect();
+        let segments = points.windows(2).map(|p| Segment::Line(Line { p0: p[0], p1: p[1] })).collect();
         Self::from_segments(times, segments)
     }
 
     /// The glTF CUBICSPLINE curve: per key an in-tangent a_k, a value v_k and an out-tangent b_k;
     /// the segment k → k+1 uses Δt·b_k and Δt·a_{k+1}.
-    pub fn cubic(
-        times: Vec<f64>,
-        in_tangents: &[DVec3],
-        values: &[DVec3],
-        out_tangents: &[DVec3],
-    ) -> Self {
+    pub fn cubic(times: Vec<f64>, in_tangents: &[DVec3], values: &[DVec3], out_tangents: &[DVec3]) -> Self {
         let segments = (0..values.len().saturating_sub(1))
             .map(|k| {
                 let dt = times[k + 1] - times[k];
@@ -53,21 +45,13 @@ impl Path {
     }
 
     fn from_segments(times: Vec<f64>, segments: Vec<Segment>) -> Self {
-        assert_eq!(
-            times.len(),
-            segments.len() + 1,
-            "one segment between each two keys"
-        );
+        assert_eq!(times.len(), segments.len() + 1, "one segment between each two keys");
         let mut cum = Vec::with_capacity(times.len());
         cum.push(0.0);
         for s in &segments {
             cum.push(cum.last().unwrap() + s.length());
         }
-        Path {
-            times,
-            segments,
-            cum,
-        }
+        Path { times, segments, cum }
     }
 
     /// Key times.
@@ -91,11 +75,7 @@ impl Path {
         if n == 0 {
             return (0, 0.0);
         }
-        let i = self
-            .times
-            .partition_point(|&x| x <= t)
-            .saturating_sub(1)
-            .min(n - 1);
+        let i = self.times.partition_point(|&x| x <= t).saturating_sub(1).min(n - 1);
         let (t0, t1) = (self.times[i], self.times[i + 1]);
         (i, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
     }
@@ -147,9 +127,7 @@ impl Path {
             if moved {
                 last_u = 0.0;
             }
-            let u = self.segments[i]
-                .inv_arclen(s - self.cum[i], self.accuracy(i))
-                .max(last_u);
+            let u = self.segments[i].inv_arclen(s - self.cum[i], self.accuracy(i)).max(last_u);
             last_u = u;
             out.push(self.segments[i].eval(u));
         }
@@ -164,12 +142,7 @@ mod tests {
     fn bent() -> Path {
         Path::linear(
             vec![0.0, 1.0, 2.0, 3.0],
-            &[
-                DVec3::ZERO,
-                DVec3::new(3.0, 4.0, 0.0),
-                DVec3::new(3.0, 4.0, 12.0),
-                DVec3::new(3.0, 4.0, 12.0),
-            ],
+            &[DVec3::ZERO, DVec3::new(3.0, 4.0, 0.0), DVec3::new(3.0, 4.0, 12.0), DVec3::new(3.0, 4.0, 12.0)],
         )
     }
 

@@ -75,13 +75,7 @@ const HERMITE_REL_TOL: f64 = 1e-13;
 impl Hermite {
     /// Builds the segment and its length table.
     pub fn new(p0: DVec3, m0: DVec3, p1: DVec3, m1: DVec3) -> Self {
-        let mut h = Hermite {
-            p0,
-            m0,
-            p1,
-            m1,
-            knots: Vec::new(),
-        };
+        let mut h = Hermite { p0, m0, p1, m1, knots: Vec::new() };
         // Control polygon of the equivalent Bézier bounds the length from above.
         let (b1, b2) = (p0 + m0 / 3.0, p1 - m1 / 3.0);
         let bound = p0.distance(b1) + b1.distance(b2) + b2.distance(p1);
@@ -109,15 +103,7 @@ impl Hermite {
         integrate8(|u| self.deriv(u).length(), a, b)
     }
 
-    fn subdivide(
-        &self,
-        a: f64,
-        b: f64,
-        whole: f64,
-        tol: f64,
-        depth: u32,
-        knots: &mut Vec<(f64, f64)>,
-    ) {
+    fn subdivide(&self, a: f64, b: f64, whole: f64, tol: f64, depth: u32, knots: &mut Vec<(f64, f64)>) {
         let m = 0.5 * (a + b);
         let (left, right) = (self.gl(a, m), self.gl(m, b));
         // Scale the tolerance with the interval so the errors of the pieces add up to ≤ tol.
@@ -173,11 +159,7 @@ impl ParamCurveArclen for Hermite {
         if s >= total {
             return 1.0;
         }
-        let j = self
-            .knots
-            .partition_point(|k| k.1 < s)
-            .clamp(1, self.knots.len() - 1)
-            - 1;
+        let j = self.knots.partition_point(|k| k.1 < s).clamp(1, self.knots.len() - 1) - 1;
         let (mut lo, llo) = self.knots[j];
         let (mut hi, _) = self.knots[j + 1];
         let target = s - llo;
@@ -195,11 +177,7 @@ impl ParamCurveArclen for Hermite {
             }
             let speed = self.deriv(u).length();
             let newton = if speed > 0.0 { u - f / speed } else { f64::NAN };
-            u = if newton > lo && newton < hi {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
+            u = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
             if hi - lo <= f64::EPSILON * 4.0 {
                 break;
             }
@@ -281,12 +259,7 @@ mod tests {
 
     #[test]
     fn end_points_are_exact() {
-        let h = Hermite::new(
-            DVec3::new(0.1, 0.2, 0.3),
-            DVec3::X,
-            DVec3::new(0.7, -0.2, 0.9),
-            DVec3::Y,
-        );
+        let h = Hermite::new(DVec3::new(0.1, 0.2, 0.3), DVec3::X, DVec3::new(0.7, -0.2, 0.9), DVec3::Y);
         assert_eq!(h.eval(0.0), h.p0);
         assert_eq!(h.eval(1.0), h.p1);
         let l = Line { p0: h.p0, p1: h.p1 };

@@ -44,29 +44,15 @@ pub struct Layout {
 
 /// Reads the layout of accessor `index`.
 pub fn layout(doc: &Document, index: usize) -> Result<Layout, String> {
-    let acc = doc
-        .get("accessors", index)
-        .ok_or_else(|| format!("accessor {index} does not exist"))?;
+    let acc = doc.get("accessors", index).ok_or_else(|| format!("accessor {index} does not exist"))?;
     let count = get_usize(acc, "count").ok_or_else(|| format!("accessor {index} has no count"))?;
     let kind = acc.get("type").and_then(Value::as_str).unwrap_or("");
-    let components =
-        components_of(kind).ok_or_else(|| format!("accessor {index} has unknown type '{kind}'"))?;
-    let component_type = acc
-        .get("componentType")
-        .and_then(Value::as_u64)
-        .unwrap_or(0);
+    let components = components_of(kind).ok_or_else(|| format!("accessor {index} has unknown type '{kind}'"))?;
+    let component_type = acc.get("componentType").and_then(Value::as_u64).unwrap_or(0);
     component_size(component_type)
         .ok_or_else(|| format!("accessor {index} has unknown componentType {component_type}"))?;
-    let normalized = acc
-        .get("normalized")
-        .and_then(Value::as_bool)
-        .unwrap_or(false);
-    Ok(Layout {
-        count,
-        components,
-        component_type,
-        normalized,
-    })
+    let normalized = acc.get("normalized").and_then(Value::as_bool).unwrap_or(false);
+    Ok(Layout { count, components, component_type, normalized })
 }
 
 fn decode_component(bytes: &[u8], code: u64, normalized: bool) -> f64 {
@@ -92,25 +78,18 @@ fn decode_component(bytes: &[u8], code: u64, normalized: bool) -> f64 {
 }
 
 /// The bytes `[start, start+len)` of bufferView `view` plus its stride, bounds-checked.
-fn view_slice<'a>(
-    doc: &'a Document,
-    view: usize,
-    what: &str,
-) -> Result<(&'a [u8], Option<usize>), String> {
-    let v = doc
-        .get("bufferViews", view)
-        .ok_or_else(|| format!("{what}: bufferView {view} does not exist"))?;
-    let buffer =
-        get_usize(v, "buffer").ok_or_else(|| format!("bufferView {view} has no buffer"))?;
+fn view_slice<'a>(doc: &'a Document, view: usize, what: &str) -> Result<(&'a [u8], Option<usize>), String> {
+    let v = doc.get("bufferViews", view).ok_or_else(|| format!("{what}: bufferView {view} does not exist"))?;
+    let buffer = get_usize(v, "buffer").ok_or_else(|| format!("bufferView {view} has no buffer"))?;
     let offset = get_usize(v, "byteOffset").unwrap_or(0);
-    let length =
-        get_usize(v, "byteLength").ok_or_else(|| format!("bufferView {view} has no byteLength"))?;
-    let data = doc
-        .buffers
-        .get(buffer)
-        .ok_or_else(|| format!("bufferView {view}: buffer {buffer} does not exist"))?;
+    let length = get_usize(v, "byteLength").ok_or_else(|| format!("bufferView {view} has no byteLength"))?;
+    let data = doc.buffers.get(buffer).ok_or_else(|| format!("bufferView {view}: buffer {buffer} does not exist"))?;
     let end = offset.checked_add(length).filter(|&e| e <= data.len()).ok_or_else(|| {
-        format!("bufferView {view} (bytes {offset}..{}) is out of bounds of buffer {buffer} ({} bytes)", offset + length, data.len())
+        format!(
+            "bufferView {view} (bytes {offset}..{}) is out of bounds of buffer {buffer} ({} bytes)",
+            offset + length,
+            data.len()
+        )
     })?;
     Ok((&data[offset..end], get_usize(v, "byteStride")))
 }
@@ -127,9 +106,7 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
         let offset = get_usize(acc, "byteOffset").unwrap_or(0);
         let stride = stride.unwrap_or(elem);
         if stride < elem {
-            return Err(format!(
-                "accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"
-            ));
+            return Err(format!("accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"));
         }
         if l.count > 0 {
             let needed = offset + stride * (l.count - 1) + elem;
@@ -144,8 +121,7 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
             let base = offset + i * stride;
             for c in 0..l.components {
                 let at = base + c * csize;
-                out[i * l.components + c] =
-                    decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
+                out[i * l.components + c] = decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
             }
         }
     }
@@ -155,39 +131,20 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
     Ok((out, l))
 }
 
-fn apply_sparse(
-    doc: &Document,
-    index: usize,
-    sparse: &Value,
-    l: &Layout,
-    out: &mut [f64],
-) -> Result<(), String> {
+fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &mut [f64]) -> Result<(), String> {
     let what = format!("accessor {index} sparse");
     let n = get_usize(sparse, "count").ok_or_else(|| format!("{what}: no count"))?;
-    let ind = sparse
-        .get("indices")
-        .ok_or_else(|| format!("{what}: no indices"))?;
-    let val = sparse
-        .get("values")
-        .ok_or_else(|| format!("{what}: no values"))?;
-    let ind_type = ind
-        .get("componentType")
-        .and_then(Value::as_u64)
-        .unwrap_or(0);
+    let ind = sparse.get("indices").ok_or_else(|| format!("{what}: no indices"))?;
+    let val = sparse.get("values").ok_or_else(|| format!("{what}: no values"))?;
+    let ind_type = ind.get("componentType").and_then(Value::as_u64).unwrap_or(0);
     let isize = match ind_type {
         5121 => 1,
         5123 => 2,
         5125 => 4,
-        t => {
-            return Err(format!(
-                "{what}: indices componentType {t} is not an unsigned integer type"
-            ))
-        }
+        t => return Err(format!("{what}: indices componentType {t} is not an unsigned integer type")),
     };
-    let iview = get_usize(ind, "bufferView")
-        .ok_or_else(|| format!("{what}: indices have no bufferView"))?;
-    let vview =
-        get_usize(val, "bufferView").ok_or_else(|| format!("{what}: values have no bufferView"))?;
+    let iview = get_usize(ind, "bufferView").ok_or_else(|| format!("{what}: indices have no bufferView"))?;
+    let vview = get_usize(val, "bufferView").ok_or_else(|| format!("{what}: values have no bufferView"))?;
     let (ibytes, _) = view_slice(doc, iview, &what)?;
     let (vbytes, _) = view_slice(doc, vview, &what)?;
     let ioff = get_usize(ind, "byteOffset").unwrap_or(0);
@@ -195,24 +152,19 @@ fn apply_sparse(
     let csize = component_size(l.component_type).unwrap();
     let elem = csize * l.components;
     if ioff + n * isize > ibytes.len() || voff + n * elem > vbytes.len() {
-        return Err(format!(
-            "{what}: indices or values are out of bounds of their bufferView"
-        ));
+        return Err(format!("{what}: indices or values are out of bounds of their bufferView"));
     }
     let mut prev: Option<usize> = None;
     for k in 0..n {
         let at = ioff + k * isize;
         let target = decode_component(&ibytes[at..at + isize], ind_type, false) as usize;
         if target >= l.count || prev.is_some_and(|p| target <= p) {
-            return Err(format!(
-                "{what}: index {target} at position {k} is out of range or not increasing"
-            ));
+            return Err(format!("{what}: index {target} at position {k} is out of range or not increasing"));
         }
         prev = Some(target);
         for c in 0..l.components {
             let at = voff + k * elem + c * csize;
-            out[target * l.components + c] =
-                decode_component(&vbytes[at..at + csize], l.component_type, l.normalized);
+            out[target * l.components + c] = decode_component(&vbytes[at..at + csize], l.component_type, l.normalized);
         }
     }
     Ok(())
@@ -252,14 +204,8 @@ pub fn add_f32_accessor(doc: &mut Document, values: &[f32], components: usize) -
     acc.insert("count".into(), Value::from(count));
     acc.insert("type".into(), Value::from(kind));
     // The exact f32 value widened to f64 reads back identically in any parser.
-    acc.insert(
-        "min".into(),
-        Value::Array(min.iter().map(|&x| number(x as f64)).collect()),
-    );
-    acc.insert(
-        "max".into(),
-        Value::Array(max.iter().map(|&x| number(x as f64)).collect()),
-    );
+    acc.insert("min".into(), Value::Array(min.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("max".into(), Value::Array(max.iter().map(|&x| number(x as f64)).collect()));
     let accessors = doc.array_mut("accessors");
     accessors.push(Value::Object(acc));
     accessors.len() - 1
@@ -311,11 +257,7 @@ mod tests {
 
     #[test]
     fn no_buffer_view_means_zeros() {
-        let doc = doc_with(
-            r#"[{"componentType":5126,"count":2,"type":"VEC3"}]"#,
-            "[]",
-            &[0; 4],
-        );
+        let doc = doc_with(r#"[{"componentType":5126,"count":2,"type":"VEC3"}]"#, "[]", &[0; 4]);
         assert_eq!(read_f64(&doc, 0).unwrap().0, vec![0.0; 6]);
     }
 }

@@ -39,47 +39,24 @@ pub struct Channel {
 /// Every channel of animation `a`, with sampler and node indices checked.
 pub fn channels(doc: &Document, a: usize) -> Result<Vec<Channel>, String> {
     let anim = &doc.array("animations")[a];
-    let nsamplers = anim
-        .get("samplers")
-        .and_then(Value::as_array)
-        .map_or(0, Vec::len);
+    let nsamplers = anim.get("samplers").and_then(Value::as_array).map_or(0, Vec::len);
     let nnodes = doc.array("nodes").len();
     let mut out = Vec::new();
-    for (i, ch) in anim
-        .get("channels")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .enumerate()
-    {
+    for (i, ch) in anim.get("channels").and_then(Value::as_array).into_iter().flatten().enumerate() {
         let what = format!("animation {a} channel {i}");
         let sampler = get_usize(ch, "sampler").ok_or_else(|| format!("{what} has no sampler"))?;
         if sampler >= nsamplers {
-            return Err(format!(
-                "{what} refers to sampler {sampler}, which does not exist"
-            ));
+            return Err(format!("{what} refers to sampler {sampler}, which does not exist"));
         }
-        let target = ch
-            .get("target")
-            .ok_or_else(|| format!("{what} has no target"))?;
+        let target = ch.get("target").ok_or_else(|| format!("{what} has no target"))?;
         let node = get_usize(target, "node");
         if let Some(n) = node {
             if n >= nnodes {
                 return Err(format!("{what} targets node {n}, which does not exist"));
             }
         }
-        let path = target
-            .get("path")
-            .and_then(Value::as_str)
-            .unwrap_or("")
-            .to_string();
-        out.push(Channel {
-            animation: a,
-            index: i,
-            sampler,
-            node,
-            path,
-        });
+        let path = target.get("path").and_then(Value::as_str).unwrap_or("").to_string();
+        out.push(Channel { animation: a, index: i, sampler, node, path });
     }
     Ok(out)
 }
@@ -87,17 +64,11 @@ pub fn channels(doc: &Document, a: usize) -> Result<Vec<Channel>, String> {
 /// The interpolation of sampler `s` of animation `a` (LINEAR when absent, as the spec says).
 pub fn interpolation(doc: &Document, a: usize, s: usize) -> Result<Interpolation, String> {
     let sampler = &doc.array("animations")[a]["samplers"][s];
-    match sampler
-        .get("interpolation")
-        .and_then(Value::as_str)
-        .unwrap_or("LINEAR")
-    {
+    match sampler.get("interpolation").and_then(Value::as_str).unwrap_or("LINEAR") {
         "LINEAR" => Ok(Interpolation::Linear),
         "STEP" => Ok(Interpolation::Step),
         "CUBICSPLINE" => Ok(Interpolation::CubicSpline),
-        other => Err(format!(
-            "animation {a} sampler {s}: unknown interpolation '{other}'"
-        )),
+        other => Err(format!("animation {a} sampler {s}: unknown interpolation '{other}'")),
     }
 }
 
@@ -121,15 +92,11 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
     let interpolation = interpolation(doc, a, s)?;
     let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
     if tl.components != 1 || tl.component_type != FLOAT {
-        return Err(format!(
-            "{what}: input accessor {input} must be SCALAR FLOAT"
-        ));
+        return Err(format!("{what}: input accessor {input} must be SCALAR FLOAT"));
     }
     for (k, t) in times.iter().enumerate() {
         if !t.is_finite() {
-            return Err(format!(
-                "{what}: input time {k} is {t} (times must be finite)"
-            ));
+            return Err(format!("{what}: input time {k} is {t} (times must be finite)"));
         }
         if k > 0 && *t <= times[k - 1] {
             return Err(format!(
@@ -140,15 +107,9 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
     }
     let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
     if ol.components != 3 {
-        return Err(format!(
-            "{what}: translation output accessor {output} must be VEC3"
-        ));
+        return Err(format!("{what}: translation output accessor {output} must be VEC3"));
     }
-    let per_key = if interpolation == Interpolation::CubicSpline {
-        3
-    } else {
-        1
-    };
+    let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
     if ol.count != times.len() * per_key {
         return Err(format!(
             "{what}: {} input times but {} output values ({} expected for {})",
@@ -158,10 +119,7 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
             interpolation.as_str()
         ));
     }
-    let v: Vec<DVec3> = flat
-        .chunks_exact(3)
-        .map(|c| DVec3::new(c[0], c[1], c[2]))
-        .collect();
+    let v: Vec<DVec3> = flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
     if let Some(k) = v.iter().position(|p| !p.is_finite()) {
         return Err(format!("{what}: output value {k} is not finite"));
     }
@@ -171,13 +129,7 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
     } else {
         (Vec::new(), v, Vec::new())
     };
-    Ok(Track {
-        times,
-        values,
-        in_tangents,
-        out_tangents,
-        interpolation,
-    })
+    Ok(Track { times, values, in_tangents, out_tangents, interpolation })
 }
 
 /// Points sampler `s` of animation `a` at new accessors with a new interpolation, keeping its
@@ -190,13 +142,8 @@ pub fn set_sampler(
     output: usize,
     interp: Interpolation,
 ) -> [usize; 2] {
-    let sampler = doc.array_mut("animations")[a]["samplers"][s]
-        .as_object_mut()
-        .unwrap();
-    let old = [
-        get_usize_map(sampler, "input"),
-        get_usize_map(sampler, "output"),
-    ];
+    let sampler = doc.array_mut("animations")[a]["samplers"][s].as_object_mut().unwrap();
+    let old = [get_usize_map(sampler, "input"), get_usize_map(sampler, "output")];
     sampler.insert("input".into(), Value::from(input));
     sampler.insert("output".into(), Value::from(output));
     sampler.insert("interpolation".into(), Value::from(interp.as_str()));
@@ -209,9 +156,7 @@ fn get_usize_map(m: &Map<String, Value>, key: &str) -> usize {
 
 /// Appends a copy of sampler `s` of animation `a` (for channels that must stop sharing it).
 pub fn duplicate_sampler(doc: &mut Document, a: usize, s: usize) -> usize {
-    let samplers = doc.array_mut("animations")[a]["samplers"]
-        .as_array_mut()
-        .unwrap();
+    let samplers = doc.array_mut("animations")[a]["samplers"].as_array_mut().unwrap();
     let copy = samplers[s].clone();
     samplers.push(copy);
     samplers.len() - 1

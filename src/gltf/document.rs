@@ -35,11 +35,7 @@ pub struct Document {
 impl Document {
     /// The array `key` of the root (empty if absent).
     pub fn array(&self, key: &str) -> &[Value] {
-        self.json
-            .get(key)
-            .and_then(Value::as_array)
-            .map(Vec::as_slice)
-            .unwrap_or(&[])
+        self.json.get(key).and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[])
     }
 
     /// The array `key` of the root, created if absent.
@@ -62,11 +58,7 @@ impl Document {
         self.json
             .get("extensionsUsed")
             .and_then(Value::as_array)
-            .map(|a| {
-                a.iter()
-                    .filter_map(|v| v.as_str().map(String::from))
-                    .collect()
-            })
+            .map(|a| a.iter().filter_map(|v| v.as_str().map(String::from)).collect())
             .unwrap_or_default()
     }
 
@@ -91,7 +83,5 @@ pub fn get_usize(v: &Value, key: &str) -> Option<usize> {
 
 /// An f64 number as JSON, written as the shortest text that reads back as the same f64.
 pub fn number(x: f64) -> Value {
-    serde_json::Number::from_f64(x)
-        .map(Value::Number)
-        .unwrap_or(Value::Null)
+    serde_json::Number::from_f64(x).map(Value::Number).unwrap_or(Value::Null)
 }

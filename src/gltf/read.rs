@@ -35,37 +35,23 @@ pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
         split_glb(bytes)?
     } else {
         let start = bytes.iter().position(|b| !b.is_ascii_whitespace());
-        let looks_json =
-            start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
+        let looks_json = start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
         if !looks_json {
             return Err("not a glTF file (neither a GLB container nor JSON)".into());
         }
         (bytes, None)
     };
-    let json_bytes = json_bytes
-        .strip_prefix(b"\xEF\xBB\xBF")
-        .unwrap_or(json_bytes);
+    let json_bytes = json_bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json_bytes);
     let json: Value = serde_json::from_slice(json_bytes).map_err(|e| {
         if e.is_eof() {
             format!("JSON is cut off (line {}, column {})", e.line(), e.column())
         } else {
-            format!(
-                "invalid JSON at line {}, column {}: {}",
-                e.line(),
-                e.column(),
-                strip_position(&e.to_string())
-            )
+            format!("invalid JSON at line {}, column {}: {}", e.line(), e.column(), strip_position(&e.to_string()))
         }
     })?;
     check_asset(&json)?;
     let (buffers, sources) = load_buffers(&json, bin, base_dir)?;
-    Ok(Document {
-        json,
-        buffers,
-        sources,
-        base_dir: base_dir.to_path_buf(),
-        pending_views: HashMap::new(),
-    })
+    Ok(Document { json, buffers, sources, base_dir: base_dir.to_path_buf(), pending_views: HashMap::new() })
 }
 
 fn strip_position(msg: &str) -> String {
@@ -74,43 +60,29 @@ fn strip_position(msg: &str) -> String {
 
 /// Splits a GLB into its JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4).
 fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
-    let u32_at = |i: usize| -> Option<u32> {
-        bytes
-            .get(i..i + 4)
-            .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
-    };
+    let u32_at = |i: usize| -> Option<u32> { bytes.get(i..i + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap())) };
     let version = u32_at(4).ok_or("truncated GLB: header is shorter than 12 bytes")?;
     if version != 2 {
-        return Err(format!(
-            "GLB version {version} is not supported (glTF 2.0 uses version 2)"
-        ));
+        return Err(format!("GLB version {version} is not supported (glTF 2.0 uses version 2)"));
     }
     let length = u32_at(8).ok_or("truncated GLB: header is shorter than 12 bytes")? as usize;
     if length > bytes.len() {
-        return Err(format!(
-            "truncated GLB: header says {length} bytes, file has {}",
-            bytes.len()
-        ));
+        return Err(format!("truncated GLB: header says {length} bytes, file has {}", bytes.len()));
     }
     let mut pos = 12;
     let mut json = None;
     let mut bin = None;
     while pos < length {
         let (Some(chunk_len), Some(kind)) = (u32_at(pos), u32_at(pos + 4)) else {
-            return Err(format!(
-                "truncated GLB: chunk header at byte {pos} is cut off"
-            ));
+            return Err(format!("truncated GLB: chunk header at byte {pos} is cut off"));
         };
         let start = pos + 8;
-        let end = start
-            .checked_add(chunk_len as usize)
-            .filter(|&e| e <= length)
-            .ok_or_else(|| {
-                format!(
-                    "truncated GLB: chunk at byte {pos} needs {chunk_len} bytes, {} remain",
-                    length.saturating_sub(start)
-                )
-            })?;
+        let end = start.checked_add(chunk_len as usize).filter(|&e| e <= length).ok_or_else(|| {
+            format!(
+                "truncated GLB: chunk at byte {pos} needs {chunk_len} bytes, {} remain",
+                length.saturating_sub(start)
+            )
+        })?;
         match kind {
             CHUNK_JSON if json.is_none() && pos == 12 => json = Some(&bytes[start..end]),
             CHUNK_JSON => return Err("GLB has a second JSON chunk".into()),
@@ -128,10 +100,7 @@ fn check_asset(json: &Value) -> Result<(), String> {
     if !json.is_object() {
         return Err("glTF JSON must be an object".into());
     }
-    let version = json
-        .get("asset")
-        .and_then(|a| a.get("version"))
-        .and_then(Value::as_str);
+    let version = json.get("asset").and_then(|a| a.get("version")).and_then(Value::as_str);
     match version {
         Some(v) if v.starts_with("2.") => Ok(()),
         Some(v) => Err(format!("glTF version {v} is not supported (2.x only)")),
@@ -144,44 +113,28 @@ type Buffers = (Vec<Vec<u8>>, Vec<BufferSource>);
 fn load_buffers(json: &Value, bin: Option<&[u8]>, base_dir: &Path) -> Result<Buffers, String> {
     let mut buffers = Vec::new();
     let mut sources = Vec::new();
-    let list = json
-        .get("buffers")
-        .and_then(Value::as_array)
-        .cloned()
-        .unwrap_or_default();
+    let list = json.get("buffers").and_then(Value::as_array).cloned().unwrap_or_default();
     for (i, b) in list.iter().enumerate() {
-        let declared =
-            get_usize(b, "byteLength").ok_or_else(|| format!("buffer {i} has no byteLength"))?;
+        let declared = get_usize(b, "byteLength").ok_or_else(|| format!("buffer {i} has no byteLength"))?;
         let (bytes, source) = match b.get("uri").and_then(Value::as_str) {
             None if i == 0 => {
                 let chunk = bin.ok_or("buffer 0 has no uri and the file has no GLB BIN chunk")?;
                 (chunk.to_vec(), BufferSource::GlbChunk)
             }
-            None => {
-                return Err(format!(
-                    "buffer {i} has no uri (only buffer 0 may refer to the GLB BIN chunk)"
-                ))
-            }
+            None => return Err(format!("buffer {i} has no uri (only buffer 0 may refer to the GLB BIN chunk)")),
             Some(uri) => match decode_data_uri(uri) {
-                Some(decoded) => (
-                    decoded.map_err(|e| format!("buffer {i}: {e}"))?.1,
-                    BufferSource::DataUri,
-                ),
+                Some(decoded) => (decoded.map_err(|e| format!("buffer {i}: {e}"))?.1, BufferSource::DataUri),
                 None => {
                     let rel = percent_decode(uri);
                     let path = base_dir.join(&rel);
-                    let bytes = std::fs::read(&path).map_err(|e| {
-                        format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e))
-                    })?;
+                    let bytes = std::fs::read(&path)
+                        .map_err(|e| format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e)))?;
                     (bytes, BufferSource::File(rel))
                 }
             },
         };
         if bytes.len() < declared {
-            return Err(format!(
-                "buffer {i}: byteLength is {declared} but only {} bytes are there",
-                bytes.len()
-            ));
+            return Err(format!("buffer {i}: byteLength is {declared} but only {} bytes are there", bytes.len()));
         }
         let mut bytes = bytes;
         bytes.truncate(declared);
@@ -228,9 +181,7 @@ mod tests {
         let bytes = glb(MIN, &[1, 2, 3, 4]);
         let err = parse(&bytes[..bytes.len() - 2], Path::new(".")).unwrap_err();
         assert!(err.starts_with("truncated GLB"), "{err}");
-        assert!(parse(b"glTF\x02\0", Path::new("."))
-            .unwrap_err()
-            .starts_with("truncated GLB"));
+        assert!(parse(b"glTF\x02\0", Path::new(".")).unwrap_err().starts_with("truncated GLB"));
     }
 
     #[test]
@@ -253,8 +204,7 @@ mod tests {
 
     #[test]
     fn numbers_keep_their_text() {
-        let text =
-            r#"{"asset":{"version":"2.0","extras":{"a":0.1,"b":1e-7,"c":12345678901234567}}}"#;
+        let text = r#"{"asset":{"version":"2.0","extras":{"a":0.1,"b":1e-7,"c":12345678901234567}}}"#;
         let doc = parse(text.as_bytes(), Path::new(".")).unwrap();
         assert_eq!(serde_json::to_string(&doc.json).unwrap(), text);
     }

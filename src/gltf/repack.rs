@@ -95,49 +95,24 @@ fn accessor_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
     };
     if let Some(meshes) = json.get_mut("meshes").and_then(Value::as_array_mut) {
         for mesh in meshes {
-            for prim in mesh
-                .get_mut("primitives")
-                .and_then(Value::as_array_mut)
-                .into_iter()
-                .flatten()
-            {
+            for prim in mesh.get_mut("primitives").and_then(Value::as_array_mut).into_iter().flatten() {
                 each_value(prim.get_mut("attributes"), &mut f);
                 if let Some(i) = prim.get_mut("indices") {
                     f(i);
                 }
-                for t in prim
-                    .get_mut("targets")
-                    .and_then(Value::as_array_mut)
-                    .into_iter()
-                    .flatten()
-                {
+                for t in prim.get_mut("targets").and_then(Value::as_array_mut).into_iter().flatten() {
                     each_value(Some(t), &mut f);
                 }
             }
         }
     }
-    for skin in json
-        .get_mut("skins")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
+    for skin in json.get_mut("skins").and_then(Value::as_array_mut).into_iter().flatten() {
         if let Some(i) = skin.get_mut("inverseBindMatrices") {
             f(i);
         }
     }
-    for anim in json
-        .get_mut("animations")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
-        for s in anim
-            .get_mut("samplers")
-            .and_then(Value::as_array_mut)
-            .into_iter()
-            .flatten()
-        {
+    for anim in json.get_mut("animations").and_then(Value::as_array_mut).into_iter().flatten() {
+        for s in anim.get_mut("samplers").and_then(Value::as_array_mut).into_iter().flatten() {
             for key in ["input", "output"] {
                 if let Some(i) = s.get_mut(key) {
                     f(i);
@@ -145,12 +120,7 @@ fn accessor_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
             }
         }
     }
-    for node in json
-        .get_mut("nodes")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
+    for node in json.get_mut("nodes").and_then(Value::as_array_mut).into_iter().flatten() {
         let inst = node.pointer_mut("/extensions/EXT_mesh_gpu_instancing/attributes");
         each_value(inst, &mut f);
     }
@@ -158,44 +128,20 @@ fn accessor_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
 
 /// Calls `f` on every JSON value that holds a bufferView index.
 fn view_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
-    for acc in json
-        .get_mut("accessors")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
-        for ptr in [
-            "/bufferView",
-            "/sparse/indices/bufferView",
-            "/sparse/values/bufferView",
-        ] {
+    for acc in json.get_mut("accessors").and_then(Value::as_array_mut).into_iter().flatten() {
+        for ptr in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
             if let Some(v) = acc.pointer_mut(ptr) {
                 f(v);
             }
         }
     }
-    for img in json
-        .get_mut("images")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
+    for img in json.get_mut("images").and_then(Value::as_array_mut).into_iter().flatten() {
         if let Some(v) = img.get_mut("bufferView") {
             f(v);
         }
     }
-    for mesh in json
-        .get_mut("meshes")
-        .and_then(Value::as_array_mut)
-        .into_iter()
-        .flatten()
-    {
-        for prim in mesh
-            .get_mut("primitives")
-            .and_then(Value::as_array_mut)
-            .into_iter()
-            .flatten()
-        {
+    for mesh in json.get_mut("meshes").and_then(Value::as_array_mut).into_iter().flatten() {
+        for prim in mesh.get_mut("primitives").and_then(Value::as_array_mut).into_iter().flatten() {
             if let Some(v) = prim.pointer_mut("/extensions/KHR_draco_mesh_compression/bufferView") {
                 f(v);
             }
@@ -213,11 +159,7 @@ fn remap(v: &mut Value, map: &HashMap<usize, usize>) {
 }
 
 /// Removes the elements of root array `key` at `remove`; returns the old → new index map.
-fn remove_elements(
-    doc: &mut Document,
-    key: &str,
-    remove: &BTreeSet<usize>,
-) -> HashMap<usize, usize> {
+fn remove_elements(doc: &mut Document, key: &str, remove: &BTreeSet<usize>) -> HashMap<usize, usize> {
     let list = doc.array_mut(key);
     let mut map = HashMap::new();
     let mut kept = Vec::with_capacity(list.len());
@@ -239,11 +181,7 @@ enum Use {
 }
 
 /// Removes the `dropped` accessors nothing refers to any more, and lays out the buffers.
-pub fn repack(
-    doc: &mut Document,
-    dropped: &[usize],
-    opts: RepackOptions,
-) -> Result<RepackStats, String> {
+pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Result<RepackStats, String> {
     let unknown = unknown_extensions(&doc.json);
     let mut stats = RepackStats::default();
     let must_merge = opts.merge_buffers && doc.buffers.len() > 1;
@@ -263,20 +201,12 @@ pub fn repack(
             referenced.insert(i as usize);
         }
     });
-    let remove: BTreeSet<usize> = dropped
-        .iter()
-        .copied()
-        .filter(|i| !referenced.contains(i))
-        .collect();
+    let remove: BTreeSet<usize> = dropped.iter().copied().filter(|i| !referenced.contains(i)).collect();
     // Views those accessors used: candidates for removal or compaction.
     let mut touched_views = BTreeSet::new();
     for &a in &remove {
         let acc = &doc.array("accessors")[a];
-        for ptr in [
-            "/bufferView",
-            "/sparse/indices/bufferView",
-            "/sparse/values/bufferView",
-        ] {
+        for ptr in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
             if let Some(v) = acc.pointer(ptr).and_then(Value::as_u64) {
                 touched_views.insert(v as usize);
             }
@@ -288,11 +218,8 @@ pub fn repack(
 
     // 2. Uses of every view by what remains.
     let uses = view_uses(doc)?;
-    let remove_views: BTreeSet<usize> = touched_views
-        .iter()
-        .copied()
-        .filter(|v| uses.get(v).is_none_or(Vec::is_empty))
-        .collect();
+    let remove_views: BTreeSet<usize> =
+        touched_views.iter().copied().filter(|v| uses.get(v).is_none_or(Vec::is_empty)).collect();
 
     // 3. Lay out the bytes.
     layout_buffers(doc, &uses, &touched_views, &remove_views, opts)?;
@@ -307,11 +234,7 @@ pub fn repack(
 fn drop_empty_arrays(doc: &mut Document) {
     if let Some(root) = doc.json.as_object_mut() {
         for key in ["accessors", "bufferViews", "buffers"] {
-            if root
-                .get(key)
-                .and_then(Value::as_array)
-                .is_some_and(Vec::is_empty)
-            {
+            if root.get(key).and_then(Value::as_array).is_some_and(Vec::is_empty) {
                 root.remove(key);
             }
         }
@@ -325,9 +248,7 @@ fn view_uses(doc: &Document) -> Result<BTreeMap<usize, Vec<Use>>, String> {
         let l = layout(doc, i)?;
         let elem = component_size(l.component_type).unwrap() * l.components;
         if let Some(v) = get_usize(acc, "bufferView") {
-            let stride = doc
-                .get("bufferViews", v)
-                .and_then(|bv| get_usize(bv, "byteStride"));
+            let stride = doc.get("bufferViews", v).and_then(|bv| get_usize(bv, "byteStride"));
             let off = get_usize(acc, "byteOffset").unwrap_or(0);
             let u = match stride {
                 Some(_) => Use::Whole,
@@ -337,23 +258,15 @@ fn view_uses(doc: &Document) -> Result<BTreeMap<usize, Vec<Use>>, String> {
         }
         if let Some(sparse) = acc.get("sparse") {
             let n = get_usize(sparse, "count").unwrap_or(0);
-            let isize = match sparse
-                .pointer("/indices/componentType")
-                .and_then(Value::as_u64)
-            {
+            let isize = match sparse.pointer("/indices/componentType").and_then(Value::as_u64) {
                 Some(5121) => 1,
                 Some(5123) => 2,
                 _ => 4,
             };
             for (part, size) in [("indices", isize), ("values", elem)] {
                 if let Some(v) = sparse.get(part).and_then(|p| get_usize(p, "bufferView")) {
-                    let off = sparse
-                        .get(part)
-                        .and_then(|p| get_usize(p, "byteOffset"))
-                        .unwrap_or(0);
-                    uses.entry(v)
-                        .or_default()
-                        .push(Use::Range(off, off + n * size));
+                    let off = sparse.get(part).and_then(|p| get_usize(p, "byteOffset")).unwrap_or(0);
+                    uses.entry(v).or_default().push(Use::Range(off, off + n * size));
                 }
             }
         }
@@ -364,16 +277,8 @@ fn view_uses(doc: &Document) -> Result<BTreeMap<usize, Vec<Use>>, String> {
         }
     }
     for mesh in doc.array("meshes") {
-        for prim in mesh
-            .get("primitives")
-            .and_then(Value::as_array)
-            .into_iter()
-            .flatten()
-        {
-            if let Some(v) = prim
-                .pointer("/extensions/KHR_draco_mesh_compression/bufferView")
-                .and_then(Value::as_u64)
-            {
+        for prim in mesh.get("primitives").and_then(Value::as_array).into_iter().flatten() {
+            if let Some(v) = prim.pointer("/extensions/KHR_draco_mesh_compression/bufferView").and_then(Value::as_u64) {
                 uses.entry(v as usize).or_default().push(Use::Whole);
             }
         }
@@ -434,34 +339,22 @@ fn layout_buffers(
         let (src_buf, bytes): (usize, &[u8]) = match pending {
             Some(p) => (0, p.as_slice()),
             None => {
-                let b = get_usize(view, "buffer")
-                    .ok_or_else(|| format!("bufferView {i} has no buffer"))?;
+                let b = get_usize(view, "buffer").ok_or_else(|| format!("bufferView {i} has no buffer"))?;
                 let off = get_usize(view, "byteOffset").unwrap_or(0);
                 let len = get_usize(view, "byteLength").unwrap_or(0);
-                let data = doc
-                    .buffers
-                    .get(b)
-                    .ok_or_else(|| format!("bufferView {i}: buffer {b} does not exist"))?;
+                let data = doc.buffers.get(b).ok_or_else(|| format!("bufferView {i}: buffer {b} does not exist"))?;
                 let end = off
                     .checked_add(len)
                     .filter(|&e| e <= data.len())
-                    .ok_or_else(|| {
-                        format!(
-                            "bufferView {i} is out of bounds of buffer {b} ({} bytes)",
-                            data.len()
-                        )
-                    })?;
+                    .ok_or_else(|| format!("bufferView {i} is out of bounds of buffer {b} ({} bytes)", data.len()))?;
                 (b, &data[off..end])
             }
         };
         let dst = &mut out[target(src_buf)];
         let start = align4(dst.len());
         dst.resize(start, 0);
-        let ranges = if touched.contains(&i) && pending.is_none() {
-            uses.get(&i).and_then(|u| kept_ranges(u))
-        } else {
-            None
-        };
+        let ranges =
+            if touched.contains(&i) && pending.is_none() { uses.get(&i).and_then(|u| kept_ranges(u)) } else { None };
         match ranges {
             None => dst.extend_from_slice(bytes),
             Some(ranges) => {
@@ -502,9 +395,7 @@ fn layout_buffers(
 fn shift_accessor_offsets(doc: &mut Document, shifts: &HashMap<usize, Vec<(usize, usize, usize)>>) {
     let moved = |view: Option<usize>, off: usize| -> Option<usize> {
         let map = shifts.get(&view?)?;
-        map.iter()
-            .find(|(a, b, _)| off >= *a && off < (*b).max(*a + 1))
-            .map(|(a, _, at)| at + (off - a))
+        map.iter().find(|(a, b, _)| off >= *a && off < (*b).max(*a + 1)).map(|(a, _, at)| at + (off - a))
     };
     for acc in doc.array_mut("accessors").iter_mut() {
         let view = get_usize(acc, "bufferView");
@@ -552,12 +443,7 @@ fn finish_buffers(doc: &mut Document, out: Vec<Vec<u8>>, opts: RepackOptions) {
         map.insert(i, kept_objs.len());
         set(&mut obj, "byteLength", bytes.len());
         kept_objs.push(obj);
-        kept_sources.push(
-            doc.sources
-                .get(i)
-                .cloned()
-                .unwrap_or(super::document::BufferSource::New),
-        );
+        kept_sources.push(doc.sources.get(i).cloned().unwrap_or(super::document::BufferSource::New));
         kept_bytes.push(bytes);
     }
     for v in doc.array_mut("bufferViews").iter_mut() {

@@ -53,10 +53,7 @@ pub fn decode_data_uri(uri: &str) -> Option<Result<(String, Vec<u8>), String>> {
 
 /// A `data:` URI for `bytes`.
 pub fn encode_data_uri(mime: &str, bytes: &[u8]) -> String {
-    format!(
-        "data:{mime};base64,{}",
-        base64::engine::general_purpose::STANDARD.encode(bytes)
-    )
+    format!("data:{mime};base64,{}", base64::engine::general_purpose::STANDARD.encode(bytes))
 }
 
 /// Media type of an image file by its extension.
@@ -82,10 +79,7 @@ mod tests {
         assert_eq!(percent_decode("my%20buffer.bin"), "my buffer.bin");
         assert_eq!(percent_decode("100%"), "100%");
         assert_eq!(percent_encode("my buffer.bin"), "my%20buffer.bin");
-        assert_eq!(
-            percent_decode(&percent_encode("a b%c#d.bin")),
-            "a b%c#d.bin"
-        );
+        assert_eq!(percent_decode(&percent_encode("a b%c#d.bin")), "a b%c#d.bin");
     }
 
     #[test]

@@ -49,13 +49,7 @@ pub fn write(
 ) -> Result<(RepackStats, Vec<PathBuf>), String> {
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut files = place_images(doc, &out_dir, container)?;
-    let stats = repack(
-        doc,
-        dropped,
-        RepackOptions {
-            merge_buffers: container == Container::Glb,
-        },
-    )?;
+    let stats = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
     let main = match container {
         Container::Glb => glb_bytes(doc)?,
         Container::Gltf { embed } => {
@@ -65,10 +59,7 @@ pub fn write(
             text
         }
     };
-    files.push(Output {
-        path: path.to_path_buf(),
-        bytes: main,
-    });
+    files.push(Output { path: path.to_path_buf(), bytes: main });
     let written = files.iter().map(|f| f.path.clone()).collect();
     commit(files)?;
     Ok((stats, written))
@@ -86,28 +77,16 @@ pub fn planned_paths(doc: &Document, path: &Path, container: Container) -> Vec<P
 
 fn buffer_path(path: &Path, i: usize) -> PathBuf {
     let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("out");
-    let name = if i == 0 {
-        format!("{stem}.bin")
-    } else {
-        format!("{stem}_{i}.bin")
-    };
+    let name = if i == 0 { format!("{stem}.bin") } else { format!("{stem}_{i}.bin") };
     path.with_file_name(name)
 }
 
 /// Images: into the BIN chunk (GLB), into data URIs (--embed), or copied beside the output.
-fn place_images(
-    doc: &mut Document,
-    out_dir: &Path,
-    container: Container,
-) -> Result<Vec<Output>, String> {
+fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Result<Vec<Output>, String> {
     let mut copies = Vec::new();
     let count = doc.array("images").len();
     for i in 0..count {
-        let Some(uri) = doc.array("images")[i]
-            .get("uri")
-            .and_then(Value::as_str)
-            .map(String::from)
-        else {
+        let Some(uri) = doc.array("images")[i].get("uri").and_then(Value::as_str).map(String::from) else {
             continue;
         };
         if decode_data_uri(&uri).is_some() {
@@ -115,10 +94,7 @@ fn place_images(
         }
         let rel = percent_decode(&uri);
         let src = doc.base_dir.join(&rel);
-        let read = || {
-            std::fs::read(&src)
-                .map_err(|e| format!("image {i}: cannot read '{rel}': {}", io_reason(&e)))
-        };
+        let read = || std::fs::read(&src).map_err(|e| format!("image {i}: cannot read '{rel}': {}", io_reason(&e)));
         match container {
             Container::Glb | Container::Gltf { embed: true } => {
                 let bytes = read()?;
@@ -140,17 +116,11 @@ fn place_images(
                 }
             }
             Container::Gltf { embed: false } => {
-                let inside = Path::new(&rel)
-                    .components()
-                    .all(|c| matches!(c, Component::Normal(_)));
+                let inside = Path::new(&rel).components().all(|c| matches!(c, Component::Normal(_)));
                 let dst_rel = if inside {
                     rel.clone()
                 } else {
-                    Path::new(&rel)
-                        .file_name()
-                        .and_then(|n| n.to_str())
-                        .unwrap_or("image")
-                        .to_string()
+                    Path::new(&rel).file_name().and_then(|n| n.to_str()).unwrap_or("image").to_string()
                 };
                 let dst = out_dir.join(&dst_rel);
                 if same_file(&src, &dst) {
@@ -186,23 +156,13 @@ fn place_buffers(doc: &mut Document, path: &Path, embed: bool) -> Vec<Output> {
         } else {
             let p = buffer_path(path, i);
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            files.push(Output {
-                path: p,
-                bytes: data.clone(),
-            });
+            files.push(Output { path: p, bytes: data.clone() });
             percent_encode(&name)
         };
         doc.array_mut("buffers")[i]["uri"] = Value::from(uri);
     }
     doc.buffers = bytes;
-    doc.sources = vec![
-        if embed {
-            BufferSource::DataUri
-        } else {
-            BufferSource::New
-        };
-        doc.buffers.len()
-    ];
+    doc.sources = vec![if embed { BufferSource::DataUri } else { BufferSource::New }; doc.buffers.len()];
     files
 }
 
@@ -216,10 +176,7 @@ fn glb_bytes(doc: &mut Document) -> Result<Vec<u8>, String> {
         if i == 0 {
             obj.remove("uri");
         } else {
-            obj.insert(
-                "uri".into(),
-                Value::from(encode_data_uri("application/octet-stream", data)),
-            );
+            obj.insert("uri".into(), Value::from(encode_data_uri("application/octet-stream", data)));
         }
     }
     let mut json = serde_json::to_vec(&doc.json).map_err(|e| e.to_string())?;
@@ -263,32 +220,21 @@ fn commit(files: Vec<Output>) -> Result<(), String> {
         if let Err(e) = write_synced(&tmp, &f.bytes) {
             let _ = std::fs::remove_file(&tmp);
             cleanup(&temps);
-            return Err(format!(
-                "cannot write '{}': {}",
-                f.path.display(),
-                io_reason(&e)
-            ));
+            return Err(format!("cannot write '{}': {}", f.path.display(), io_reason(&e)));
         }
         temps.push((tmp, f.path.clone()));
     }
     for (i, (tmp, dst)) in temps.iter().enumerate() {
         if let Err(e) = std::fs::rename(tmp, dst) {
             cleanup(&temps[i..]);
-            return Err(format!(
-                "cannot write '{}': {}",
-                dst.display(),
-                io_reason(&e)
-            ));
+            return Err(format!("cannot write '{}': {}", dst.display(), io_reason(&e)));
         }
     }
     Ok(())
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.ease-gltf-{}.tmp", std::process::id()))
 }
 

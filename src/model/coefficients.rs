@@ -63,30 +63,19 @@ impl SpeedModel {
     /// `positive_speed_range` must agree with it to 0.005), so a custom table cannot
     /// claim a range where its own speed runs backwards.
     pub fn from_json(text: &str) -> Result<Self, String> {
-        let file: TableFile =
-            serde_json::from_str(text).map_err(|e| format!("not a coefficient table: {e}"))?;
+        let file: TableFile = serde_json::from_str(text).map_err(|e| format!("not a coefficient table: {e}"))?;
         if file.coefficients.len() != 4 {
-            return Err(format!(
-                "expected 4 coefficient rows (d1..d4), found {}",
-                file.coefficients.len()
-            ));
+            return Err(format!("expected 4 coefficient rows (d1..d4), found {}", file.coefficients.len()));
         }
         for (c, row) in file.coefficients.iter().enumerate() {
             if row.is_empty() || row.len() > 8 {
-                return Err(format!(
-                    "coefficient row {} has {} entries (1 to 8 allowed)",
-                    c + 1,
-                    row.len()
-                ));
+                return Err(format!("coefficient row {} has {} entries (1 to 8 allowed)", c + 1, row.len()));
             }
             if row.iter().any(|a| !a.is_finite()) {
                 return Err(format!("coefficient row {} has a non-finite entry", c + 1));
             }
         }
-        let thresholds = file.thresholds.unwrap_or(Thresholds {
-            ease_in_below: -0.10,
-            ease_out_above: 0.11,
-        });
+        let thresholds = file.thresholds.unwrap_or(Thresholds { ease_in_below: -0.10, ease_out_above: 0.11 });
         if thresholds.ease_in_below > thresholds.ease_out_above {
             return Err("thresholds: ease_in_below must not exceed ease_out_above".into());
         }
@@ -115,20 +104,12 @@ impl SpeedModel {
 
     /// d_c(Δ) for c = 1..4 (Horner).
     pub fn d(&self, c: usize, delta: f64) -> f64 {
-        self.coefficients[c - 1]
-            .iter()
-            .rev()
-            .fold(0.0, |acc, &a| acc * delta + a)
+        self.coefficients[c - 1].iter().rev().fold(0.0, |acc, &a| acc * delta + a)
     }
 
     /// Eq. 3: the model's normalized speed at normalized time `t_hat` for Δ = `delta`.
     pub fn speed(&self, t_hat: f64, delta: f64) -> f64 {
-        let d = [
-            self.d(1, delta),
-            self.d(2, delta),
-            self.d(3, delta),
-            self.d(4, delta),
-        ];
+        let d = [self.d(1, delta), self.d(2, delta), self.d(3, delta), self.d(4, delta)];
         ((d[3] * t_hat + d[2]) * t_hat + d[1]) * t_hat + d[0]
     }
 
@@ -208,10 +189,7 @@ impl SpeedModel {
     /// The positive range rounded inward to 3 decimals.
     pub fn printed_range(&self) -> (f64, f64) {
         let (lo, hi) = self.positive_range;
-        (
-            (lo * 1000.0).ceil() / 1000.0,
-            (hi * 1000.0).floor() / 1000.0,
-        )
+        ((lo * 1000.0).ceil() / 1000.0, (hi * 1000.0).floor() / 1000.0)
     }
 }
 
@@ -248,27 +226,17 @@ mod tests {
         assert!(m.check_accel(-0.68).is_ok());
         let err = m.check_accel(0.7).unwrap_err();
         assert!(err.contains("[-0.682, 0.693]"), "{err}");
-        assert!(
-            m.check_accel(0.6935).is_err(),
-            "only the printed range is accepted"
-        );
+        assert!(m.check_accel(0.6935).is_err(), "only the printed range is accepted");
         assert!(m.check_accel(f64::NAN).is_err());
     }
 
     #[test]
     fn bad_tables_are_refused() {
-        assert!(SpeedModel::from_json("{\"coefficients\": [[1.0]]}")
-            .unwrap_err()
-            .contains("4 coefficient rows"));
+        assert!(SpeedModel::from_json("{\"coefficients\": [[1.0]]}").unwrap_err().contains("4 coefficient rows"));
         assert!(SpeedModel::from_json("{\"coefficients\": [[0.0],[0.0],[0.0],[0.0]]}").is_err());
-        assert!(SpeedModel::from_json(
-            "{\"coefficients\": [[1.0],[0.0],[0.0],[0.0]], \"bogus\": 1}"
-        )
-        .is_err());
+        assert!(SpeedModel::from_json("{\"coefficients\": [[1.0],[0.0],[0.0],[0.0]], \"bogus\": 1}").is_err());
         let wrong_range = BUILT_IN.replace("[-0.682, 0.694]", "[-0.9, 0.694]");
-        assert!(SpeedModel::from_json(&wrong_range)
-            .unwrap_err()
-            .contains("disagrees"));
+        assert!(SpeedModel::from_json(&wrong_range).unwrap_err().contains("disagrees"));
     }
 
     #[test]

@@ -36,11 +36,7 @@ pub fn normalized_speed(times: &[f64], w: &[f64]) -> Option<Vec<f64>> {
         return None;
     }
     let mean_speed = length / duration;
-    Some(
-        (0..n - 1)
-            .map(|k| (w[k + 1] - w[k]) / (times[k + 1] - times[k]) / mean_speed)
-            .collect(),
-    )
+    Some((0..n - 1).map(|k| (w[k + 1] - w[k]) / (times[k + 1] - times[k]) / mean_speed).collect())
 }
 
 /// Least-squares slope of `y` over `x`.

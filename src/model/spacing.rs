@@ -20,19 +20,12 @@ pub fn arc_fractions(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> 
     }
     let total = times[n - 1] - times[0];
     let dt: Vec<f64> = times.windows(2).map(|p| (p[1] - p[0]) / total).collect();
-    let speeds: Vec<f64> = normalized_time(times)
-        .iter()
-        .map(|&t| model.speed(t, delta))
-        .collect();
+    let speeds: Vec<f64> = normalized_time(times).iter().map(|&t| model.speed(t, delta)).collect();
     // Σ (δ_k - c) dt_k = 1 with Σ dt_k = 1  ⇒  c = Σ δ_k dt_k - 1
     let c = speeds.iter().zip(&dt).map(|(d, w)| d * w).sum::<f64>() - 1.0;
     let mut steps: Vec<f64> = speeds.iter().zip(&dt).map(|(d, w)| (d - c) * w).collect();
     if steps.iter().any(|s| *s < 0.0) {
-        steps = speeds
-            .iter()
-            .zip(&dt)
-            .map(|(d, w)| d.max(0.0) * w)
-            .collect();
+        steps = speeds.iter().zip(&dt).map(|(d, w)| d.max(0.0) * w).collect();
         let sum: f64 = steps.iter().sum();
         if sum > 0.0 {
             steps.iter_mut().for_each(|s| *s /= sum);
@@ -78,8 +71,8 @@ mod tests {
                 13,
                 -0.3,
                 &[
-                    0.0, 0.113131, 0.215144, 0.308412, 0.395012, 0.476727, 0.555048, 0.631168,
-                    0.705989, 0.780118, 0.853866, 0.927252, 1.0,
+                    0.0, 0.113131, 0.215144, 0.308412, 0.395012, 0.476727, 0.555048, 0.631168, 0.705989, 0.780118,
+                    0.853866, 0.927252, 1.0,
                 ],
                 -0.2132,
             ),
@@ -87,8 +80,8 @@ mod tests {
                 13,
                 0.1,
                 &[
-                    0.0, 0.076415, 0.152985, 0.230374, 0.309096, 0.389518, 0.471861, 0.556197,
-                    0.642452, 0.730404, 0.819681, 0.909768, 1.0,
+                    0.0, 0.076415, 0.152985, 0.230374, 0.309096, 0.389518, 0.471861, 0.556197, 0.642452, 0.730404,
+                    0.819681, 0.909768, 1.0,
                 ],
                 0.0975,
             ),
@@ -96,8 +89,8 @@ mod tests {
                 13,
                 0.3,
                 &[
-                    0.0, 0.070793, 0.142063, 0.213711, 0.285923, 0.359170, 0.434206, 0.512068,
-                    0.594079, 0.681846, 0.777258, 0.882490, 1.0,
+                    0.0, 0.070793, 0.142063, 0.213711, 0.285923, 0.359170, 0.434206, 0.512068, 0.594079, 0.681846,
+                    0.777258, 0.882490, 1.0,
                 ],
                 0.2522,
             ),
@@ -110,10 +103,7 @@ mod tests {
                 assert!((a - b).abs() < 1e-6, "N={n} Δ={delta}: {a} vs {b}");
             }
             let got = measure_accel(&t, &w).unwrap();
-            assert!(
-                (got - measured).abs() < 1e-4,
-                "N={n} Δ={delta}: measured {got} vs {measured}"
-            );
+            assert!((got - measured).abs() < 1e-4, "N={n} Δ={delta}: measured {got} vs {measured}");
         }
     }
 

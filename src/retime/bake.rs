@@ -44,49 +44,53 @@ pub struct Baked {
     pub subsequences: Vec<Subsequence>,
 }
 
-/// Bakes `path` between the key-frame times `keys` with one Δ per subsequence (`accels`).
-pub fn bake(
-    path: &Path,
-    keys: &[f64],
-    accels: &[f64],
-    fps: f64,
-    on: u32,
-    model: &SpeedModel,
-) -> Baked {
-    assert_eq!(accels.len() + 1, keys.len(), "one Δ per subsequence");
-    let (times, key_index) = sample_times(keys, fps, on);
+/// Key-frames of a bake: where they are on the input's clock, and when they happen in the output.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyTiming {
+    /// Key-frame times of the input motion (the positions and arc lengths are taken there).
+    pub source: Vec<f64>,
+    /// Key-frame times in the output; equal to `source` unless a subsequence's duration changes.
+    pub output: Vec<f64>,
+}
+
+impl KeyTiming {
+    /// Key-frames that keep their times.
+    pub fn same(keys: Vec<f64>) -> Self {
+        KeyTiming { output: keys.clone(), source: keys }
+    }
+}
+
+/// Bakes `path` between the key-frames `keys` with one Δ per subsequence (`accels`).
+pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, model: &SpeedModel) -> Baked {
+    assert_eq!(accels.len() + 1, keys.output.len(), "one Δ per subsequence");
+    assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
+    let (times, key_index) = sample_times(&keys.output, fps, on);
     let mut points = vec![DVec3::ZERO; times.len()];
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
-        ease_subsequence(path, &times[a..=b], accels[j], model, &mut points[a..=b]);
+        let source = (keys.source[j], keys.source[j + 1]);
+        ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b]);
     }
-    let values: Vec<f32> = points
-        .iter()
-        .flat_map(|p| [p.x as f32, p.y as f32, p.z as f32])
-        .collect();
+    let values: Vec<f32> = points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
     let subsequences = key_index
         .windows(2)
         .enumerate()
         .map(|(j, pair)| {
-            report(
-                path, &times, &values, pair[0], pair[1], accels[j], fps, model,
-            )
+            let source = (keys.source[j], keys.source[j + 1]);
+            report(path, source, &times, &values, (pair[0], pair[1]), accels[j], fps, model)
         })
         .collect();
-    Baked {
-        times: times.iter().map(|&t| t as f32).collect(),
-        values,
-        subsequences,
-    }
+    Baked { times: times.iter().map(|&t| t as f32).collect(), values, subsequences }
 }
 
-/// Positions for the samples `ts` of one subsequence.
-fn ease_subsequence(path: &Path, ts: &[f64], delta: f64, model: &SpeedModel, out: &mut [DVec3]) {
+/// Positions for the output samples `ts` of one subsequence whose key-frames are at the input
+/// times `source`.
+fn ease_subsequence(path: &Path, source: (f64, f64), ts: &[f64], delta: f64, model: &SpeedModel, out: &mut [DVec3]) {
     let n = ts.len();
-    let (start, end) = (path.arclen_at_time(ts[0]), path.arclen_at_time(ts[n - 1]));
+    let (start, end) = (path.arclen_at_time(source.0), path.arclen_at_time(source.1));
     let length = end - start;
-    out[0] = path.point_at_time(ts[0]);
-    out[n - 1] = path.point_at_time(ts[n - 1]);
+    out[0] = path.point_at_time(source.0);
+    out[n - 1] = path.point_at_time(source.1);
     if n <= 2 {
         return;
     }
@@ -97,55 +101,40 @@ fn ease_subsequence(path: &Path, ts: &[f64], delta: f64, model: &SpeedModel, out
         return;
     }
     let fractions = arc_fractions(model, ts, delta);
-    let w: Vec<f64> = fractions[1..n - 1]
-        .iter()
-        .map(|f| start + f * length)
-        .collect();
+    let w: Vec<f64> = fractions[1..n - 1].iter().map(|f| start + f * length).collect();
     out[1..n - 1].copy_from_slice(&path.points_at_arclens(&w));
 }
 
 #[allow(clippy::too_many_arguments)]
 fn report(
     path: &Path,
+    source: (f64, f64),
     times: &[f64],
     values: &[f32],
-    a: usize,
-    b: usize,
+    (a, b): (usize, usize),
     delta: f64,
     fps: f64,
     model: &SpeedModel,
 ) -> Subsequence {
     let ts = &times[a..=b];
-    let written: Vec<DVec3> = (a..=b)
-        .map(|i| {
-            DVec3::new(
-                values[3 * i] as f64,
-                values[3 * i + 1] as f64,
-                values[3 * i + 2] as f64,
-            )
-        })
-        .collect();
-    let before: Vec<DVec3> = ts.iter().map(|&t| path.point_at_time(t)).collect();
-    let length = path.arclen_at_time(ts[ts.len() - 1]) - path.arclen_at_time(ts[0]);
+    let written: Vec<DVec3> =
+        (a..=b).map(|i| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64)).collect();
+    // The input motion at the same relative times of the subsequence.
+    let (t0, t1) = (ts[0], ts[ts.len() - 1]);
+    let to_source = |t: f64| source.0 + (t - t0) / (t1 - t0) * (source.1 - source.0);
+    let before: Vec<DVec3> = ts.iter().map(|&t| path.point_at_time(to_source(t))).collect();
+    let length = path.arclen_at_time(source.1) - path.arclen_at_time(source.0);
     let measured = measure_accel_from_positions(ts, &written);
-    let category = if length <= 0.0 {
-        Category::Still
-    } else {
-        measured.map_or(Category::Even, |d| model.category(d))
-    };
+    let category = if length <= 0.0 { Category::Still } else { measured.map_or(Category::Even, |d| model.category(d)) };
     Subsequence {
-        start: ts[0],
-        end: ts[ts.len() - 1],
+        start: t0,
+        end: t1,
         samples: ts.len(),
-        frames: (ts[ts.len() - 1] - ts[0]) * fps,
+        frames: (t1 - t0) * fps,
         length,
         accel: delta,
         measured_accel: if length > 0.0 { measured } else { None },
-        measured_accel_before: if length > 0.0 {
-            measure_accel_from_positions(ts, &before)
-        } else {
-            None
-        },
+        measured_accel_before: if length > 0.0 { measure_accel_from_positions(ts, &before) } else { None },
         category,
     }
 }
@@ -158,12 +147,7 @@ mod tests {
     fn bent_path() -> Path {
         Path::linear(
             vec![0.0, 0.5, 1.3, 2.0],
-            &[
-                DVec3::ZERO,
-                DVec3::new(1.0, 0.0, 0.0),
-                DVec3::new(1.0, 2.0, 0.5),
-                DVec3::new(-1.0, 2.0, 1.0),
-            ],
+            &[DVec3::ZERO, DVec3::new(1.0, 0.0, 0.0), DVec3::new(1.0, 2.0, 0.5), DVec3::new(-1.0, 2.0, 1.0)],
         )
     }
 
@@ -172,16 +156,13 @@ mod tests {
         let p = bent_path();
         let m = SpeedModel::default();
         let keys = p.times().to_vec();
-        let baked = bake(&p, &keys, &[0.3, 0.3, 0.3], 24.0, 1, &m);
+        let baked = bake(&p, &KeyTiming::same(keys.clone()), &[0.3, 0.3, 0.3], 24.0, 1, &m);
         let t: Vec<f64> = baked.times.iter().map(|&x| x as f64).collect();
         for (k, &kt) in keys.iter().enumerate() {
             let i = t.iter().position(|&x| x == kt as f32 as f64).unwrap();
             let want = p.point_at_time(kt);
-            let got = DVec3::new(
-                baked.values[3 * i] as f64,
-                baked.values[3 * i + 1] as f64,
-                baked.values[3 * i + 2] as f64,
-            );
+            let got =
+                DVec3::new(baked.values[3 * i] as f64, baked.values[3 * i + 1] as f64, baked.values[3 * i + 2] as f64);
             assert!((got - want).length() < 1e-6, "key {k}");
         }
         for s in &baked.subsequences {
@@ -191,9 +172,21 @@ mod tests {
     }
 
     #[test]
+    fn a_longer_subsequence_moves_later_keys() {
+        let p = bent_path();
+        let keys = KeyTiming { source: vec![0.0, 0.5, 1.3, 2.0], output: vec![0.0, 1.0, 1.8, 2.5] };
+        let baked = bake(&p, &keys, &[0.0, 0.0, 0.0], 24.0, 1, &SpeedModel::default());
+        assert_eq!(*baked.times.last().unwrap(), 2.5);
+        let s = &baked.subsequences[0];
+        assert_eq!((s.start, s.end, s.samples), (0.0, 1.0, 25));
+        let i = baked.times.iter().position(|&t| t == 1.0).unwrap();
+        assert_eq!(&baked.values[3 * i..3 * i + 3], &[1.0, 0.0, 0.0], "key position at its new time");
+    }
+
+    #[test]
     fn still_subsequence_stays_still() {
         let p = Path::linear(vec![0.0, 1.0], &[DVec3::ONE, DVec3::ONE]);
-        let baked = bake(&p, &[0.0, 1.0], &[0.2], 24.0, 1, &SpeedModel::default());
+        let baked = bake(&p, &KeyTiming::same(vec![0.0, 1.0]), &[0.2], 24.0, 1, &SpeedModel::default());
         assert!(baked.values.iter().all(|&v| v == 1.0));
         assert_eq!(baked.subsequences[0].category, Category::Still);
         assert_eq!(baked.subsequences[0].measured_accel, None);
@@ -211,7 +204,7 @@ mod tests {
             let points: Vec<DVec3> = pts.iter().take(times.len()).map(|&(x, y, z)| DVec3::new(x, y, z)).collect();
             let p = Path::linear(times.clone(), &points);
             let accels = vec![delta; times.len() - 1];
-            let baked = bake(&p, &times, &accels, fps, 1, &SpeedModel::default());
+            let baked = bake(&p, &KeyTiming::same(times.clone()), &accels, fps, 1, &SpeedModel::default());
             let scale = 1e-6 * (1.0 + p.length());
             // Project each output point onto the path: the arc length of the projection must not
             // decrease and the point must lie on the path (f32 rounding only).

@@ -18,9 +18,7 @@ impl KeySpec {
         }
         let mut times = Vec::new();
         for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
-            let t: f64 = part
-                .parse()
-                .map_err(|_| format!("--keys: '{part}' is not a time in seconds"))?;
+            let t: f64 = part.parse().map_err(|_| format!("--keys: '{part}' is not a time in seconds"))?;
             if !t.is_finite() || t < 0.0 {
                 return Err(format!("--keys: {part} is not a time (finite, >= 0)"));
             }
@@ -34,18 +32,25 @@ impl KeySpec {
     }
 
     /// The key-frame times for a channel whose keys are at `track_times` (strictly increasing),
-    /// as f32-representable values (they are written to the file as such).
-    pub fn key_times(&self, track_times: &[f64]) -> Vec<f64> {
+    /// as f32-representable values (they are written to the file as such). A listed time within
+    /// 1/1000 of a frame of an input key snaps to that key, so `0.0417` means the key at 1/24 s.
+    pub fn key_times(&self, track_times: &[f64], fps: f64) -> Vec<f64> {
         let (first, last) = (track_times[0], *track_times.last().unwrap());
+        let tol = 1e-3 / fps;
+        let snap = |t: f64| {
+            let i = track_times.partition_point(|&x| x < t);
+            [i.checked_sub(1), Some(i)]
+                .into_iter()
+                .flatten()
+                .filter_map(|j| track_times.get(j).copied())
+                .find(|&k| (k - t).abs() <= tol)
+                .unwrap_or(t as f32 as f64)
+        };
         let mut keys = match self {
             KeySpec::Input => return track_times.to_vec(),
             KeySpec::Times(list) => {
                 let mut k = vec![first];
-                k.extend(
-                    list.iter()
-                        .map(|&t| t as f32 as f64)
-                        .filter(|&t| t > first && t < last),
-                );
+                k.extend(list.iter().map(|&t| snap(t)).filter(|&t| t > first && t < last));
                 k.push(last);
                 k
             }
@@ -62,10 +67,7 @@ mod tests {
     #[test]
     fn parses_lists_and_input() {
         assert_eq!(KeySpec::parse("input").unwrap(), KeySpec::Input);
-        assert_eq!(
-            KeySpec::parse("1, 0.5").unwrap(),
-            KeySpec::Times(vec![0.5, 1.0])
-        );
+        assert_eq!(KeySpec::parse("1, 0.5").unwrap(), KeySpec::Times(vec![0.5, 1.0]));
         assert!(KeySpec::parse("a,b").is_err());
         assert!(KeySpec::parse("-1").is_err());
         assert!(KeySpec::parse("").is_err());
@@ -74,7 +76,16 @@ mod tests {
     #[test]
     fn list_is_clipped_to_the_channel_and_bracketed() {
         let spec = KeySpec::Times(vec![0.0, 0.5, 3.0]);
-        assert_eq!(spec.key_times(&[0.25, 1.0, 2.0]), vec![0.25, 0.5, 2.0]);
-        assert_eq!(KeySpec::Input.key_times(&[0.0, 1.0]), vec![0.0, 1.0]);
+        assert_eq!(spec.key_times(&[0.25, 1.0, 2.0], 24.0), vec![0.25, 0.5, 2.0]);
+        assert_eq!(KeySpec::Input.key_times(&[0.0, 1.0], 24.0), vec![0.0, 1.0]);
+    }
+
+    #[test]
+    fn listed_times_snap_to_nearby_input_keys() {
+        let track = [0.0, (1.0f32 / 24.0) as f64, 0.5];
+        let spec = KeySpec::Times(vec![0.0416667]);
+        assert_eq!(spec.key_times(&track, 24.0), track.to_vec());
+        let spec = KeySpec::Times(vec![0.2]);
+        assert_eq!(spec.key_times(&track, 24.0), vec![0.0, 0.2f32 as f64, 0.5]);
     }
 }

@@ -8,5 +8,5 @@ pub mod bake;
 pub mod keyframes;
 pub mod samples;
 
-pub use bake::{bake, Baked, Subsequence};
+pub use bake::{bake, Baked, KeyTiming, Subsequence};
 pub use keyframes::KeySpec;

@@ -24,8 +24,7 @@ pub fn sample_times(keys: &[f64], fps: f64, on: u32) -> (Vec<f64>, Vec<usize>) {
             next_key += 1;
         }
         let near_key = |t: f64| {
-            keys.get(next_key.wrapping_sub(1))
-                .is_some_and(|&kt| (kt - t).abs() <= tol)
+            keys.get(next_key.wrapping_sub(1)).is_some_and(|&kt| (kt - t).abs() <= tol)
                 || keys.get(next_key).is_some_and(|&kt| (kt - t).abs() <= tol)
         };
         if frame >= first - tol && frame <= last + tol && !near_key(frame) {

@@ -1,0 +1,97 @@
+"""The "Ease" sidebar tab of the 3D Viewport and of the Graph Editor."""
+
+import bpy
+
+from . import engine
+
+
+class EASE_GLTF_UL_subsequences(bpy.types.UIList):
+    bl_idname = "EASE_GLTF_UL_subsequences"
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        rows = data.subsequences
+        start = rows[0].start if len(rows) else 0.0
+        for r in rows[:index]:
+            start += engine.row_gap(r, r.orig_frames)
+        row = layout.row(align=True)
+        label = f"{index + 1}: {item.start:g}"
+        if abs(start - item.start) > engine.FRAME_SNAP:
+            label += f" → {start:g}"
+        row.label(text=label)
+        row.prop(item, "frames", text="F")
+        row.prop(item, "accel", text="A", slider=True)
+
+
+def _last_result(obj):
+    return engine.LAST_RESULT.get("objects", {}).get(obj.name) if obj is not None else None
+
+
+class EaseSidebarPanel:
+    bl_region_type = 'UI'
+    bl_category = "Ease"
+    bl_label = "Hand-Animation Easing"
+
+    def draw(self, context):
+        layout = self.layout
+        scene = context.scene
+        settings = scene.ease_gltf
+        col = layout.column()
+        col.prop(settings, "accel", slider=True)
+        col.label(text=f"{engine.category(settings.accel)} · {engine.scene_fps(scene):g} fps (scene)")
+
+        obj = context.active_object
+        box = layout.box()
+        if obj is None:
+            box.label(text="No active object", icon='INFO')
+        else:
+            src, _ident, current = engine.source_action(obj)
+            box.label(text=obj.name, icon='OBJECT_DATA')
+            if src is None:
+                box.label(text="No action", icon='INFO')
+            else:
+                box.label(text=f"Keys of: {src.name}", icon='ACTION')
+                if current is not None and current != src:
+                    box.label(text=f"Eased: {current.name}", icon='IPO_EASE_IN_OUT')
+            osettings = obj.ease_gltf
+            box.prop(osettings, "use_per_subsequence")
+            box.operator("ease_gltf.refresh_subsequences", icon='FILE_REFRESH')
+            sub = box.column()
+            sub.enabled = osettings.use_per_subsequence
+            sub.template_list("EASE_GLTF_UL_subsequences", "", osettings, "subsequences",
+                              osettings, "active_index", rows=4)
+        row = layout.row(align=True)
+        row.scale_y = 1.4
+        row.operator("ease_gltf.apply", icon='IPO_EASE_IN_OUT')
+        layout.operator("ease_gltf.restore", icon='LOOP_BACK')
+
+        info = _last_result(obj)
+        if info:
+            res = layout.box()
+            res.label(text="Last result (measured Δ)")
+            for i, s in enumerate(info["subsequences"]):
+                m = s.get("measured_accel")
+                text = "-" if m is None else f"{m:+.3f}"
+                res.label(text=f"{i + 1}: {s.get('frames', 0):g} fr  Δ {text}  {s.get('category', '')}")
+
+
+class EASE_GLTF_PT_view3d(EaseSidebarPanel, bpy.types.Panel):
+    bl_idname = "EASE_GLTF_PT_view3d"
+    bl_space_type = 'VIEW_3D'
+
+
+class EASE_GLTF_PT_graph(EaseSidebarPanel, bpy.types.Panel):
+    bl_idname = "EASE_GLTF_PT_graph"
+    bl_space_type = 'GRAPH_EDITOR'
+
+
+classes = (EASE_GLTF_UL_subsequences, EASE_GLTF_PT_view3d, EASE_GLTF_PT_graph)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

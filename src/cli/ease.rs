@@ -1,0 +1,136 @@
+//! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
+
+use clap::Parser;
+use ease_gltf::plan::Selection;
+use ease_gltf::{ease_file, EaseOptions, Error, KeySpec, SpeedModel};
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Write hand-animation easing into glTF 2.0 animations.
+///
+/// Between two speed key-frames, each node's translation is re-spaced along its own path so
+/// that its speed follows the cubic model of Nowicki, Cowan & Mann ("Analysis of Speed in
+/// Traditional Animation"), set by one number: Δ, the average normalized acceleration
+/// (Δ > 0.11 eases out of a key-frame, Δ < -0.10 eases into one). The result is baked: one key
+/// per frame (plus every key-frame time exactly), LINEAR. Everything else in the file is kept.
+///
+/// Exit codes: 0 done, 1 a file could not be processed, 2 usage error.
+#[derive(Parser, Debug)]
+#[command(name = "ease-gltf", version, about, long_about, max_term_width = 100)]
+struct Cli {
+    /// Input .glb or .gltf file.
+    input: PathBuf,
+
+    /// Output file; .glb or .gltf (with a .bin beside it, or --embed).
+    #[arg(short, long)]
+    output: PathBuf,
+
+    /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
+    /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
+    /// [-0.682, 0.693]. On a 24 fps grid the Δ measured in the result is smaller (0.2 → 0.18);
+    /// the report shows both.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    accel: f64,
+
+    /// One Δ per subsequence, in time order, comma-separated (e.g. 0.3,-0.2); its count must match
+    /// the subsequences of every retimed channel. Overrides --accel.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    accels: Option<Vec<f64>>,
+
+    /// Speed key-frames: `input` (every keyframe of the channel) or times in seconds,
+    /// comma-separated (the channel's first and last keys are always key-frames). For baked
+    /// animations (one key per frame) give the key poses' times here.
+    #[arg(long, default_value = "input")]
+    keys: String,
+
+    /// Output frame rate: the retimed track gets a key at every frame k/fps of its span.
+    #[arg(long, default_value_t = 24.0)]
+    fps: f64,
+
+    /// Animate "on ones" (1, every frame, LINEAR) or "on twos/threes" (2, 3: a drawing every 2
+    /// or 3 frames, held until the next, STEP), as hand animation is shown.
+    #[arg(long, default_value_t = 1)]
+    on: u32,
+
+    /// Only these nodes (names or indices, comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    nodes: Option<Vec<String>>,
+
+    /// Only this animation (name or index).
+    #[arg(long)]
+    animation: Option<String>,
+
+    /// Coefficient table (JSON, in the form of the built-in one: 4 rows of polynomial
+    /// coefficients d1..d4, optional thresholds).
+    #[arg(long)]
+    model: Option<PathBuf>,
+
+    /// For .gltf output: embed buffers and images as data URIs instead of files beside it.
+    #[arg(long)]
+    embed: bool,
+
+    /// Allow the output to be the input file (it is replaced atomically).
+    #[arg(long)]
+    in_place: bool,
+
+    /// Print the report as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+
+    /// Print nothing on stderr but errors.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn options(cli: &Cli) -> Result<EaseOptions, Error> {
+    let model = match &cli.model {
+        None => SpeedModel::default(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                Error::Usage(format!("{}: cannot read --model: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
+            })?;
+            SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))?
+        }
+    };
+    Ok(EaseOptions {
+        accel: cli.accel,
+        accels: cli.accels.clone(),
+        keys: KeySpec::parse(&cli.keys).map_err(Error::Usage)?,
+        fps: cli.fps,
+        on: cli.on,
+        selection: Selection { nodes: cli.nodes.clone(), animation: cli.animation.clone() },
+        model,
+        embed: cli.embed,
+        in_place: cli.in_place,
+        timings: Vec::new(),
+    })
+}
+
+/// Runs the single-file command on the process arguments.
+pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    let result = options(&cli).and_then(|opts| ease_file(&cli.input, &cli.output, &opts));
+    match result {
+        Ok(report) => {
+            if !cli.quiet {
+                eprint!("{}", report.to_text());
+            }
+            if cli.json {
+                println!("{}", serde_json::to_string_pretty(&report).expect("report serializes"));
+            }
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
