@@ -65,6 +65,9 @@ pub struct EaseOptions {
     pub in_place: bool,
     /// Per-node timing that overrides `keys`/`accel` (the spacing chart's F and A).
     pub timings: Vec<NodeTiming>,
+    /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
+    /// input's hash and the options there, to skip outputs that are up to date).
+    pub stamp: Option<Value>,
 }
 
 /// The timing of one node's translation, as the spacing chart states it: its key-frames on the
@@ -92,6 +95,7 @@ impl Default for EaseOptions {
             embed: false,
             in_place: false,
             timings: Vec::new(),
+            stamp: None,
         }
     }
 }
@@ -127,6 +131,9 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
     let baked = retime_all(&plan, opts, input, &mut report, &Names::of(&doc))?;
     let dropped = apply(&mut doc, &plan, &baked, opts.on);
     fill_channel_reports(&doc, &plan, &baked, &mut report);
+    if let Some(stamp) = &opts.stamp {
+        stamp_asset(&mut doc, stamp.clone());
+    }
     let (stats, _) = gltf::write::write(&mut doc, &dropped, output, container).map_err(|m| Error::file(output, m))?;
     report.accessors_removed = stats.accessors_removed;
     if let Some(ext) = stats.kept_because_of {
@@ -240,7 +247,7 @@ fn retime_all(
             out.push(baked);
             continue;
         }
-        let keys = opts.keys.key_times(&t.track.times, opts.fps);
+        let keys = opts.keys.key_times(&path, opts.fps);
         let accels = match &opts.accels {
             Some(list) if list.len() != keys.len() - 1 => {
                 return Err(Error::Usage(format!(
@@ -301,6 +308,17 @@ fn apply(doc: &mut Document, plan: &Plan, baked: &[Baked], on: u32) -> Vec<usize
     dropped.sort_unstable();
     dropped.dedup();
     dropped
+}
+
+/// Sets `asset.extras["ease-gltf"]`, keeping every other extra.
+fn stamp_asset(doc: &mut Document, stamp: Value) {
+    let asset = doc.json.as_object_mut().unwrap().entry("asset").or_insert_with(|| Value::Object(Default::default()));
+    if let Some(asset) = asset.as_object_mut() {
+        let extras = asset.entry("extras").or_insert_with(|| Value::Object(Default::default()));
+        if let Some(extras) = extras.as_object_mut() {
+            extras.insert("ease-gltf".into(), stamp);
+        }
+    }
 }
 
 fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {

@@ -104,6 +104,7 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         embed: cli.embed,
         in_place: cli.in_place,
         timings: Vec::new(),
+        stamp: None,
     })
 }
 

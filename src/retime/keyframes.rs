@@ -1,5 +1,7 @@
 //! Speed key-frames: the times between which one Δ governs the spacing.
 
+use crate::geometry::Path;
+
 /// Where the speed key-frames come from.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub enum KeySpec {
@@ -34,7 +36,8 @@ impl KeySpec {
     /// The key-frame times for a channel whose keys are at `track_times` (strictly increasing),
     /// as f32-representable values (they are written to the file as such). A listed time within
     /// 1/1000 of a frame of an input key snaps to that key, so `0.0417` means the key at 1/24 s.
-    pub fn key_times(&self, track_times: &[f64], fps: f64) -> Vec<f64> {
+    pub fn key_times(&self, path: &Path, fps: f64) -> Vec<f64> {
+        let track_times = path.times();
         let (first, last) = (track_times[0], *track_times.last().unwrap());
         let tol = 1e-3 / fps;
         let snap = |t: f64| {
@@ -64,6 +67,12 @@ impl KeySpec {
 mod tests {
     use super::*;
 
+    fn path(times: &[f64]) -> Path {
+        use glam::DVec3;
+        let points: Vec<DVec3> = (0..times.len()).map(|i| DVec3::new(i as f64, 0.0, 0.0)).collect();
+        Path::linear(times.to_vec(), &points)
+    }
+
     #[test]
     fn parses_lists_and_input() {
         assert_eq!(KeySpec::parse("input").unwrap(), KeySpec::Input);
@@ -76,16 +85,16 @@ mod tests {
     #[test]
     fn list_is_clipped_to_the_channel_and_bracketed() {
         let spec = KeySpec::Times(vec![0.0, 0.5, 3.0]);
-        assert_eq!(spec.key_times(&[0.25, 1.0, 2.0], 24.0), vec![0.25, 0.5, 2.0]);
-        assert_eq!(KeySpec::Input.key_times(&[0.0, 1.0], 24.0), vec![0.0, 1.0]);
+        assert_eq!(spec.key_times(&path(&[0.25, 1.0, 2.0]), 24.0), vec![0.25, 0.5, 2.0]);
+        assert_eq!(KeySpec::Input.key_times(&path(&[0.0, 1.0]), 24.0), vec![0.0, 1.0]);
     }
 
     #[test]
     fn listed_times_snap_to_nearby_input_keys() {
         let track = [0.0, (1.0f32 / 24.0) as f64, 0.5];
         let spec = KeySpec::Times(vec![0.0416667]);
-        assert_eq!(spec.key_times(&track, 24.0), track.to_vec());
+        assert_eq!(spec.key_times(&path(&track), 24.0), track.to_vec());
         let spec = KeySpec::Times(vec![0.2]);
-        assert_eq!(spec.key_times(&track, 24.0), vec![0.0, 0.2f32 as f64, 0.5]);
+        assert_eq!(spec.key_times(&path(&track), 24.0), vec![0.0, 0.2f32 as f64, 0.5]);
     }
 }
