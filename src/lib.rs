@@ -31,15 +31,20 @@ pub use retime::{KeySpec, KeyTiming};
 use geometry::Path as Trajectory;
 use glam::DVec3;
 use gltf::accessor::add_f32_accessor;
+use gltf::animation::read_track;
 use gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
 use gltf::write::{planned_paths, Container};
 use gltf::Document;
 use plan::{Plan, Selection, TrackPlan};
-use report::ChannelReport;
+use rayon::prelude::*;
+use report::{ChannelReport, ChannelSummary};
 use retime::{bake, Baked};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::Path;
+
+/// Above this many retimed tracks the report keeps per-channel summaries only (unless asked).
+const DETAIL_LIMIT: usize = 256;
 
 /// Options of one easing run. Defaults: Δ 0, every input keyframe a speed key-frame, 24 fps,
 /// every frame (on ones), all nodes, all animations, the built-in coefficient table.
@@ -65,6 +70,11 @@ pub struct EaseOptions {
     pub in_place: bool,
     /// Per-node timing that overrides `keys`/`accel` (the spacing chart's F and A).
     pub timings: Vec<NodeTiming>,
+    /// Per-subsequence rows in the report: `Some(true)` always, `Some(false)` never (only the
+    /// per-channel summary), `None`: when the file has at most 256 retimed tracks.
+    pub detail: Option<bool>,
+    /// Output times of every channel in the report (for checking a file against its report).
+    pub report_times: bool,
     /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
     /// input's hash and the options there, to skip outputs that are up to date).
     pub stamp: Option<Value>,
@@ -95,6 +105,8 @@ impl Default for EaseOptions {
             embed: false,
             in_place: false,
             timings: Vec::new(),
+            detail: None,
+            report_times: false,
             stamp: None,
         }
     }
@@ -128,9 +140,7 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, input)?;
     let mut report = new_report(input, output, opts);
-    let baked = retime_all(&plan, opts, input, &mut report, &Names::of(&doc))?;
-    let dropped = apply(&mut doc, &plan, &baked, opts.on);
-    fill_channel_reports(&doc, &plan, &baked, &mut report);
+    let dropped = retime(&mut doc, &plan, opts, input, &mut report)?;
     if let Some(stamp) = &opts.stamp {
         stamp_asset(&mut doc, stamp.clone());
     }
@@ -191,6 +201,7 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
             KeySpec::Times(t) => Value::from(t.clone()),
         },
         channels: Vec::new(),
+        detailed: true,
         untouched_channels: 0,
         accessors_removed: 0,
         warnings: Vec::new(),
@@ -232,41 +243,53 @@ fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Op
     })
 }
 
-fn retime_all(
-    plan: &Plan,
-    opts: &EaseOptions,
-    file: &Path,
-    report: &mut Report,
-    doc_names: &Names,
-) -> Result<Vec<Baked>> {
-    let mut out = Vec::with_capacity(plan.tracks.len());
-    for t in &plan.tracks {
-        let path = trajectory(&t.track);
-        if let Some(timing) = timing_for(doc_names, t, &opts.timings) {
-            let baked = bake(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model);
-            out.push(baked);
-            continue;
+/// Tracks retimed in parallel per batch, then written into the document: bounds the memory
+/// held by intermediate results on large files.
+const TRACKS_PER_BATCH: usize = 64;
+
+/// Retimes every planned track (in parallel), writes the results into the document and the
+/// report; returns the accessors no longer used by the retimed samplers.
+fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, report: &mut Report) -> Result<Vec<usize>> {
+    let names = Names::of(doc);
+    let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
+    let mut writer = TrackWriter::new(opts.on);
+    for batch in plan.tracks.chunks(TRACKS_PER_BATCH) {
+        let baked: Vec<Result<Baked>> = batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names)).collect();
+        for (t, b) in batch.iter().zip(baked) {
+            let b = b?;
+            warn_if_baked(&b, t, report);
+            channel_reports(doc, t, &b, detailed, opts.report_times, report);
+            writer.write(doc, t, b);
         }
-        let keys = opts.keys.key_times(&path, opts.fps);
-        let accels = match &opts.accels {
-            Some(list) if list.len() != keys.len() - 1 => {
-                return Err(Error::Usage(format!(
-                    "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
-                    file.display(),
-                    list.len(),
-                    t.animation,
-                    t.sampler,
-                    keys.len() - 1
-                )))
-            }
-            Some(list) => list.clone(),
-            None => vec![opts.accel; keys.len() - 1],
-        };
-        let baked = bake(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model);
-        warn_if_baked(&baked, t, report);
-        out.push(baked);
     }
-    Ok(out)
+    kept_channel_reports(doc, plan, report);
+    report.detailed = detailed;
+    Ok(writer.finish())
+}
+
+/// Reads, eases and bakes one track.
+fn retime_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Baked> {
+    let track = read_track(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?;
+    let path = trajectory(&track);
+    if let Some(timing) = timing_for(names, t, &opts.timings) {
+        return Ok(bake(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model));
+    }
+    let keys = opts.keys.key_times(&path, opts.fps);
+    let accels = match &opts.accels {
+        Some(list) if list.len() != keys.len() - 1 => {
+            return Err(Error::Usage(format!(
+                "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
+                file.display(),
+                list.len(),
+                t.animation,
+                t.sampler,
+                keys.len() - 1
+            )))
+        }
+        Some(list) => list.clone(),
+        None => vec![opts.accel; keys.len() - 1],
+    };
+    Ok(bake(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model))
 }
 
 fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
@@ -282,15 +305,31 @@ fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
     ));
 }
 
-/// Writes the baked tracks into the document; returns the accessors no longer used by them.
-fn apply(doc: &mut Document, plan: &Plan, baked: &[Baked], on: u32) -> Vec<usize> {
-    let interp = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
-    let mut time_accessors: HashMap<Vec<u32>, usize> = HashMap::new();
-    let mut dropped = Vec::new();
-    for (t, b) in plan.tracks.iter().zip(baked) {
+/// Writes baked tracks into the document: new accessors (identical time tracks share one),
+/// samplers pointed at them.
+struct TrackWriter {
+    interpolation: Interpolation,
+    time_accessors: HashMap<Vec<u32>, usize>,
+    dropped: Vec<usize>,
+}
+
+impl TrackWriter {
+    fn new(on: u32) -> Self {
+        let interpolation = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
+        TrackWriter { interpolation, time_accessors: HashMap::new(), dropped: Vec::new() }
+    }
+
+    fn write(&mut self, doc: &mut Document, t: &TrackPlan, b: Baked) {
         let key: Vec<u32> = b.times.iter().map(|x| x.to_bits()).collect();
-        let input = *time_accessors.entry(key).or_insert_with(|| add_f32_accessor(doc, &b.times, 1));
-        let output = add_f32_accessor(doc, &b.values, 3);
+        let input = match self.time_accessors.get(&key) {
+            Some(&i) => i,
+            None => {
+                let i = add_f32_accessor(doc, b.times, 1);
+                self.time_accessors.insert(key, i);
+                i
+            }
+        };
+        let output = add_f32_accessor(doc, b.values, 3);
         let sampler = if t.shared {
             let s = duplicate_sampler(doc, t.animation, t.sampler);
             for &(c, _) in &t.channels {
@@ -300,14 +339,17 @@ fn apply(doc: &mut Document, plan: &Plan, baked: &[Baked], on: u32) -> Vec<usize
         } else {
             t.sampler
         };
-        let old = set_sampler(doc, t.animation, sampler, input, output, interp);
+        let old = set_sampler(doc, t.animation, sampler, input, output, self.interpolation);
         if !t.shared {
-            dropped.extend(old);
+            self.dropped.extend(old);
         }
     }
-    dropped.sort_unstable();
-    dropped.dedup();
-    dropped
+
+    fn finish(mut self) -> Vec<usize> {
+        self.dropped.sort_unstable();
+        self.dropped.dedup();
+        self.dropped
+    }
 }
 
 /// Sets `asset.extras["ease-gltf"]`, keeping every other extra.
@@ -325,23 +367,27 @@ fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {
     doc.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
 }
 
-fn fill_channel_reports(doc: &Document, plan: &Plan, baked: &[Baked], report: &mut Report) {
-    for (t, b) in plan.tracks.iter().zip(baked) {
-        for &(c, node) in &t.channels {
-            report.channels.push(ChannelReport {
-                animation: t.animation,
-                animation_name: name_of(doc, "animations", t.animation),
-                channel: c,
-                node,
-                node_name: name_of(doc, "nodes", node),
-                interpolation: t.track.interpolation.as_str().into(),
-                status: "retimed",
-                reason: None,
-                times: b.times.iter().map(|&t| t as f64).collect(),
-                subsequences: b.subsequences.clone(),
-            });
-        }
+fn channel_reports(doc: &Document, t: &TrackPlan, b: &Baked, detailed: bool, times: bool, report: &mut Report) {
+    let summary = ChannelSummary::of(&b.subsequences);
+    for &(c, node) in &t.channels {
+        report.channels.push(ChannelReport {
+            animation: t.animation,
+            animation_name: name_of(doc, "animations", t.animation),
+            channel: c,
+            node,
+            node_name: name_of(doc, "nodes", node),
+            interpolation: t.interpolation.as_str().into(),
+            status: "retimed",
+            reason: None,
+            samples: b.times.len(),
+            summary: summary.clone(),
+            times: if times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
+            subsequences: if detailed { b.subsequences.clone() } else { Vec::new() },
+        });
     }
+}
+
+fn kept_channel_reports(doc: &Document, plan: &Plan, report: &mut Report) {
     for k in &plan.kept {
         report.channels.push(ChannelReport {
             animation: k.animation,
@@ -352,6 +398,8 @@ fn fill_channel_reports(doc: &Document, plan: &Plan, baked: &[Baked], report: &m
             interpolation: k.interpolation.map_or("?", |i| i.as_str()).into(),
             status: "kept",
             reason: Some(k.reason.clone()),
+            samples: 0,
+            summary: ChannelSummary::default(),
             times: Vec::new(),
             subsequences: Vec::new(),
         });

@@ -1,7 +1,7 @@
 //! Planning: which channels to retime, grouped by the sampler they share, and which to leave.
 
 use crate::error::Error;
-use crate::gltf::animation::{channels, interpolation, read_track, Interpolation, Track};
+use crate::gltf::animation::{channels, interpolation, key_count, Interpolation};
 use crate::gltf::Document;
 use serde_json::Value;
 
@@ -14,7 +14,7 @@ pub struct TrackPlan {
     pub channels: Vec<(usize, usize)>,
     /// The sampler is also used by channels that are not retimed: give ours a copy.
     pub shared: bool,
-    pub track: Track,
+    pub interpolation: Interpolation,
 }
 
 /// A translation channel left as it is, and why.
@@ -122,21 +122,28 @@ pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<P
             }
         }
         for (s, list) in by_sampler {
-            let track = read_track(doc, a, s).map_err(file_err)?;
-            if track.times.len() < 2 {
+            let keys = key_count(doc, a, s).map_err(file_err)?;
+            let interp = interpolation(doc, a, s).map_err(file_err)?;
+            if keys < 2 {
                 for &(c, node) in &list {
                     out.kept.push(KeptChannel {
                         animation: a,
                         channel: c,
                         node,
-                        interpolation: Some(track.interpolation),
-                        reason: format!("{} key(s): nothing to retime", track.times.len()),
+                        interpolation: Some(interp),
+                        reason: format!("{keys} key(s): nothing to retime"),
                     });
                 }
                 continue;
             }
             let users = chans.iter().filter(|c| c.sampler == s).count();
-            out.tracks.push(TrackPlan { animation: a, sampler: s, shared: users > list.len(), channels: list, track });
+            out.tracks.push(TrackPlan {
+                animation: a,
+                sampler: s,
+                shared: users > list.len(),
+                channels: list,
+                interpolation: interp,
+            });
         }
     }
     Ok(out)

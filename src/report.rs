@@ -1,5 +1,6 @@
 //! The report: per channel and subsequence, what was done and what was measured.
 
+use crate::model::Category;
 use crate::retime::Subsequence;
 use serde::Serialize;
 use std::fmt::Write;
@@ -16,10 +17,51 @@ pub struct ChannelReport {
     /// "retimed" or "kept".
     pub status: &'static str,
     pub reason: Option<String>,
+    /// Number of output samples.
+    pub samples: usize,
+    /// Counts and measured-Δ statistics over the subsequences.
+    pub summary: ChannelSummary,
     /// Output times as written: the f32 values, widened exactly to f64 (so a JSON reader
     /// gets the stored value, not the shortest f32 text).
     pub times: Vec<f64>,
     pub subsequences: Vec<Subsequence>,
+}
+
+/// Per-channel statistics over its subsequences.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct ChannelSummary {
+    pub subsequences: usize,
+    pub ease_in: usize,
+    pub even: usize,
+    pub ease_out: usize,
+    pub still: usize,
+    /// Measured Δ over the subsequences that have one.
+    pub measured_accel_min: Option<f64>,
+    pub measured_accel_mean: Option<f64>,
+    pub measured_accel_max: Option<f64>,
+}
+
+impl ChannelSummary {
+    /// Summarizes `subs`.
+    pub fn of(subs: &[Subsequence]) -> Self {
+        let mut s = ChannelSummary { subsequences: subs.len(), ..Default::default() };
+        let mut measured = Vec::new();
+        for q in subs {
+            match q.category {
+                Category::EaseIn => s.ease_in += 1,
+                Category::Even => s.even += 1,
+                Category::EaseOut => s.ease_out += 1,
+                Category::Still => s.still += 1,
+            }
+            measured.extend(q.measured_accel);
+        }
+        if !measured.is_empty() {
+            s.measured_accel_min = measured.iter().copied().reduce(f64::min);
+            s.measured_accel_max = measured.iter().copied().reduce(f64::max);
+            s.measured_accel_mean = Some(measured.iter().sum::<f64>() / measured.len() as f64);
+        }
+        s
+    }
 }
 
 /// The whole run.
@@ -34,6 +76,8 @@ pub struct Report {
     pub accel: f64,
     pub keys: serde_json::Value,
     pub channels: Vec<ChannelReport>,
+    /// Whether `channels[].subsequences` are filled (else only the summaries).
+    pub detailed: bool,
     /// Channels of other paths, left as they are.
     pub untouched_channels: usize,
     pub accessors_removed: usize,
@@ -74,10 +118,23 @@ impl Report {
             let _ = writeln!(
                 s,
                 "  {anim} / {node}: {} -> {} samples, {} subsequences",
-                c.interpolation,
-                c.times.len(),
-                c.subsequences.len()
+                c.interpolation, c.samples, c.summary.subsequences
             );
+            if !self.detailed {
+                let m = &c.summary;
+                let _ = writeln!(
+                    s,
+                    "      measured Δ {} .. {} (mean {}); {} ease-in, {} even, {} ease-out, {} still",
+                    opt(m.measured_accel_min),
+                    opt(m.measured_accel_max),
+                    opt(m.measured_accel_mean),
+                    m.ease_in,
+                    m.even,
+                    m.ease_out,
+                    m.still
+                );
+                continue;
+            }
             let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
             for q in &c.subsequences {
                 let _ = writeln!(

@@ -47,47 +47,23 @@ fn check_eased_channel(
     let mut k = (t0 * fps).ceil() as i64;
     while (k as f64) / fps <= t1 + 1e-9 {
         let ft = k as f64 / fps;
-        assert!(
-            times.iter().any(|&x| (x - ft).abs() < 1e-3 / fps + 1e-6),
-            "frame {k} missing"
-        );
+        assert!(times.iter().any(|&x| (x - ft).abs() < 1e-3 / fps + 1e-6), "frame {k} missing");
         k += 1;
     }
-    assert!(
-        times.windows(2).all(|p| p[1] > p[0]),
-        "times strictly increasing"
-    );
-    let pos: Vec<[f64; 3]> = v
-        .iter()
-        .map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
-        .collect();
-    let extent = in_v
-        .iter()
-        .flat_map(|p| p.iter())
-        .fold(1.0f64, |m, x| m.max(x.abs() as f64));
+    assert!(times.windows(2).all(|p| p[1] > p[0]), "times strictly increasing");
+    let pos: Vec<[f64; 3]> = v.iter().map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]).collect();
+    let extent = in_v.iter().flat_map(|p| p.iter()).fold(1.0f64, |m, x| m.max(x.abs() as f64));
     for s in c["subsequences"].as_array().unwrap() {
         let (start, end) = (f(&s["start"]), f(&s["end"]));
-        let a = times
-            .iter()
-            .position(|&x| x == start)
-            .expect("key-frame time present exactly");
-        let b = times
-            .iter()
-            .position(|&x| x == end)
-            .expect("key-frame time present exactly");
+        let a = times.iter().position(|&x| x == start).expect("key-frame time present exactly");
+        let b = times.iter().position(|&x| x == end).expect("key-frame time present exactly");
         for (i, kt) in [(a, start), (b, end)] {
             let want = eval(&in_t, &in_v, in_i, kt);
-            assert!(
-                dist(pos[i], want) <= 1e-6 * extent,
-                "{node_name}: key position at {kt} moved"
-            );
+            assert!(dist(pos[i], want) <= 1e-6 * extent, "{node_name}: key position at {kt} moved");
         }
         let measured = measured_accel(&times[a..=b], &pos[a..=b]);
         match (measured, s["measured_accel"].as_f64()) {
-            (Some(m), Some(r)) => assert!(
-                (m - r).abs() < 1e-9,
-                "{node_name}: measured {m} vs report {r}"
-            ),
+            (Some(m), Some(r)) => assert!((m - r).abs() < 1e-9, "{node_name}: measured {m} vs report {r}"),
             (None, None) => {}
             other => panic!("{node_name}: measured Δ mismatch {other:?}"),
         }
@@ -97,14 +73,8 @@ fn check_eased_channel(
         let mut last_w = 0.0;
         for (i, p) in pos.iter().enumerate() {
             let (d, w) = project(&in_v, *p, last_w);
-            assert!(
-                d <= 1e-6 * extent,
-                "{node_name}: sample {i} is {d} off the path"
-            );
-            assert!(
-                w + 1e-6 * extent >= last_w,
-                "{node_name}: sample {i} moves backwards"
-            );
+            assert!(d <= 1e-6 * extent, "{node_name}: sample {i} is {d} off the path");
+            assert!(w + 1e-6 * extent >= last_w, "{node_name}: sample {i} moves backwards");
             last_w = last_w.max(w);
         }
     }
@@ -120,8 +90,7 @@ fn project(poly: &[[f32; 3]], p: [f64; 3], near: f64) -> (f64, f64) {
         let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
         let len2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
         let u = if len2 > 0.0 {
-            (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1] + (p[2] - a[2]) * ab[2]) / len2)
-                .clamp(0.0, 1.0)
+            (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1] + (p[2] - a[2]) * ab[2]) / len2).clamp(0.0, 1.0)
         } else {
             0.0
         };
@@ -144,21 +113,10 @@ fn bouncing_ball_eases_and_validates() {
     let before = sha(&input);
     let report = ease(&input, &out, &["--accel", "0.2"]);
     assert_eq!(sha(&input), before, "input unchanged");
-    check_eased_channel(
-        &input,
-        &out,
-        &report,
-        "Ball",
-        0,
-        node_index(&input, "Ball"),
-        24.0,
-    );
+    check_eased_channel(&input, &out, &report, "Ball", 0, node_index(&input, "Ball"), 24.0);
     for s in channel(&report, "Ball")["subsequences"].as_array().unwrap() {
         let m = f(&s["measured_accel"]);
-        assert!(
-            m > 0.15 && m < 0.2,
-            "Δ 0.2 on 13 samples measures about 0.18, got {m}"
-        );
+        assert!(m > 0.15 && m < 0.2, "Δ 0.2 on 13 samples measures about 0.18, got {m}");
         assert_eq!(s["category"], "ease-out");
         assert_eq!(s["accel"], 0.2);
     }
@@ -167,10 +125,7 @@ fn bouncing_ball_eases_and_validates() {
 
 fn node_index(path: &Path, name: &str) -> usize {
     let (doc, _, _) = gltf::import(path).unwrap();
-    let n = doc
-        .nodes()
-        .find(|n| n.name() == Some(name))
-        .unwrap_or_else(|| panic!("node {name}"));
+    let n = doc.nodes().find(|n| n.name() == Some(name)).unwrap_or_else(|| panic!("node {name}"));
     n.index()
 }
 
@@ -209,47 +164,16 @@ fn linear_paths_with_key_between_frames_still_and_pause() {
     for (accel, fps) in [("0.3", 24.0), ("-0.3", 30.0), ("0.0", 24.0)] {
         let out = dir.path().join(format!("bent_{accel}.glb"));
         let report = ease(&input, &out, &["--accel", accel, "--fps", &fps.to_string()]);
-        check_eased_channel(
-            &input,
-            &out,
-            &report,
-            "Mover",
-            0,
-            node_index(&input, "Mover"),
-            fps,
-        );
-        check_eased_channel(
-            &input,
-            &out,
-            &report,
-            "Pause",
-            0,
-            node_index(&input, "Pause"),
-            fps,
-        );
+        check_eased_channel(&input, &out, &report, "Mover", 0, node_index(&input, "Mover"), fps);
+        check_eased_channel(&input, &out, &report, "Pause", 0, node_index(&input, "Pause"), fps);
         // 1.3 s lies between frames: it is a sample exactly
-        let times: Vec<f64> = channel(&report, "Mover")["times"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(f)
-            .collect();
+        let times: Vec<f64> = channel(&report, "Mover")["times"].as_array().unwrap().iter().map(f).collect();
         assert!(times.contains(&(1.3f32 as f64)));
         let still = channel(&report, "Still");
-        assert!(still["subsequences"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .all(|s| s["category"] == "still"));
+        assert!(still["subsequences"].as_array().unwrap().iter().all(|s| s["category"] == "still"));
         let (_, v, _) = read_translation(&out, 0, node_index(&input, "Still"));
-        assert!(
-            v.iter().all(|p| *p == v[0]),
-            "a part that stands still stays still"
-        );
-        let pause = channel(&report, "Pause")["subsequences"]
-            .as_array()
-            .unwrap()
-            .clone();
+        assert!(v.iter().all(|p| *p == v[0]), "a part that stands still stays still");
+        let pause = channel(&report, "Pause")["subsequences"].as_array().unwrap().clone();
         assert_eq!(pause[2]["category"], "still");
         assert_eq!(pause[2]["length"], 0.0);
     }
@@ -266,28 +190,16 @@ fn cubic_spline_follows_the_hermite_curve() {
     let node = node_index(&input, "Spline");
     let (in_t, in_v, in_i) = read_translation(&input, 0, node);
     let (t, v, interp) = read_translation(&out, 0, node);
-    assert_eq!(
-        interp,
-        gltf::animation::Interpolation::Linear,
-        "written LINEAR"
-    );
+    assert_eq!(interp, gltf::animation::Interpolation::Linear, "written LINEAR");
     // every output point lies on the Hermite curve: distance to a dense sampling of it
     let dense: Vec<[f64; 3]> = (0..=200_000)
         .map(|i| {
-            eval(
-                &in_t,
-                &in_v,
-                in_i,
-                in_t[0] as f64 + (*in_t.last().unwrap() - in_t[0]) as f64 * i as f64 / 200_000.0,
-            )
+            eval(&in_t, &in_v, in_i, in_t[0] as f64 + (*in_t.last().unwrap() - in_t[0]) as f64 * i as f64 / 200_000.0)
         })
         .collect();
     for p in &v {
         let p = [p[0] as f64, p[1] as f64, p[2] as f64];
-        let d = dense
-            .iter()
-            .map(|q| dist(p, *q))
-            .fold(f64::INFINITY, f64::min);
+        let d = dense.iter().map(|q| dist(p, *q)).fold(f64::INFINITY, f64::min);
         assert!(d < 2e-4, "off the Hermite curve by {d}");
     }
     for &kt in &in_t {
@@ -310,10 +222,7 @@ fn step_channels_are_left_exactly_as_they_are() {
     assert_eq!(c["status"], "kept");
     assert!(c["reason"].as_str().unwrap().contains("STEP"));
     let node = node_index(&input, "Stepper");
-    assert_eq!(
-        read_translation(&input, 0, node),
-        read_translation(&out, 0, node)
-    );
+    assert_eq!(read_translation(&input, 0, node), read_translation(&out, 0, node));
     assert_eq!(channel(&report, "Linear")["status"], "retimed");
 }
 
@@ -340,15 +249,7 @@ fn hierarchy_two_animations_sparse_and_uris() {
                 .unwrap()
                 .clone();
             let one = serde_json::json!({"channels": [c]});
-            check_eased_channel(
-                &input,
-                &out,
-                &one,
-                node_name,
-                anim,
-                node_index(&input, node_name),
-                24.0,
-            );
+            check_eased_channel(&input, &out, &one, node_name, anim, node_index(&input, node_name), 24.0);
         }
     }
 }
@@ -362,10 +263,7 @@ fn parent_rotation_sharing_the_time_accessor_is_untouched() {
     let read_rot = |p: &Path| {
         let (doc, buffers, _) = gltf::import(p).unwrap();
         let a = doc.animations().next().unwrap();
-        let ch = a
-            .channels()
-            .find(|c| c.target().property() == gltf::animation::Property::Rotation)
-            .unwrap();
+        let ch = a.channels().find(|c| c.target().property() == gltf::animation::Property::Rotation).unwrap();
         let r = ch.reader(|b| Some(&buffers[b.index()]));
         let t: Vec<f32> = r.read_inputs().unwrap().collect();
         let v: Vec<[f32; 4]> = match r.read_outputs().unwrap() {
@@ -405,25 +303,14 @@ fn preservation_of_everything_not_touched() {
     for key in ["name", "extras", "extensions"] {
         assert_eq!(aa.get(key), ba.get(key), "animation {key}");
     }
-    assert_eq!(
-        aa["channels"], ba["channels"],
-        "channels keep their targets, extras and samplers"
-    );
+    assert_eq!(aa["channels"], ba["channels"], "channels keep their targets, extras and samplers");
     let samplers = aa["samplers"].as_array().unwrap();
-    let mover_sampler = aa["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|c| c["target"]["node"] == 3)
-        .unwrap()["sampler"]
+    let mover_sampler = aa["channels"].as_array().unwrap().iter().find(|c| c["target"]["node"] == 3).unwrap()["sampler"]
         .as_u64()
         .unwrap() as usize;
     for (i, s) in samplers.iter().enumerate() {
         if i == mover_sampler {
-            assert_eq!(
-                s["extras"], ba["samplers"][i]["extras"],
-                "retimed sampler keeps its extras"
-            );
+            assert_eq!(s["extras"], ba["samplers"][i]["extras"], "retimed sampler keeps its extras");
         } else {
             assert_eq!(s, &ba["samplers"][i]);
         }
@@ -463,10 +350,7 @@ fn unused_animation_data_is_removed_and_new_accessors_are_clean() {
     let input = fixture("bouncing_ball.glb");
     let out = dir.path().join("b.glb");
     let report = ease(&input, &out, &["--accel", "0.2"]);
-    assert!(
-        report["accessors_removed"].as_u64().unwrap() >= 2,
-        "old times and values removed"
-    );
+    assert!(report["accessors_removed"].as_u64().unwrap() >= 2, "old times and values removed");
     let json = glb_json(&out);
     let bin = glb_bin(&out);
     let nviews = json["bufferViews"].as_array().unwrap().len();
@@ -481,41 +365,23 @@ fn unused_animation_data_is_removed_and_new_accessors_are_clean() {
             used[v as usize] = true;
         }
     }
-    assert!(
-        used.iter().all(|u| *u),
-        "no unreferenced bufferView is left"
-    );
-    let total: u64 = json["bufferViews"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v["byteLength"].as_u64().unwrap())
-        .sum();
-    assert!(
-        bin.len() as u64 <= total + 4 * nviews as u64 + 3,
-        "no dead bytes between views"
-    );
+    assert!(used.iter().all(|u| *u), "no unreferenced bufferView is left");
+    let total: u64 = json["bufferViews"].as_array().unwrap().iter().map(|v| v["byteLength"].as_u64().unwrap()).sum();
+    assert!(bin.len() as u64 <= total + 4 * nviews as u64 + 3, "no dead bytes between views");
     let anim = &json["animations"][0];
     for s in anim["samplers"].as_array().unwrap() {
         for key in ["input", "output"] {
             let acc = &json["accessors"][s[key].as_u64().unwrap() as usize];
-            assert!(
-                acc.get("min").is_some() && acc.get("max").is_some(),
-                "min/max"
-            );
+            assert!(acc.get("min").is_some() && acc.get("max").is_some(), "min/max");
             let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
             assert!(view.get("byteStride").is_none());
-            let off =
-                view["byteOffset"].as_u64().unwrap_or(0) + acc["byteOffset"].as_u64().unwrap_or(0);
+            let off = view["byteOffset"].as_u64().unwrap_or(0) + acc["byteOffset"].as_u64().unwrap_or(0);
             assert_eq!(off % 4, 0, "4-byte aligned");
         }
     }
     let inb = std::fs::metadata(&input).unwrap().len();
     let outb = std::fs::metadata(&out).unwrap().len();
-    assert!(
-        outb < inb + 73 * 16 + 1024,
-        "old data does not linger ({inb} -> {outb} bytes)"
-    );
+    assert!(outb < inb + 73 * 16 + 1024, "old data does not linger ({inb} -> {outb} bytes)");
 }
 
 #[test]
@@ -526,29 +392,15 @@ fn keys_list_and_baked_warning() {
     let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains("warning:") && err.contains("--keys"),
-        "baked warning points to --keys: {err}"
-    );
+    assert!(err.contains("warning:") && err.contains("--keys"), "baked warning points to --keys: {err}");
     let report = ease(&input, &out, &["--keys", "0,1,2", "--accel", "0.3"]);
     let c = channel(&report, "Baked");
     let subs = c["subsequences"].as_array().unwrap();
     assert_eq!(subs.len(), 2);
-    assert_eq!(
-        (f(&subs[0]["start"]), f(&subs[0]["end"]), f(&subs[1]["end"])),
-        (0.0, 1.0, 2.0)
-    );
+    assert_eq!((f(&subs[0]["start"]), f(&subs[0]["end"]), f(&subs[1]["end"])), (0.0, 1.0, 2.0));
     assert_eq!(subs[0]["samples"], 25);
     assert!(report["warnings"].as_array().unwrap().is_empty());
-    check_eased_channel(
-        &input,
-        &out,
-        &report,
-        "Baked",
-        0,
-        node_index(&input, "Baked"),
-        24.0,
-    );
+    check_eased_channel(&input, &out, &report, "Baked", 0, node_index(&input, "Baked"), 24.0);
 }
 
 #[test]
@@ -559,11 +411,7 @@ fn on_twos_holds_each_drawing_for_two_frames() {
     let report = ease(&input, &out, &["--on", "2", "--accel", "0.3"]);
     let (t, _, interp) = read_translation(&out, 0, node_index(&input, "Ball"));
     assert_eq!(interp, gltf::animation::Interpolation::Step);
-    assert_eq!(
-        t.len(),
-        37,
-        "a drawing every 2 frames over 3 s, plus the end"
-    );
+    assert_eq!(t.len(), 37, "a drawing every 2 frames over 3 s, plus the end");
     for w in t.windows(2) {
         assert!(((w[1] - w[0]) as f64 - 2.0 / 24.0).abs() < 1e-6);
     }
@@ -578,30 +426,13 @@ fn per_subsequence_accels_and_selection() {
     let dir = tmp();
     let input = fixture("bent_linear.gltf");
     let out = dir.path().join("sel.glb");
-    let report = ease(
-        &input,
-        &out,
-        &["--nodes", "Mover", "--accels", "0.3,-0.3,0.0,0.2"],
-    );
-    let subs = channel(&report, "Mover")["subsequences"]
-        .as_array()
-        .unwrap()
-        .clone();
+    let report = ease(&input, &out, &["--nodes", "Mover", "--accels", "0.3,-0.3,0.0,0.2"]);
+    let subs = channel(&report, "Mover")["subsequences"].as_array().unwrap().clone();
     let m: Vec<f64> = subs.iter().map(|s| f(&s["measured_accel"])).collect();
-    assert!(
-        m[0] > 0.2 && m[1] < -0.2 && m[2].abs() < 0.05 && m[3] > 0.1,
-        "{m:?}"
-    );
-    assert_eq!(
-        report["channels"].as_array().unwrap().len(),
-        1,
-        "only the selected node"
-    );
+    assert!(m[0] > 0.2 && m[1] < -0.2 && m[2].abs() < 0.05 && m[3] > 0.1, "{m:?}");
+    assert_eq!(report["channels"].as_array().unwrap().len(), 1, "only the selected node");
     let still = node_index(&input, "Still");
-    assert_eq!(
-        read_translation(&input, 0, still),
-        read_translation(&out, 0, still)
-    );
+    assert_eq!(read_translation(&input, 0, still), read_translation(&out, 0, still));
     // wrong count is a usage error
     let o = run(&[
         input.as_os_str(),
@@ -629,17 +460,9 @@ fn animation_selection_by_name() {
     let input = fixture("two_animations.glb");
     let out = dir.path().join("jump.glb");
     let report = ease(&input, &out, &["--animation", "Jump", "--accel", "0.2"]);
-    assert!(report["channels"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .all(|c| c["animation_name"] == "Jump"));
+    assert!(report["channels"].as_array().unwrap().iter().all(|c| c["animation_name"] == "Jump"));
     let a = node_index(&input, "A");
-    assert_eq!(
-        read_translation(&input, 0, a),
-        read_translation(&out, 0, a),
-        "Walk untouched"
-    );
+    assert_eq!(read_translation(&input, 0, a), read_translation(&out, 0, a), "Walk untouched");
 }
 
 #[test]
@@ -660,25 +483,14 @@ fn bad_inputs_fail_cleanly_without_output() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{}: {err}", path.display());
         assert_eq!(err.lines().count(), 1, "one line: {err}");
-        assert!(
-            err.starts_with("error: ") && err.contains(path.file_name().unwrap().to_str().unwrap()),
-            "{err}"
-        );
+        assert!(err.starts_with("error: ") && err.contains(path.file_name().unwrap().to_str().unwrap()), "{err}");
         assert!(!err.contains("panicked"));
         assert!(!out.exists(), "no output for {}", path.display());
         assert_eq!(sha(&path), before);
-        assert_eq!(
-            std::fs::read_dir(dir.path()).unwrap().count(),
-            0,
-            "no temporary files left"
-        );
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0, "no temporary files left");
     }
     assert!(n >= 9, "all bad fixtures tried");
-    let o = run(&[
-        dir.path().join("missing.glb").as_os_str(),
-        "-o".as_ref(),
-        dir.path().join("o.glb").as_os_str(),
-    ]);
+    let o = run(&[dir.path().join("missing.glb").as_os_str(), "-o".as_ref(), dir.path().join("o.glb").as_os_str()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing.glb: cannot read: no such file"));
 }
@@ -707,11 +519,7 @@ fn usage_errors_exit_2() {
         );
         assert!(!out.exists());
     }
-    let o = run(&[
-        input.as_os_str(),
-        "-o".as_ref(),
-        dir.path().join("o.obj").as_os_str(),
-    ]);
+    let o = run(&[input.as_os_str(), "-o".as_ref(), dir.path().join("o.obj").as_os_str()]);
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -721,13 +529,7 @@ fn output_equal_to_input_needs_in_place() {
     let copy = dir.path().join("ball.glb");
     std::fs::copy(fixture("bouncing_ball.glb"), &copy).unwrap();
     let before = sha(&copy);
-    let o = run(&[
-        copy.as_os_str(),
-        "-o".as_ref(),
-        copy.as_os_str(),
-        "--accel".as_ref(),
-        "0.2".as_ref(),
-    ]);
+    let o = run(&[copy.as_os_str(), "-o".as_ref(), copy.as_os_str(), "--accel".as_ref(), "0.2".as_ref()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--in-place"));
     assert_eq!(sha(&copy), before);
@@ -745,16 +547,8 @@ fn output_equal_to_input_needs_in_place() {
     // a .gltf whose .bin would be overwritten is refused too
     let g = dir.path().join("bent_linear.gltf");
     std::fs::copy(fixture("bent_linear.gltf"), &g).unwrap();
-    std::fs::copy(
-        fixture("bent_linear.bin"),
-        dir.path().join("bent_linear.bin"),
-    )
-    .unwrap();
-    let o = run(&[
-        g.as_os_str(),
-        "-o".as_ref(),
-        dir.path().join("bent_linear.gltf").as_os_str(),
-    ]);
+    std::fs::copy(fixture("bent_linear.bin"), dir.path().join("bent_linear.bin")).unwrap();
+    let o = run(&[g.as_os_str(), "-o".as_ref(), dir.path().join("bent_linear.gltf").as_os_str()]);
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -771,10 +565,7 @@ fn gltf_output_writes_bin_beside_or_embeds() {
     ease(&input, &emb, &["--accel", "0.2", "--embed"]);
     assert!(!dir.path().join("emb.bin").exists());
     let json: Value = serde_json::from_slice(&std::fs::read(&emb).unwrap()).unwrap();
-    assert!(json["buffers"][0]["uri"]
-        .as_str()
-        .unwrap()
-        .starts_with("data:"));
+    assert!(json["buffers"][0]["uri"].as_str().unwrap().starts_with("data:"));
     assert_valid(&[out, emb]);
 }
 
@@ -786,15 +577,9 @@ fn external_images_follow_the_output() {
     let glb = dir.path().join("truck.glb");
     ease(&input, &gl, &[]);
     ease(&input, &glb, &[]);
-    assert!(
-        dir.path().join("CesiumMilkTruck.png").exists(),
-        "image copied beside the .gltf"
-    );
+    assert!(dir.path().join("CesiumMilkTruck.png").exists(), "image copied beside the .gltf");
     let json = glb_json(&glb);
-    assert!(
-        json["images"][0].get("bufferView").is_some(),
-        "image embedded in the .glb"
-    );
+    assert!(json["images"][0].get("bufferView").is_some(), "image embedded in the .glb");
     assert_valid(&[gl, glb]);
 }
 
@@ -803,32 +588,14 @@ fn model_file_is_used() {
     let dir = tmp();
     let input = fixture("bouncing_ball.glb");
     let shared = repo().join("src/model/coefficients.json");
-    let a = ease(
-        &input,
-        &dir.path().join("a.glb"),
-        &["--accel", "0.2", "--model", shared.to_str().unwrap()],
-    );
+    let a = ease(&input, &dir.path().join("a.glb"), &["--accel", "0.2", "--model", shared.to_str().unwrap()]);
     let b = ease(&input, &dir.path().join("b.glb"), &["--accel", "0.2"]);
-    assert_eq!(
-        a["channels"], b["channels"],
-        "the built-in table is the shared one"
-    );
+    assert_eq!(a["channels"], b["channels"], "the built-in table is the shared one");
     let custom = dir.path().join("flat.json");
-    std::fs::write(
-        &custom,
-        r#"{"coefficients": [[1.0], [0.0, 1.0], [0.0], [0.0]]}"#,
-    )
-    .unwrap();
-    let c = ease(
-        &input,
-        &dir.path().join("c.glb"),
-        &["--accel", "0.2", "--model", custom.to_str().unwrap()],
-    );
+    std::fs::write(&custom, r#"{"coefficients": [[1.0], [0.0, 1.0], [0.0], [0.0]]}"#).unwrap();
+    let c = ease(&input, &dir.path().join("c.glb"), &["--accel", "0.2", "--model", custom.to_str().unwrap()]);
     let m = f(&c["channels"][0]["subsequences"][0]["measured_accel"]);
-    assert!(
-        (m - 0.2).abs() < 0.02,
-        "a linear-speed model measures its own Δ: {m}"
-    );
+    assert!((m - 0.2).abs() < 0.02, "a linear-speed model measures its own Δ: {m}");
     std::fs::write(&custom, "{\"coefficients\": [1]}").unwrap();
     let o = run(&[
         input.as_os_str(),
@@ -843,14 +610,8 @@ fn model_file_is_used() {
 #[test]
 fn json_report_matches_the_documented_schema() {
     let dir = tmp();
-    let r = ease(
-        &fixture("bent_linear.gltf"),
-        &dir.path().join("r.glb"),
-        &["--accel", "0.2"],
-    );
-    for key in [
-        "tool", "version", "input", "output", "fps", "on", "accel", "keys", "channels", "warnings",
-    ] {
+    let r = ease(&fixture("bent_linear.gltf"), &dir.path().join("r.glb"), &["--accel", "0.2"]);
+    for key in ["tool", "version", "input", "output", "fps", "on", "accel", "keys", "channels", "warnings"] {
         assert!(r.get(key).is_some(), "{key}");
     }
     let c = &r["channels"][0];
@@ -868,17 +629,9 @@ fn json_report_matches_the_documented_schema() {
     ] {
         assert!(c.get(key).is_some(), "channel.{key}");
     }
-    for key in [
-        "start",
-        "end",
-        "samples",
-        "frames",
-        "length",
-        "accel",
-        "measured_accel",
-        "measured_accel_before",
-        "category",
-    ] {
+    for key in
+        ["start", "end", "samples", "frames", "length", "accel", "measured_accel", "measured_accel_before", "category"]
+    {
         assert!(c["subsequences"][0].get(key).is_some(), "subsequence.{key}");
     }
     let _unused: Option<PathBuf> = None;

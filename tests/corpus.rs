@@ -36,30 +36,13 @@ fn every_corpus_file_processes_validly_or_fails_cleanly() {
         match o.status.code() {
             Some(0) => {
                 let report: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-                let retimed = report["channels"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .filter(|c| c["status"] == "retimed")
-                    .count();
-                for c in report["channels"]
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .filter(|c| c["status"] == "retimed")
-                {
-                    let t: Vec<f64> = c["times"]
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .map(|v| v.as_f64().unwrap())
-                        .collect();
+                let retimed =
+                    report["channels"].as_array().unwrap().iter().filter(|c| c["status"] == "retimed").count();
+                for c in report["channels"].as_array().unwrap().iter().filter(|c| c["status"] == "retimed") {
+                    let t: Vec<f64> = c["times"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
                     assert!(t.windows(2).all(|w| w[1] > w[0]), "{name}: times increase");
                     for s in c["subsequences"].as_array().unwrap() {
-                        assert!(
-                            t.contains(&s["start"].as_f64().unwrap())
-                                && t.contains(&s["end"].as_f64().unwrap())
-                        );
+                        assert!(t.contains(&s["start"].as_f64().unwrap()) && t.contains(&s["end"].as_f64().unwrap()));
                     }
                 }
                 outputs.push(out);
@@ -67,10 +50,7 @@ fn every_corpus_file_processes_validly_or_fails_cleanly() {
             }
             Some(1) => {
                 assert_eq!(err.lines().count(), 1, "{name}: one line: {err}");
-                assert!(
-                    err.contains(&name),
-                    "{name}: the message names the file: {err}"
-                );
+                assert!(err.contains(&name), "{name}: the message names the file: {err}");
                 assert!(!out.exists(), "{name}: no output on failure");
                 rows.push((name, input.clone(), None, err.trim().to_string()));
             }
@@ -79,18 +59,15 @@ fn every_corpus_file_processes_validly_or_fails_cleanly() {
     }
     let before = validate(&inputs);
     let after = validate(&outputs);
-    let mut table = String::from("| file | result | retimed channels | validator errors before | after |\n|---|---|---|---|---|\n");
+    let mut table =
+        String::from("| file | result | retimed channels | validator errors before | after |\n|---|---|---|---|---|\n");
     let mut ai = after.iter();
     for ((name, _, retimed, err), b) in rows.iter().zip(&before) {
         match retimed {
             Some(n) => {
                 let a = ai.next().unwrap();
                 if b.errors == 0 {
-                    assert_eq!(
-                        a.errors, 0,
-                        "{name}: valid input, output has errors: {:?}",
-                        a.messages
-                    );
+                    assert_eq!(a.errors, 0, "{name}: valid input, output has errors: {:?}", a.messages);
                 } else {
                     assert!(
                         a.errors <= b.errors,

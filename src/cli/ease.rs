@@ -103,8 +103,9 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         model,
         embed: cli.embed,
         in_place: cli.in_place,
-        timings: Vec::new(),
-        stamp: None,
+        detail: cli.json.then_some(true),
+        report_times: cli.json,
+        ..EaseOptions::default()
     })
 }
 

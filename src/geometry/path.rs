@@ -109,16 +109,22 @@ impl Path {
     /// Points at the non-decreasing arc lengths `w`, walking the table forward once; the
     /// parameters found never decrease, so the motion never runs backwards along the path.
     pub fn points_at_arclens(&self, w: &[f64]) -> Vec<DVec3> {
+        let mut out = vec![DVec3::ZERO; w.len()];
+        self.points_at_arclens_into(w, &mut out);
+        out
+    }
+
+    /// [`Path::points_at_arclens`] into `out` (same length as `w`).
+    pub fn points_at_arclens_into(&self, w: &[f64], out: &mut [DVec3]) {
         let n = self.segments.len();
-        let mut out = Vec::with_capacity(w.len());
         if n == 0 {
-            return out;
+            return;
         }
         let first = w.first().copied().unwrap_or(0.0);
         // First segment whose end reaches `first`.
         let mut i = self.cum[1..].partition_point(|&c| c < first).min(n - 1);
         let mut last_u = 0.0f64;
-        for &s in w {
+        for (&s, o) in w.iter().zip(out.iter_mut()) {
             let mut moved = false;
             while i + 1 < n && self.cum[i + 1] < s {
                 i += 1;
@@ -129,9 +135,38 @@ impl Path {
             }
             let u = self.segments[i].inv_arclen(s - self.cum[i], self.accuracy(i)).max(last_u);
             last_u = u;
-            out.push(self.segments[i].eval(u));
+            *o = self.segments[i].eval(u);
         }
-        out
+    }
+
+    /// A cursor for evaluating the original motion at non-decreasing times.
+    pub fn cursor(&self) -> TimeCursor<'_> {
+        TimeCursor { path: self, i: 0 }
+    }
+}
+
+/// Sequential evaluation at non-decreasing times: walks the keys forward instead of searching.
+pub struct TimeCursor<'a> {
+    path: &'a Path,
+    i: usize,
+}
+
+impl TimeCursor<'_> {
+    /// The position at time `t` (clamped to the span); equals [`Path::point_at_time`].
+    pub fn point_at(&mut self, t: f64) -> DVec3 {
+        let p = self.path;
+        let n = p.segments.len();
+        if n == 0 {
+            return DVec3::NAN;
+        }
+        if self.i > 0 && t < p.times[self.i] {
+            self.i = 0; // went back: restart (callers normally go forward)
+        }
+        while self.i + 1 < n && p.times[self.i + 1] <= t {
+            self.i += 1;
+        }
+        let (t0, t1) = (p.times[self.i], p.times[self.i + 1]);
+        p.segments[self.i].eval(((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
     }
 }
 
@@ -163,6 +198,16 @@ mod tests {
         assert_eq!(pts[2], DVec3::new(3.0, 4.0, 0.0));
         assert!((pts[3] - DVec3::new(3.0, 4.0, 6.0)).length() < 1e-15);
         assert_eq!(pts[4], DVec3::new(3.0, 4.0, 12.0));
+    }
+
+    #[test]
+    fn cursor_equals_point_at_time() {
+        let p = bent();
+        let mut c = p.cursor();
+        for i in 0..=60 {
+            let t = i as f64 * 0.05;
+            assert_eq!(c.point_at(t), p.point_at_time(t), "t = {t}");
+        }
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! Handles every component type, `normalized` integers, `byteStride`, accessors without a
 //! bufferView (zeros) and sparse substitution; every read is bounds-checked.
 
-use super::document::{get_usize, number, Document};
+use super::document::{get_usize, number, Document, ViewBytes};
 use serde_json::{Map, Value};
 
 /// Component type codes.
@@ -117,11 +117,20 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
                 ));
             }
         }
-        for i in 0..l.count {
-            let base = offset + i * stride;
-            for c in 0..l.components {
-                let at = base + c * csize;
-                out[i * l.components + c] = decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
+        if l.component_type == FLOAT && stride == elem {
+            // the common case (animation data): tightly packed f32
+            let packed = &bytes[offset..offset + elem * l.count];
+            for (o, c) in out.iter_mut().zip(packed.chunks_exact(4)) {
+                *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
+            }
+        } else {
+            for i in 0..l.count {
+                let base = offset + i * stride;
+                for c in 0..l.components {
+                    let at = base + c * csize;
+                    out[i * l.components + c] =
+                        decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
+                }
             }
         }
     }
@@ -170,17 +179,8 @@ fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &
     Ok(())
 }
 
-/// Encodes `values` (flattened, `components` per element) as little-endian f32.
-pub fn encode_f32(values: &[f32]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(values.len() * 4);
-    for v in values {
-        out.extend_from_slice(&v.to_le_bytes());
-    }
-    out
-}
-
 /// Appends a FLOAT accessor with `min`/`max`, in a bufferView of its own; returns its index.
-pub fn add_f32_accessor(doc: &mut Document, values: &[f32], components: usize) -> usize {
+pub fn add_f32_accessor(doc: &mut Document, values: Vec<f32>, components: usize) -> usize {
     let kind = match components {
         1 => "SCALAR",
         2 => "VEC2",
@@ -197,7 +197,7 @@ pub fn add_f32_accessor(doc: &mut Document, values: &[f32], components: usize) -
             max[c] = max[c].max(e[c]);
         }
     }
-    let view = doc.add_view(encode_f32(values));
+    let view = doc.add_view(ViewBytes::F32(values));
     let mut acc = Map::new();
     acc.insert("bufferView".into(), Value::from(view));
     acc.insert("componentType".into(), Value::from(FLOAT));

@@ -72,6 +72,13 @@ pub fn interpolation(doc: &Document, a: usize, s: usize) -> Result<Interpolation
     }
 }
 
+/// The number of keys of sampler `s` of animation `a` (its input accessor's count).
+pub fn key_count(doc: &Document, a: usize, s: usize) -> Result<usize, String> {
+    let sampler = &doc.array("animations")[a]["samplers"][s];
+    let input = get_usize(sampler, "input").ok_or_else(|| format!("animation {a} sampler {s} has no input"))?;
+    Ok(super::accessor::layout(doc, input).map_err(|e| format!("animation {a} sampler {s} input: {e}"))?.count)
+}
+
 /// A translation track as stored: key times and values (with tangents for CUBICSPLINE).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {

@@ -17,19 +17,99 @@ pub enum BufferSource {
     New,
 }
 
+/// The bytes of one buffer: a range of an owned allocation, so that a GLB's BIN chunk is used
+/// where it was read, without a copy.
+#[derive(Clone, Debug, Default)]
+pub struct Buffer {
+    bytes: Vec<u8>,
+    range: std::ops::Range<usize>,
+}
+
+impl Buffer {
+    /// A buffer holding all of `bytes`.
+    pub fn new(bytes: Vec<u8>) -> Self {
+        let range = 0..bytes.len();
+        Buffer { bytes, range }
+    }
+
+    /// A buffer holding `range` of `bytes`.
+    pub fn slice_of(bytes: Vec<u8>, range: std::ops::Range<usize>) -> Self {
+        assert!(range.end <= bytes.len());
+        Buffer { bytes, range }
+    }
+
+    /// Shortens the buffer to `len` bytes.
+    pub fn truncate(&mut self, len: usize) {
+        self.range.end = self.range.end.min(self.range.start + len);
+    }
+}
+
+impl std::ops::Deref for Buffer {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        &self.bytes[self.range.clone()]
+    }
+}
+
+/// Bytes of a bufferView added by the tool.
+#[derive(Clone, Debug)]
+pub enum ViewBytes {
+    Bytes(Vec<u8>),
+    /// f32 values, stored little-endian.
+    F32(Vec<f32>),
+}
+
+impl ViewBytes {
+    /// Byte length.
+    pub fn len(&self) -> usize {
+        match self {
+            ViewBytes::Bytes(b) => b.len(),
+            ViewBytes::F32(v) => v.len() * 4,
+        }
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Writes the bytes (little-endian) to `out`.
+    pub fn write_to(&self, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        match self {
+            ViewBytes::Bytes(b) => out.write_all(b),
+            #[cfg(target_endian = "little")]
+            ViewBytes::F32(v) => out.write_all(bytemuck::cast_slice(v)),
+            #[cfg(not(target_endian = "little"))]
+            ViewBytes::F32(v) => {
+                for x in v {
+                    out.write_all(&x.to_le_bytes())?;
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// The bytes as one vector.
+    pub fn to_vec(&self) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.len());
+        self.write_to(&mut out).expect("writing to a Vec cannot fail");
+        out
+    }
+}
+
 /// A glTF asset: its JSON (lossless) and its buffers' bytes.
 #[derive(Clone, Debug)]
 pub struct Document {
     /// The root JSON object, numbers kept as their original text.
     pub json: Value,
     /// Bytes of each buffer, by buffer index.
-    pub buffers: Vec<Vec<u8>>,
+    pub buffers: Vec<Buffer>,
     /// Where each buffer came from.
     pub sources: Vec<BufferSource>,
     /// Folder that relative URIs resolve against.
     pub base_dir: PathBuf,
     /// Bytes of bufferViews added by the tool, by bufferView index (laid out when written).
-    pub pending_views: HashMap<usize, Vec<u8>>,
+    pub pending_views: HashMap<usize, ViewBytes>,
 }
 
 impl Document {
@@ -63,7 +143,7 @@ impl Document {
     }
 
     /// Appends a bufferView holding `bytes` (laid out in buffer 0 when written); returns its index.
-    pub fn add_view(&mut self, bytes: Vec<u8>) -> usize {
+    pub fn add_view(&mut self, bytes: ViewBytes) -> usize {
         let len = bytes.len();
         let views = self.array_mut("bufferViews");
         let mut view = Map::new();

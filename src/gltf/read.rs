@@ -1,6 +1,6 @@
 //! Reading: bytes → [`Document`], with one clear message for whatever is wrong.
 
-use super::document::{get_usize, BufferSource, Document};
+use super::document::{get_usize, Buffer, BufferSource, Document};
 use super::uri::{decode_data_uri, percent_decode};
 use serde_json::Value;
 use std::collections::HashMap;
@@ -14,7 +14,7 @@ const CHUNK_BIN: u32 = 0x004E_4942;
 pub fn read(path: &Path) -> Result<Document, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {}", io_reason(&e)))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&bytes, &base)
+    parse_owned(bytes, &base)
 }
 
 /// The reason of an I/O error without the OS error number.
@@ -31,6 +31,19 @@ pub fn io_reason(e: &std::io::Error) -> String {
 
 /// Parses a GLB container or glTF JSON; external files resolve against `base_dir`.
 pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
+    parse_owned(bytes.to_vec(), base_dir)
+}
+
+/// [`parse`], keeping a GLB's BIN chunk inside `bytes` instead of copying it.
+pub fn parse_owned(bytes: Vec<u8>, base_dir: &Path) -> Result<Document, String> {
+    let (json, bin) = parse_json(&bytes)?;
+    let bin = bin.map(|(start, end)| Buffer::slice_of(bytes, start..end));
+    let (buffers, sources) = load_buffers(&json, bin, base_dir)?;
+    Ok(Document { json, buffers, sources, base_dir: base_dir.to_path_buf(), pending_views: HashMap::new() })
+}
+
+/// The JSON and the byte range of the BIN chunk, if any.
+fn parse_json(bytes: &[u8]) -> Result<(Value, Option<(usize, usize)>), String> {
     let (json_bytes, bin) = if bytes.starts_with(GLB_MAGIC) {
         split_glb(bytes)?
     } else {
@@ -50,8 +63,7 @@ pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
         }
     })?;
     check_asset(&json)?;
-    let (buffers, sources) = load_buffers(&json, bin, base_dir)?;
-    Ok(Document { json, buffers, sources, base_dir: base_dir.to_path_buf(), pending_views: HashMap::new() })
+    Ok((json, bin))
 }
 
 fn strip_position(msg: &str) -> String {
@@ -59,7 +71,7 @@ fn strip_position(msg: &str) -> String {
 }
 
 /// Splits a GLB into its JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4).
-fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
+fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<(usize, usize)>), String> {
     let u32_at = |i: usize| -> Option<u32> { bytes.get(i..i + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap())) };
     let version = u32_at(4).ok_or("truncated GLB: header is shorter than 12 bytes")?;
     if version != 2 {
@@ -86,7 +98,7 @@ fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<&[u8]>), String> {
         match kind {
             CHUNK_JSON if json.is_none() && pos == 12 => json = Some(&bytes[start..end]),
             CHUNK_JSON => return Err("GLB has a second JSON chunk".into()),
-            CHUNK_BIN if bin.is_none() => bin = Some(&bytes[start..end]),
+            CHUNK_BIN if bin.is_none() => bin = Some((start, end)),
             CHUNK_BIN => return Err("GLB has a second BIN chunk".into()),
             _ => {} // unknown chunk types must be ignored (spec)
         }
@@ -108,9 +120,9 @@ fn check_asset(json: &Value) -> Result<(), String> {
     }
 }
 
-type Buffers = (Vec<Vec<u8>>, Vec<BufferSource>);
+type Buffers = (Vec<Buffer>, Vec<BufferSource>);
 
-fn load_buffers(json: &Value, bin: Option<&[u8]>, base_dir: &Path) -> Result<Buffers, String> {
+fn load_buffers(json: &Value, mut bin: Option<Buffer>, base_dir: &Path) -> Result<Buffers, String> {
     let mut buffers = Vec::new();
     let mut sources = Vec::new();
     let list = json.get("buffers").and_then(Value::as_array).cloned().unwrap_or_default();
@@ -118,18 +130,20 @@ fn load_buffers(json: &Value, bin: Option<&[u8]>, base_dir: &Path) -> Result<Buf
         let declared = get_usize(b, "byteLength").ok_or_else(|| format!("buffer {i} has no byteLength"))?;
         let (bytes, source) = match b.get("uri").and_then(Value::as_str) {
             None if i == 0 => {
-                let chunk = bin.ok_or("buffer 0 has no uri and the file has no GLB BIN chunk")?;
-                (chunk.to_vec(), BufferSource::GlbChunk)
+                let chunk = bin.take().ok_or("buffer 0 has no uri and the file has no GLB BIN chunk")?;
+                (chunk, BufferSource::GlbChunk)
             }
             None => return Err(format!("buffer {i} has no uri (only buffer 0 may refer to the GLB BIN chunk)")),
             Some(uri) => match decode_data_uri(uri) {
-                Some(decoded) => (decoded.map_err(|e| format!("buffer {i}: {e}"))?.1, BufferSource::DataUri),
+                Some(decoded) => {
+                    (Buffer::new(decoded.map_err(|e| format!("buffer {i}: {e}"))?.1), BufferSource::DataUri)
+                }
                 None => {
                     let rel = percent_decode(uri);
                     let path = base_dir.join(&rel);
                     let bytes = std::fs::read(&path)
                         .map_err(|e| format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e)))?;
-                    (bytes, BufferSource::File(rel))
+                    (Buffer::new(bytes), BufferSource::File(rel))
                 }
             },
         };
@@ -172,7 +186,7 @@ mod tests {
     #[test]
     fn reads_glb_with_bin() {
         let doc = parse(&glb(MIN, &[1, 2, 3, 4]), Path::new(".")).unwrap();
-        assert_eq!(doc.buffers[0], vec![1, 2, 3, 4]);
+        assert_eq!(&doc.buffers[0][..], &[1, 2, 3, 4]);
         assert_eq!(doc.sources[0], BufferSource::GlbChunk);
     }
 

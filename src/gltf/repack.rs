@@ -7,7 +7,7 @@
 //! moved: the new data is appended to buffer 0 and a warning says the old data was kept.
 
 use super::accessor::{component_size, layout};
-use super::document::{get_usize, Document};
+use super::document::{get_usize, Document, ViewBytes};
 use serde_json::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -180,18 +180,68 @@ enum Use {
     Whole,
 }
 
+/// Where the bytes of an output buffer come from, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Piece {
+    /// `[start, end)` of input buffer `buffer`.
+    Input { buffer: usize, start: usize, end: usize },
+    /// A bufferView added by the tool (by its index before the repack).
+    Pending(usize),
+    /// Alignment padding.
+    Zeros(usize),
+}
+
+/// The buffers after a repack: what each consists of. The bytes are only gathered when
+/// written, so nothing is copied twice.
+#[derive(Debug, Default)]
+pub struct LaidOut {
+    pub pieces: Vec<Vec<Piece>>,
+    pub pending: HashMap<usize, ViewBytes>,
+}
+
+impl LaidOut {
+    /// Writes output buffer `i` to `out`.
+    pub fn write_buffer(&self, doc: &Document, i: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        for p in &self.pieces[i] {
+            match *p {
+                Piece::Input { buffer, start, end } => out.write_all(&doc.buffers[buffer][start..end])?,
+                Piece::Pending(v) => self.pending[&v].write_to(out)?,
+                Piece::Zeros(n) => out.write_all(&vec![0; n])?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Output buffer `i` as one vector.
+    pub fn buffer_bytes(&self, doc: &Document, i: usize) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.buffer_len(i));
+        self.write_buffer(doc, i, &mut out).expect("writing to a Vec cannot fail");
+        out
+    }
+
+    /// Byte length of output buffer `i`.
+    pub fn buffer_len(&self, i: usize) -> usize {
+        self.pieces[i]
+            .iter()
+            .map(|p| match *p {
+                Piece::Input { start, end, .. } => end - start,
+                Piece::Pending(v) => self.pending[&v].len(),
+                Piece::Zeros(n) => n,
+            })
+            .sum()
+    }
+}
+
 /// Removes the `dropped` accessors nothing refers to any more, and lays out the buffers.
-pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Result<RepackStats, String> {
+pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Result<(RepackStats, LaidOut), String> {
     let unknown = unknown_extensions(&doc.json);
     let mut stats = RepackStats::default();
     let must_merge = opts.merge_buffers && doc.buffers.len() > 1;
-    if dropped.is_empty() && doc.pending_views.is_empty() && !must_merge {
-        return Ok(stats);
-    }
-    if !unknown.is_empty() {
-        stats.kept_because_of = Some(unknown.into_iter().collect::<Vec<_>>().join(", "));
-        append_pending(doc);
-        return Ok(stats);
+    if !unknown.is_empty() || (dropped.is_empty() && doc.pending_views.is_empty() && !must_merge) {
+        if !unknown.is_empty() {
+            stats.kept_because_of = Some(unknown.into_iter().collect::<Vec<_>>().join(", "));
+        }
+        return Ok((stats, append_pending(doc)));
     }
 
     // 1. Accessors the edit left unreferenced.
@@ -222,12 +272,12 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
         touched_views.iter().copied().filter(|v| uses.get(v).is_none_or(Vec::is_empty)).collect();
 
     // 3. Lay out the bytes.
-    layout_buffers(doc, &uses, &touched_views, &remove_views, opts)?;
+    let laid = layout_buffers(doc, &uses, &touched_views, &remove_views, opts)?;
     let vmap = remove_elements(doc, "bufferViews", &remove_views);
     view_refs(&mut doc.json, |v| remap(v, &vmap));
     stats.views_removed = remove_views.len();
     drop_empty_arrays(doc);
-    Ok(stats)
+    Ok((stats, laid))
 }
 
 /// glTF forbids empty top-level arrays: remove the ones the repack emptied.
@@ -316,79 +366,85 @@ fn set(obj: &mut Value, key: &str, v: usize) {
     }
 }
 
-/// Copies every kept view into fresh buffers and rewrites offsets, lengths and buffer indices.
+/// Lays every kept view out in fresh buffers and rewrites offsets, lengths and buffer indices.
 fn layout_buffers(
     doc: &mut Document,
     uses: &BTreeMap<usize, Vec<Use>>,
     touched: &BTreeSet<usize>,
     removed: &BTreeSet<usize>,
     opts: RepackOptions,
-) -> Result<(), String> {
+) -> Result<LaidOut, String> {
     let nbuf = doc.buffers.len().max(1);
     let target = |b: usize| if opts.merge_buffers { 0 } else { b };
-    let mut out: Vec<Vec<u8>> = vec![Vec::new(); nbuf];
-    // Per compacted view: old offset within view → new offset within view, by range start.
+    let mut pieces: Vec<Vec<Piece>> = vec![Vec::new(); nbuf];
+    let mut lens = vec![0usize; nbuf];
+    // Per compacted view: (old start, old end, new offset within the view) of each kept range.
     let mut shifts: HashMap<usize, Vec<(usize, usize, usize)>> = HashMap::new();
-    let views = doc.array("bufferViews").to_vec();
-    let mut new_views = views.clone();
-    for (i, view) in views.iter().enumerate() {
+    let pending = std::mem::take(&mut doc.pending_views);
+    let mut views = std::mem::take(doc.array_mut("bufferViews"));
+    for (i, view) in views.iter_mut().enumerate() {
         if removed.contains(&i) {
             continue;
         }
-        let pending = doc.pending_views.get(&i);
-        let (src_buf, bytes): (usize, &[u8]) = match pending {
-            Some(p) => (0, p.as_slice()),
+        let (src_buf, off, len) = match pending.get(&i) {
+            Some(p) => (0, 0, p.len()),
             None => {
                 let b = get_usize(view, "buffer").ok_or_else(|| format!("bufferView {i} has no buffer"))?;
                 let off = get_usize(view, "byteOffset").unwrap_or(0);
                 let len = get_usize(view, "byteLength").unwrap_or(0);
                 let data = doc.buffers.get(b).ok_or_else(|| format!("bufferView {i}: buffer {b} does not exist"))?;
-                let end = off
-                    .checked_add(len)
-                    .filter(|&e| e <= data.len())
-                    .ok_or_else(|| format!("bufferView {i} is out of bounds of buffer {b} ({} bytes)", data.len()))?;
-                (b, &data[off..end])
+                if off.checked_add(len).is_none_or(|e| e > data.len()) {
+                    return Err(format!("bufferView {i} is out of bounds of buffer {b} ({} bytes)", data.len()));
+                }
+                (b, off, len)
             }
         };
-        let dst = &mut out[target(src_buf)];
-        let start = align4(dst.len());
-        dst.resize(start, 0);
-        let ranges =
-            if touched.contains(&i) && pending.is_none() { uses.get(&i).and_then(|u| kept_ranges(u)) } else { None };
+        let dst = target(src_buf);
+        let start = align4(lens[dst]);
+        if start > lens[dst] {
+            pieces[dst].push(Piece::Zeros(start - lens[dst]));
+        }
+        let ranges = if touched.contains(&i) && !pending.contains_key(&i) {
+            uses.get(&i).and_then(|u| kept_ranges(u))
+        } else {
+            None
+        };
+        let mut view_len = 0;
         match ranges {
-            None => dst.extend_from_slice(bytes),
+            None if pending.contains_key(&i) => {
+                pieces[dst].push(Piece::Pending(i));
+                view_len = len;
+            }
+            None => {
+                pieces[dst].push(Piece::Input { buffer: src_buf, start: off, end: off + len });
+                view_len = len;
+            }
             Some(ranges) => {
                 let mut map = Vec::new();
                 for (a, b) in ranges {
-                    let b = b.min(bytes.len());
-                    let mut at = dst.len() - start;
+                    let b = b.min(len);
+                    let a = a.min(b);
                     // keep each range's alignment (mod 4) relative to the view start
-                    while at % 4 != a % 4 {
-                        at += 1;
+                    let at = view_len + (a % 4 + 4 - view_len % 4) % 4;
+                    if at > view_len {
+                        pieces[dst].push(Piece::Zeros(at - view_len));
                     }
-                    dst.resize(start + at, 0);
-                    dst.extend_from_slice(&bytes[a.min(b)..b]);
+                    pieces[dst].push(Piece::Input { buffer: src_buf, start: off + a, end: off + b });
+                    view_len = at + (b - a);
                     map.push((a, b, at));
                 }
                 shifts.insert(i, map);
             }
         }
-        let len = dst.len() - start;
-        set(&mut new_views[i], "buffer", target(src_buf));
-        set(&mut new_views[i], "byteLength", len);
-        if start == 0 {
-            if let Some(m) = new_views[i].as_object_mut() {
-                m.remove("byteOffset");
-            }
-        } else {
-            set(&mut new_views[i], "byteOffset", start);
-        }
+        lens[dst] = start + view_len;
+        set(view, "buffer", dst);
+        set(view, "byteLength", view_len);
+        set_offset(view, start);
     }
-    *doc.array_mut("bufferViews") = new_views;
-    doc.pending_views.clear();
+    *doc.array_mut("bufferViews") = views;
     shift_accessor_offsets(doc, &shifts);
-    finish_buffers(doc, out, opts);
-    Ok(())
+    let pieces = finish_buffers(doc, pieces, &lens, opts);
+    Ok(LaidOut { pieces, pending })
 }
 
 /// New byteOffsets for accessors inside compacted views.
@@ -423,9 +479,9 @@ fn set_offset(obj: &mut Value, off: usize) {
     }
 }
 
-/// Installs the laid-out bytes; drops buffers left empty and renumbers the views' buffers.
-fn finish_buffers(doc: &mut Document, out: Vec<Vec<u8>>, opts: RepackOptions) {
-    let mut objs = doc.array("buffers").to_vec();
+/// Sets the buffers' byteLength; drops buffers left empty and renumbers the views' buffers.
+fn finish_buffers(doc: &mut Document, pieces: Vec<Vec<Piece>>, lens: &[usize], opts: RepackOptions) -> Vec<Vec<Piece>> {
+    let mut objs = std::mem::take(doc.array_mut("buffers"));
     if objs.is_empty() {
         objs.push(Value::Object(Map::new()));
     }
@@ -434,55 +490,51 @@ fn finish_buffers(doc: &mut Document, out: Vec<Vec<u8>>, opts: RepackOptions) {
     }
     let mut map = HashMap::new();
     let mut kept_objs = Vec::new();
-    let mut kept_bytes = Vec::new();
-    let mut kept_sources = Vec::new();
-    for (i, (mut obj, bytes)) in objs.into_iter().zip(out).enumerate() {
-        if bytes.is_empty() {
+    let mut kept_pieces = Vec::new();
+    for (i, (mut obj, p)) in objs.into_iter().zip(pieces).enumerate() {
+        if lens[i] == 0 {
             continue;
         }
         map.insert(i, kept_objs.len());
-        set(&mut obj, "byteLength", bytes.len());
+        set(&mut obj, "byteLength", lens[i]);
         kept_objs.push(obj);
-        kept_sources.push(doc.sources.get(i).cloned().unwrap_or(super::document::BufferSource::New));
-        kept_bytes.push(bytes);
+        kept_pieces.push(p);
     }
     for v in doc.array_mut("bufferViews").iter_mut() {
         if let Some(b) = v.get_mut("buffer") {
             remap(b, &map);
         }
     }
-    if kept_objs.is_empty() {
-        if let Some(m) = doc.json.as_object_mut() {
-            m.remove("buffers");
-        }
-    } else {
-        *doc.array_mut("buffers") = kept_objs;
-    }
-    doc.buffers = kept_bytes;
-    doc.sources = kept_sources;
+    *doc.array_mut("buffers") = kept_objs;
+    kept_pieces
 }
 
-/// Appends the pending views to the end of buffer 0, leaving all else where it is.
-fn append_pending(doc: &mut Document) {
-    if doc.pending_views.is_empty() {
-        return;
+/// Keeps every buffer as it is and appends the pending views to the end of buffer 0.
+fn append_pending(doc: &mut Document) -> LaidOut {
+    let mut pieces: Vec<Vec<Piece>> =
+        doc.buffers.iter().enumerate().map(|(i, b)| vec![Piece::Input { buffer: i, start: 0, end: b.len() }]).collect();
+    let pending = std::mem::take(&mut doc.pending_views);
+    if pending.is_empty() {
+        return LaidOut { pieces, pending };
     }
-    if doc.buffers.is_empty() {
-        doc.buffers.push(Vec::new());
-        doc.sources.push(super::document::BufferSource::New);
+    if pieces.is_empty() {
+        pieces.push(Vec::new());
         doc.array_mut("buffers").push(Value::Object(Map::new()));
     }
-    let mut pending: Vec<(usize, Vec<u8>)> = doc.pending_views.drain().collect();
-    pending.sort_by_key(|p| p.0);
-    for (i, bytes) in pending {
-        let buf = &mut doc.buffers[0];
-        let start = align4(buf.len());
-        buf.resize(start, 0);
-        buf.extend_from_slice(&bytes);
+    let mut len = doc.buffers.first().map_or(0, |b| b.len());
+    let mut order: Vec<usize> = pending.keys().copied().collect();
+    order.sort_unstable();
+    for i in order {
+        let start = align4(len);
+        if start > len {
+            pieces[0].push(Piece::Zeros(start - len));
+        }
+        pieces[0].push(Piece::Pending(i));
+        len = start + pending[&i].len();
         let view = &mut doc.array_mut("bufferViews")[i];
         set(view, "buffer", 0);
-        set(view, "byteOffset", start);
+        set_offset(view, start);
     }
-    let len = doc.buffers[0].len();
     set(&mut doc.array_mut("buffers")[0], "byteLength", len);
+    LaidOut { pieces, pending }
 }

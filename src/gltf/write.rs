@@ -4,9 +4,9 @@
 //! renamed over it; the .gltf (or .glb) itself is renamed last, so an interrupted run leaves
 //! either the old output or the new one, never a partial file.
 
-use super::document::{BufferSource, Document};
+use super::document::{Document, ViewBytes};
 use super::read::io_reason;
-use super::repack::{repack, RepackOptions, RepackStats};
+use super::repack::{repack, LaidOut, RepackOptions, RepackStats};
 use super::uri::{decode_data_uri, encode_data_uri, image_mime, percent_decode, percent_encode};
 use serde_json::Value;
 use std::io::Write;
@@ -32,10 +32,22 @@ impl Container {
     }
 }
 
-/// A file to be written: destination and bytes.
+/// What a file to be written holds.
+enum Content {
+    Bytes(Vec<u8>),
+    /// Output buffer `i` of the layout.
+    Buffer(usize),
+    /// A GLB: the JSON chunk and output buffer 0 (if any) as the BIN chunk.
+    Glb {
+        json: Vec<u8>,
+        bin: Option<usize>,
+    },
+}
+
+/// A file to be written.
 struct Output {
     path: PathBuf,
-    bytes: Vec<u8>,
+    content: Content,
 }
 
 /// Lays out, serializes and writes `doc` to `path`. `dropped` lists accessors the edit stopped
@@ -49,19 +61,19 @@ pub fn write(
 ) -> Result<(RepackStats, Vec<PathBuf>), String> {
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut files = place_images(doc, &out_dir, container)?;
-    let stats = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
+    let (stats, laid) = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
     let main = match container {
-        Container::Glb => glb_bytes(doc)?,
+        Container::Glb => glb_content(doc, &laid)?,
         Container::Gltf { embed } => {
-            files.extend(place_buffers(doc, path, embed));
+            files.extend(place_buffers(doc, &laid, path, embed));
             let mut text = serde_json::to_vec_pretty(&doc.json).map_err(|e| e.to_string())?;
             text.push(b'\n');
-            text
+            Content::Bytes(text)
         }
     };
-    files.push(Output { path: path.to_path_buf(), bytes: main });
+    files.push(Output { path: path.to_path_buf(), content: main });
     let written = files.iter().map(|f| f.path.clone()).collect();
-    commit(files)?;
+    commit(doc, &laid, files)?;
     Ok((stats, written))
 }
 
@@ -107,7 +119,7 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
                 let img = doc.array_mut("images")[i].as_object_mut().unwrap();
                 img.remove("uri");
                 if container == Container::Glb {
-                    let view = doc.add_view(bytes);
+                    let view = doc.add_view(ViewBytes::Bytes(bytes));
                     let img = doc.array_mut("images")[i].as_object_mut().unwrap();
                     img.insert("bufferView".into(), Value::from(view));
                     img.insert("mimeType".into(), Value::from(mime));
@@ -128,7 +140,7 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
                 }
                 let bytes = read()?;
                 if std::fs::read(&dst).ok().as_deref() != Some(bytes.as_slice()) {
-                    copies.push(Output { path: dst, bytes });
+                    copies.push(Output { path: dst, content: Content::Bytes(bytes) });
                 }
                 if dst_rel != rel {
                     doc.array_mut("images")[i]["uri"] = Value::from(percent_encode(&dst_rel));
@@ -147,68 +159,68 @@ fn same_file(a: &Path, b: &Path) -> bool {
 }
 
 /// .gltf buffers: `<stem>.bin`, `<stem>_1.bin`, … beside the output, or data URIs.
-fn place_buffers(doc: &mut Document, path: &Path, embed: bool) -> Vec<Output> {
+fn place_buffers(doc: &mut Document, laid: &LaidOut, path: &Path, embed: bool) -> Vec<Output> {
     let mut files = Vec::new();
-    let bytes = std::mem::take(&mut doc.buffers);
-    for (i, data) in bytes.iter().enumerate() {
+    for i in 0..laid.pieces.len() {
         let uri = if embed {
-            encode_data_uri("application/octet-stream", data)
+            encode_data_uri("application/octet-stream", &laid.buffer_bytes(doc, i))
         } else {
             let p = buffer_path(path, i);
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            files.push(Output { path: p, bytes: data.clone() });
+            files.push(Output { path: p, content: Content::Buffer(i) });
             percent_encode(&name)
         };
         doc.array_mut("buffers")[i]["uri"] = Value::from(uri);
     }
-    doc.buffers = bytes;
-    doc.sources = vec![if embed { BufferSource::DataUri } else { BufferSource::New }; doc.buffers.len()];
     files
 }
 
 /// GLB container: 12-byte header, JSON chunk (space padded), BIN chunk (zero padded).
-fn glb_bytes(doc: &mut Document) -> Result<Vec<u8>, String> {
+fn glb_content(doc: &mut Document, laid: &LaidOut) -> Result<Content, String> {
     // Buffer 0 goes in the BIN chunk; any other buffer (kept apart for an unknown extension)
     // becomes a data URI so the single file stays self-contained.
-    let bytes = std::mem::take(&mut doc.buffers);
-    for (i, data) in bytes.iter().enumerate() {
+    for i in 0..laid.pieces.len() {
+        let uri = (i > 0).then(|| encode_data_uri("application/octet-stream", &laid.buffer_bytes(doc, i)));
         let obj = doc.array_mut("buffers")[i].as_object_mut().unwrap();
-        if i == 0 {
-            obj.remove("uri");
-        } else {
-            obj.insert("uri".into(), Value::from(encode_data_uri("application/octet-stream", data)));
-        }
+        match uri {
+            None => obj.remove("uri"),
+            Some(u) => obj.insert("uri".into(), Value::from(u)),
+        };
     }
     let mut json = serde_json::to_vec(&doc.json).map_err(|e| e.to_string())?;
     while json.len() % 4 != 0 {
         json.push(b' ');
     }
-    let bin = bytes.first().map(|b| {
-        let mut b = b.clone();
-        while b.len() % 4 != 0 {
-            b.push(0);
+    Ok(Content::Glb { json, bin: (!laid.pieces.is_empty()).then_some(0) })
+}
+
+fn write_content(doc: &Document, laid: &LaidOut, content: &Content, out: &mut impl Write) -> std::io::Result<()> {
+    match content {
+        Content::Bytes(b) => out.write_all(b),
+        Content::Buffer(i) => laid.write_buffer(doc, *i, out),
+        Content::Glb { json, bin } => {
+            let bin_len = bin.map(|i| laid.buffer_len(i));
+            let padded = bin_len.map(|l| (l + 3) & !3);
+            let total = 12 + 8 + json.len() + padded.map_or(0, |p| 8 + p);
+            out.write_all(b"glTF")?;
+            out.write_all(&2u32.to_le_bytes())?;
+            out.write_all(&(total as u32).to_le_bytes())?;
+            out.write_all(&(json.len() as u32).to_le_bytes())?;
+            out.write_all(&0x4E4F_534Au32.to_le_bytes())?;
+            out.write_all(json)?;
+            if let (Some(i), Some(len), Some(padded)) = (bin, bin_len, padded) {
+                out.write_all(&(padded as u32).to_le_bytes())?;
+                out.write_all(&0x004E_4942u32.to_le_bytes())?;
+                laid.write_buffer(doc, *i, out)?;
+                out.write_all(&[0u8; 3][..padded - len])?;
+            }
+            Ok(())
         }
-        b
-    });
-    let total = 12 + 8 + json.len() + bin.as_ref().map_or(0, |b| 8 + b.len());
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(&0x4E4F_534Au32.to_le_bytes());
-    out.extend_from_slice(&json);
-    if let Some(b) = bin {
-        out.extend_from_slice(&(b.len() as u32).to_le_bytes());
-        out.extend_from_slice(&0x004E_4942u32.to_le_bytes());
-        out.extend_from_slice(&b);
     }
-    doc.buffers = bytes;
-    Ok(out)
 }
 
 /// Writes every file to a temporary sibling, then renames them into place, main file last.
-fn commit(files: Vec<Output>) -> Result<(), String> {
+fn commit(doc: &Document, laid: &LaidOut, files: Vec<Output>) -> Result<(), String> {
     let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
     let cleanup = |temps: &[(PathBuf, PathBuf)]| {
         for (t, _) in temps {
@@ -217,7 +229,7 @@ fn commit(files: Vec<Output>) -> Result<(), String> {
     };
     for f in &files {
         let tmp = temp_path(&f.path);
-        if let Err(e) = write_synced(&tmp, &f.bytes) {
+        if let Err(e) = write_file(&tmp, |w| write_content(doc, laid, &f.content, w)) {
             let _ = std::fs::remove_file(&tmp);
             cleanup(&temps);
             return Err(format!("cannot write '{}': {}", f.path.display(), io_reason(&e)));
@@ -238,11 +250,16 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.ease-gltf-{}.tmp", std::process::id()))
 }
 
-fn write_synced(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// Writes a file through a buffer. Not fsync'ed: the rename makes the output appear whole or
+/// not at all if the tool is interrupted; durability against power loss is the file system's.
+fn write_file(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    let mut f = std::fs::File::create(path)?;
-    f.write_all(bytes)?;
-    f.sync_all()
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
+    fill(&mut w)?;
+    w.flush()
 }

@@ -109,8 +109,12 @@ impl SpeedModel {
 
     /// Eq. 3: the model's normalized speed at normalized time `t_hat` for Δ = `delta`.
     pub fn speed(&self, t_hat: f64, delta: f64) -> f64 {
-        let d = [self.d(1, delta), self.d(2, delta), self.d(3, delta), self.d(4, delta)];
-        ((d[3] * t_hat + d[2]) * t_hat + d[1]) * t_hat + d[0]
+        eval_cubic(&self.cubic(delta), t_hat)
+    }
+
+    /// The cubic's coefficients d1..d4 for Δ = `delta` (evaluate with [`eval_cubic`]).
+    pub fn cubic(&self, delta: f64) -> [f64; 4] {
+        [self.d(1, delta), self.d(2, delta), self.d(3, delta), self.d(4, delta)]
     }
 
     /// min over t̂ ∈ [-1, 1] of δ(t̂, Δ): the cubic's minimum is at an end or a critical point.
@@ -191,6 +195,11 @@ impl SpeedModel {
         let (lo, hi) = self.positive_range;
         ((lo * 1000.0).ceil() / 1000.0, (hi * 1000.0).floor() / 1000.0)
     }
+}
+
+/// d1 + d2 t + d3 t² + d4 t³ (Horner).
+pub fn eval_cubic(d: &[f64; 4], t: f64) -> f64 {
+    ((d[3] * t + d[2]) * t + d[1]) * t + d[0]
 }
 
 #[cfg(test)]

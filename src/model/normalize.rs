@@ -54,25 +54,54 @@ pub fn ls_slope(x: &[f64], y: &[f64]) -> f64 {
 
 /// Δ of a subsequence from its sample times and arc lengths; `None` when N < 3 or it has no length.
 pub fn measure_accel(times: &[f64], w: &[f64]) -> Option<f64> {
-    if times.len() < 3 {
+    if w.len() != times.len() {
         return None;
     }
-    let delta = normalized_speed(times, w)?;
-    Some(ls_slope(&normalized_time(times), &delta))
+    let steps: Vec<f64> = w.windows(2).map(|p| p[1] - p[0]).collect();
+    accel_from_steps(times, &steps)
+}
+
+/// Δ from the N sample times and the arc length of each of the N-1 steps: Eq. 1-2 and the
+/// least-squares slope, in two passes, without allocating.
+pub fn accel_from_steps(times: &[f64], steps: &[f64]) -> Option<f64> {
+    let n = times.len();
+    if n < 3 || steps.len() != n - 1 {
+        return None;
+    }
+    let m = n - 1;
+    let length: f64 = steps.iter().sum();
+    let duration = times[n - 1] - times[0];
+    if length <= 0.0 || duration <= 0.0 || length.is_nan() {
+        return None;
+    }
+    let mean_speed = length / duration;
+    let delta = |k: usize| steps[k] / (times[k + 1] - times[k]) / mean_speed;
+    let mean_t = times[..m].iter().sum::<f64>() / m as f64;
+    let hmax = times[..m].iter().fold(0.0f64, |a, t| a.max((t - mean_t).abs()));
+    let t_hat = |k: usize| (times[k] - mean_t) / hmax;
+    let (mut sx, mut sy) = (0.0, 0.0);
+    for k in 0..m {
+        sx += t_hat(k);
+        sy += delta(k);
+    }
+    let (mx, my) = (sx / m as f64, sy / m as f64);
+    let (mut sxy, mut sxx) = (0.0, 0.0);
+    for k in 0..m {
+        let (x, y) = (t_hat(k) - mx, delta(k) - my);
+        sxy += x * y;
+        sxx += x * x;
+    }
+    Some(sxy / sxx)
 }
 
 /// Δ of a sampled motion: arc length is the cumulative distance between consecutive positions,
 /// which is what any reader of a baked LINEAR/STEP track sees between its samples.
 pub fn measure_accel_from_positions(times: &[f64], positions: &[DVec3]) -> Option<f64> {
-    let mut w = Vec::with_capacity(positions.len());
-    let mut acc = 0.0;
-    for (i, p) in positions.iter().enumerate() {
-        if i > 0 {
-            acc += p.distance(positions[i - 1]);
-        }
-        w.push(acc);
+    if positions.len() != times.len() {
+        return None;
     }
-    measure_accel(times, &w)
+    let steps: Vec<f64> = positions.windows(2).map(|p| p[0].distance(p[1])).collect();
+    accel_from_steps(times, &steps)
 }
 
 #[cfg(test)]
@@ -97,6 +126,15 @@ mod tests {
         let d = normalized_speed(&t, &w).unwrap();
         assert!(d.iter().all(|v| (v - 1.0).abs() < 1e-12));
         assert!(measure_accel(&t, &w).unwrap().abs() < 1e-12);
+    }
+
+    #[test]
+    fn streaming_slope_equals_the_textbook_one() {
+        let t: Vec<f64> = (0..9).map(|k| (k as f64 * 0.7).sin() + 2.0 * k as f64).collect();
+        let w: Vec<f64> = t.iter().map(|t| t * t + (3.0 * t).cos()).collect();
+        let d = normalized_speed(&t, &w).unwrap();
+        let want = ls_slope(&normalized_time(&t), &d);
+        assert!((measure_accel(&t, &w).unwrap() - want).abs() < 1e-12);
     }
 
     #[test]

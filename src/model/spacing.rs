@@ -8,45 +8,62 @@
 //! keeps the slope. If a step still comes out negative, the guard uses max(δ_k, 0),
 //! time-weighted and renormalized. ẇ_1 = 0 and ẇ_N = 1 exactly, and ẇ never decreases.
 
-use super::normalize::normalized_time;
+use super::coefficients::eval_cubic;
 use super::SpeedModel;
 
 /// ẇ_1..ẇ_N for the N sample times `times` (strictly increasing, N ≥ 2) and Δ = `delta`.
 pub fn arc_fractions(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
-    let n = times.len();
-    assert!(n >= 2, "a subsequence has at least its two key-frames");
-    if n == 2 {
-        return vec![0.0, 1.0];
-    }
-    let total = times[n - 1] - times[0];
-    let dt: Vec<f64> = times.windows(2).map(|p| (p[1] - p[0]) / total).collect();
-    let speeds: Vec<f64> = normalized_time(times).iter().map(|&t| model.speed(t, delta)).collect();
-    // Σ (δ_k - c) dt_k = 1 with Σ dt_k = 1  ⇒  c = Σ δ_k dt_k - 1
-    let c = speeds.iter().zip(&dt).map(|(d, w)| d * w).sum::<f64>() - 1.0;
-    let mut steps: Vec<f64> = speeds.iter().zip(&dt).map(|(d, w)| (d - c) * w).collect();
-    if steps.iter().any(|s| *s < 0.0) {
-        steps = speeds.iter().zip(&dt).map(|(d, w)| d.max(0.0) * w).collect();
-        let sum: f64 = steps.iter().sum();
-        if sum > 0.0 {
-            steps.iter_mut().for_each(|s| *s /= sum);
-        } else {
-            steps = dt.clone();
-        }
-    }
-    cumulate(&steps)
+    let mut out = Vec::with_capacity(times.len());
+    arc_fractions_into(model, times, delta, &mut out);
+    out
 }
 
-/// Partial sums 0, s_1, s_1+s_2, …, clamped to [0, 1] and non-decreasing, ending at exactly 1.
-fn cumulate(steps: &[f64]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(steps.len() + 1);
-    let mut acc = 0.0f64;
-    out.push(0.0);
-    for s in &steps[..steps.len() - 1] {
-        acc = (acc + s).clamp(*out.last().unwrap(), 1.0);
-        out.push(acc);
+/// [`arc_fractions`] into a reused vector (no other allocation).
+pub fn arc_fractions_into(model: &SpeedModel, times: &[f64], delta: f64, out: &mut Vec<f64>) {
+    let n = times.len();
+    assert!(n >= 2, "a subsequence has at least its two key-frames");
+    out.clear();
+    if n == 2 {
+        out.extend([0.0, 1.0]);
+        return;
     }
-    out.push(1.0);
-    out
+    let m = n - 1;
+    let total = times[n - 1] - times[0];
+    let dt = |k: usize| (times[k + 1] - times[k]) / total;
+    // Eq. 2 normalized time of step k, and the model's speed there (Eq. 3)
+    let mean_t = times[..m].iter().sum::<f64>() / m as f64;
+    let hmax = times[..m].iter().fold(0.0f64, |a, t| a.max((t - mean_t).abs()));
+    let cubic = model.cubic(delta);
+    // out[k] = δ_k for now
+    out.extend((0..m).map(|k| eval_cubic(&cubic, (times[k] - mean_t) / hmax)));
+    // Σ (δ_k - c) dt_k = 1 with Σ dt_k = 1  ⇒  c = Σ δ_k dt_k - 1
+    let c = (0..m).map(|k| out[k] * dt(k)).sum::<f64>() - 1.0;
+    let negative = (0..m).any(|k| (out[k] - c) * dt(k) < 0.0);
+    if negative {
+        let sum: f64 = (0..m).map(|k| out[k].max(0.0) * dt(k)).sum();
+        for k in 0..m {
+            out[k] = if sum > 0.0 { out[k].max(0.0) * dt(k) / sum } else { dt(k) };
+        }
+    } else {
+        for k in 0..m {
+            out[k] = (out[k] - c) * dt(k);
+        }
+    }
+    cumulate_in_place(out);
+}
+
+/// Steps s_1..s_{N-1} → partial sums 0, s_1, s_1+s_2, …, clamped to [0, 1] and
+/// non-decreasing, ending at exactly 1 (N values).
+fn cumulate_in_place(v: &mut Vec<f64>) {
+    let mut acc = 0.0f64;
+    let mut prev = 0.0f64;
+    for x in v.iter_mut() {
+        let s = *x;
+        *x = prev;
+        acc = (acc + s).clamp(prev, 1.0);
+        prev = acc;
+    }
+    v.push(1.0);
 }
 
 #[cfg(test)]

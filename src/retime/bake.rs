@@ -5,8 +5,11 @@
 //! backwards (arc lengths are non-decreasing and the path walk is monotone).
 
 use super::samples::sample_times;
+use crate::geometry::path::TimeCursor;
 use crate::geometry::Path;
-use crate::model::{arc_fractions, measure_accel_from_positions, Category, SpeedModel};
+use crate::model::normalize::accel_from_steps;
+use crate::model::spacing::arc_fractions_into;
+use crate::model::{Category, SpeedModel};
 use glam::DVec3;
 use serde::Serialize;
 
@@ -66,26 +69,47 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
     let (times, key_index) = sample_times(&keys.output, fps, on);
     let mut points = vec![DVec3::ZERO; times.len()];
+    let mut scratch = Scratch::default();
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let source = (keys.source[j], keys.source[j + 1]);
-        ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b]);
+        ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
     }
     let values: Vec<f32> = points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+    drop(points);
+    let mut cursor = path.cursor();
     let subsequences = key_index
         .windows(2)
         .enumerate()
         .map(|(j, pair)| {
             let source = (keys.source[j], keys.source[j + 1]);
-            report(path, source, &times, &values, (pair[0], pair[1]), accels[j], fps, model)
+            let sub = Sub { source, range: (pair[0], pair[1]), delta: accels[j] };
+            report(path, &mut cursor, &times, &values, sub, fps, model, &mut scratch)
         })
         .collect();
     Baked { times: times.iter().map(|&t| t as f32).collect(), values, subsequences }
 }
 
+/// Buffers reused from one subsequence to the next.
+#[derive(Default)]
+struct Scratch {
+    fractions: Vec<f64>,
+    arclens: Vec<f64>,
+    points: Vec<DVec3>,
+    steps: Vec<f64>,
+}
+
 /// Positions for the output samples `ts` of one subsequence whose key-frames are at the input
 /// times `source`.
-fn ease_subsequence(path: &Path, source: (f64, f64), ts: &[f64], delta: f64, model: &SpeedModel, out: &mut [DVec3]) {
+fn ease_subsequence(
+    path: &Path,
+    source: (f64, f64),
+    ts: &[f64],
+    delta: f64,
+    model: &SpeedModel,
+    out: &mut [DVec3],
+    scratch: &mut Scratch,
+) {
     let n = ts.len();
     let (start, end) = (path.arclen_at_time(source.0), path.arclen_at_time(source.1));
     let length = end - start;
@@ -100,31 +124,49 @@ fn ease_subsequence(path: &Path, source: (f64, f64), ts: &[f64], delta: f64, mod
         out[1..n - 1].fill(first);
         return;
     }
-    let fractions = arc_fractions(model, ts, delta);
-    let w: Vec<f64> = fractions[1..n - 1].iter().map(|f| start + f * length).collect();
-    out[1..n - 1].copy_from_slice(&path.points_at_arclens(&w));
+    arc_fractions_into(model, ts, delta, &mut scratch.fractions);
+    scratch.arclens.clear();
+    scratch.arclens.extend(scratch.fractions[1..n - 1].iter().map(|f| start + f * length));
+    path.points_at_arclens_into(&scratch.arclens, &mut out[1..n - 1]);
+}
+
+/// One subsequence: its key-frames on the input's clock, its samples, its Δ.
+struct Sub {
+    source: (f64, f64),
+    range: (usize, usize),
+    delta: f64,
 }
 
 #[allow(clippy::too_many_arguments)]
 fn report(
     path: &Path,
-    source: (f64, f64),
+    cursor: &mut TimeCursor,
     times: &[f64],
     values: &[f32],
-    (a, b): (usize, usize),
-    delta: f64,
+    sub: Sub,
     fps: f64,
     model: &SpeedModel,
+    scratch: &mut Scratch,
 ) -> Subsequence {
+    let (a, b) = sub.range;
     let ts = &times[a..=b];
-    let written: Vec<DVec3> =
-        (a..=b).map(|i| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64)).collect();
-    // The input motion at the same relative times of the subsequence.
     let (t0, t1) = (ts[0], ts[ts.len() - 1]);
-    let to_source = |t: f64| source.0 + (t - t0) / (t1 - t0) * (source.1 - source.0);
-    let before: Vec<DVec3> = ts.iter().map(|&t| path.point_at_time(to_source(t))).collect();
-    let length = path.arclen_at_time(source.1) - path.arclen_at_time(source.0);
-    let measured = measure_accel_from_positions(ts, &written);
+    let length = path.arclen_at_time(sub.source.1) - path.arclen_at_time(sub.source.0);
+    let at = |i: usize| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64);
+    let (measured, before) = if length > 0.0 {
+        // The input motion at the same relative times of the subsequence.
+        let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
+        scratch.points.clear();
+        scratch.points.extend(ts.iter().map(|&t| cursor.point_at(to_source(t))));
+        scratch.steps.clear();
+        scratch.steps.extend((a..b).map(|i| at(i).distance(at(i + 1))));
+        let measured = accel_from_steps(ts, &scratch.steps);
+        scratch.steps.clear();
+        scratch.steps.extend(scratch.points.windows(2).map(|p| p[0].distance(p[1])));
+        (measured, accel_from_steps(ts, &scratch.steps))
+    } else {
+        (None, None)
+    };
     let category = if length <= 0.0 { Category::Still } else { measured.map_or(Category::Even, |d| model.category(d)) };
     Subsequence {
         start: t0,
@@ -132,9 +174,9 @@ fn report(
         samples: ts.len(),
         frames: (t1 - t0) * fps,
         length,
-        accel: delta,
-        measured_accel: if length > 0.0 { measured } else { None },
-        measured_accel_before: if length > 0.0 { measure_accel_from_positions(ts, &before) } else { None },
+        accel: sub.delta,
+        measured_accel: measured,
+        measured_accel_before: before,
         category,
     }
 }
