@@ -71,7 +71,10 @@ fn strip_position(msg: &str) -> String {
 }
 
 /// Splits a GLB into its JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4).
-fn split_glb(bytes: &[u8]) -> Result<(&[u8], Option<(usize, usize)>), String> {
+/// The JSON chunk and the byte range of the BIN chunk.
+type GlbChunks<'a> = (&'a [u8], Option<(usize, usize)>);
+
+fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
     let u32_at = |i: usize| -> Option<u32> { bytes.get(i..i + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap())) };
     let version = u32_at(4).ok_or("truncated GLB: header is shorter than 12 bytes")?;
     if version != 2 {

@@ -41,12 +41,12 @@ pub fn arc_fractions_into(model: &SpeedModel, times: &[f64], delta: f64, out: &m
     let negative = (0..m).any(|k| (out[k] - c) * dt(k) < 0.0);
     if negative {
         let sum: f64 = (0..m).map(|k| out[k].max(0.0) * dt(k)).sum();
-        for k in 0..m {
-            out[k] = if sum > 0.0 { out[k].max(0.0) * dt(k) / sum } else { dt(k) };
+        for (k, d) in out.iter_mut().enumerate() {
+            *d = if sum > 0.0 { d.max(0.0) * dt(k) / sum } else { dt(k) };
         }
     } else {
-        for k in 0..m {
-            out[k] = (out[k] - c) * dt(k);
+        for (k, d) in out.iter_mut().enumerate() {
+            *d = (*d - c) * dt(k);
         }
     }
     cumulate_in_place(out);
