@@ -133,7 +133,19 @@ impl Path {
             if moved {
                 last_u = 0.0;
             }
-            let u = self.segments[i].inv_arclen(s - self.cum[i], self.accuracy(i)).max(last_u);
+            let u = match &self.segments[i] {
+                // a line's length is in the table already: no square root per sample
+                Segment::Line(_) => {
+                    let len = self.cum[i + 1] - self.cum[i];
+                    if len > 0.0 {
+                        ((s - self.cum[i]) / len).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    }
+                }
+                seg => seg.inv_arclen(s - self.cum[i], self.accuracy(i)),
+            }
+            .max(last_u);
             last_u = u;
             *o = self.segments[i].eval(u);
         }

@@ -193,8 +193,13 @@ pub fn add_f32_accessor(doc: &mut Document, values: Vec<f32>, components: usize)
     let mut max = vec![f32::NEG_INFINITY; components];
     for e in values.chunks_exact(components) {
         for c in 0..components {
-            min[c] = min[c].min(e[c]);
-            max[c] = max[c].max(e[c]);
+            // plain comparisons: the values are finite (NaN-aware f32::min is slower)
+            if e[c] < min[c] {
+                min[c] = e[c];
+            }
+            if e[c] > max[c] {
+                max[c] = e[c];
+            }
         }
     }
     let view = doc.add_view(ViewBytes::F32(values));
