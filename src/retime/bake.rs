@@ -118,8 +118,8 @@ fn ease_subsequence(
     if n <= 2 {
         return;
     }
-    if length <= 0.0 {
-        // The part stands still: it stays still.
+    if is_still(length, out[0], out[n - 1]) {
+        // The part stands still (or moves less than f32 can resolve): it stays still.
         let first = out[0];
         out[1..n - 1].fill(first);
         return;
@@ -128,6 +128,16 @@ fn ease_subsequence(
     scratch.arclens.clear();
     scratch.arclens.extend(scratch.fractions[1..n - 1].iter().map(|f| start + f * length));
     path.points_at_arclens_into(&scratch.arclens, &mut out[1..n - 1]);
+}
+
+/// Motion shorter than this, relative to the coordinates' magnitude (at least 1), is below
+/// what f32 positions resolve reliably (~8 ulps): the spacing would be rounding noise.
+const STILL_RELATIVE_LENGTH: f64 = 1e-6;
+
+/// Whether a subsequence of this length between these end points counts as standing still.
+fn is_still(length: f64, from: DVec3, to: DVec3) -> bool {
+    let scale = from.abs().max_element().max(to.abs().max_element()).max(1.0);
+    length <= STILL_RELATIVE_LENGTH * scale
 }
 
 /// One subsequence: its key-frames on the input's clock, its samples, its Δ.
@@ -153,7 +163,8 @@ fn report(
     let (t0, t1) = (ts[0], ts[ts.len() - 1]);
     let length = path.arclen_at_time(sub.source.1) - path.arclen_at_time(sub.source.0);
     let at = |i: usize| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64);
-    let (measured, before) = if length > 0.0 {
+    let still = is_still(length, at(a), at(b));
+    let (measured, before) = if !still {
         // The input motion at the same relative times of the subsequence.
         let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
         scratch.points.clear();
@@ -167,7 +178,7 @@ fn report(
     } else {
         (None, None)
     };
-    let category = if length <= 0.0 { Category::Still } else { measured.map_or(Category::Even, |d| model.category(d)) };
+    let category = if still { Category::Still } else { measured.map_or(Category::Even, |d| model.category(d)) };
     Subsequence {
         start: t0,
         end: t1,
@@ -223,6 +234,18 @@ mod tests {
         assert_eq!((s.start, s.end, s.samples), (0.0, 1.0, 25));
         let i = baked.times.iter().position(|&t| t == 1.0).unwrap();
         assert_eq!(&baked.values[3 * i..3 * i + 3], &[1.0, 0.0, 0.0], "key position at its new time");
+    }
+
+    #[test]
+    fn motion_below_f32_resolution_counts_as_still() {
+        let a = DVec3::new(0.145, 1.0, 2.0);
+        let p = Path::linear(vec![0.0, 0.5], &[a, a + DVec3::new(1e-7, 0.0, 0.0)]);
+        let baked = bake(&p, &KeyTiming::same(vec![0.0, 0.5]), &[0.3], 24.0, 1, &SpeedModel::default());
+        assert_eq!(baked.subsequences[0].category, Category::Still);
+        assert_eq!(baked.subsequences[0].measured_accel, None);
+        let q = Path::linear(vec![0.0, 0.5], &[a, a + DVec3::new(1e-4, 0.0, 0.0)]);
+        let eased = bake(&q, &KeyTiming::same(vec![0.0, 0.5]), &[0.3], 24.0, 1, &SpeedModel::default());
+        assert_eq!(eased.subsequences[0].category, Category::EaseOut);
     }
 
     #[test]
