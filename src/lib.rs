@@ -245,7 +245,7 @@ fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Op
 
 /// Tracks retimed in parallel per batch, then written into the document: bounds the memory
 /// held by intermediate results on large files.
-const TRACKS_PER_BATCH: usize = 64;
+const TRACKS_PER_BATCH: usize = 16;
 
 /// Retimes every planned track (in parallel), writes the results into the document and the
 /// report; returns the accessors no longer used by the retimed samplers.

@@ -37,9 +37,8 @@ enum Content {
     Bytes(Vec<u8>),
     /// Output buffer `i` of the layout.
     Buffer(usize),
-    /// A GLB: the JSON chunk and output buffer 0 (if any) as the BIN chunk.
+    /// A GLB: the document's JSON as its JSON chunk and output buffer 0 (if any) as the BIN chunk.
     Glb {
-        json: Vec<u8>,
         bin: Option<usize>,
     },
 }
@@ -187,27 +186,42 @@ fn glb_content(doc: &mut Document, laid: &LaidOut) -> Result<Content, String> {
             Some(u) => obj.insert("uri".into(), Value::from(u)),
         };
     }
-    let mut json = serde_json::to_vec(&doc.json).map_err(|e| e.to_string())?;
-    while json.len() % 4 != 0 {
-        json.push(b' ');
+    Ok(Content::Glb { bin: (!laid.pieces.is_empty()).then_some(0) })
+}
+
+/// Counts bytes instead of storing them: the JSON chunk's length is needed before the JSON,
+/// and serializing twice is cheaper than holding a large asset's JSON in memory.
+struct Counter(usize);
+
+impl Write for Counter {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0 += buf.len();
+        Ok(buf.len())
     }
-    Ok(Content::Glb { json, bin: (!laid.pieces.is_empty()).then_some(0) })
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 fn write_content(doc: &Document, laid: &LaidOut, content: &Content, out: &mut impl Write) -> std::io::Result<()> {
     match content {
         Content::Bytes(b) => out.write_all(b),
         Content::Buffer(i) => laid.write_buffer(doc, *i, out),
-        Content::Glb { json, bin } => {
+        Content::Glb { bin } => {
+            let mut count = Counter(0);
+            serde_json::to_writer(&mut count, &doc.json)?;
+            let json_len = count.0;
+            let json_padded = (json_len + 3) & !3;
             let bin_len = bin.map(|i| laid.buffer_len(i));
             let padded = bin_len.map(|l| (l + 3) & !3);
-            let total = 12 + 8 + json.len() + padded.map_or(0, |p| 8 + p);
+            let total = 12 + 8 + json_padded + padded.map_or(0, |p| 8 + p);
             out.write_all(b"glTF")?;
             out.write_all(&2u32.to_le_bytes())?;
             out.write_all(&(total as u32).to_le_bytes())?;
-            out.write_all(&(json.len() as u32).to_le_bytes())?;
+            out.write_all(&(json_padded as u32).to_le_bytes())?;
             out.write_all(&0x4E4F_534Au32.to_le_bytes())?;
-            out.write_all(json)?;
+            serde_json::to_writer(&mut *out, &doc.json)?;
+            out.write_all(&b"   "[..json_padded - json_len])?;
             if let (Some(i), Some(len), Some(padded)) = (bin, bin_len, padded) {
                 out.write_all(&(padded as u32).to_le_bytes())?;
                 out.write_all(&0x004E_4942u32.to_le_bytes())?;

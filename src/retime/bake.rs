@@ -75,7 +75,9 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
         let source = (keys.source[j], keys.source[j + 1]);
         ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
     }
-    let values: Vec<f32> = points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+    // exact capacity: these values are kept until the file is written
+    let mut values: Vec<f32> = Vec::with_capacity(3 * points.len());
+    values.extend(points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]));
     drop(points);
     let mut cursor = path.cursor();
     let subsequences = key_index
