@@ -75,6 +75,9 @@ pub struct EaseOptions {
     pub detail: Option<bool>,
     /// Output times of every channel in the report (for checking a file against its report).
     pub report_times: bool,
+    /// Buffers of more than this many bytes are read from their files when needed instead of
+    /// being loaded (default 16 MiB): large assets then cost about the memory of the output.
+    pub file_backed_min: usize,
     /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
     /// input's hash and the options there, to skip outputs that are up to date).
     pub stamp: Option<Value>,
@@ -107,6 +110,7 @@ impl Default for EaseOptions {
             timings: Vec::new(),
             detail: None,
             report_times: false,
+            file_backed_min: gltf::read::FILE_BACKED_MIN,
             stamp: None,
         }
     }
@@ -136,7 +140,7 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
     opts.validate()?;
     let container = Container::for_path(output, opts.embed)
         .ok_or_else(|| Error::Usage(format!("{}: output must end in .glb or .gltf", output.display())))?;
-    let mut doc = gltf::read::read(input).map_err(|m| Error::file(input, m))?;
+    let mut doc = gltf::read::read_with(input, opts.file_backed_min).map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, input)?;
     let mut report = new_report(input, output, opts);

@@ -3,8 +3,9 @@
 //! Handles every component type, `normalized` integers, `byteStride`, accessors without a
 //! bufferView (zeros) and sparse substitution; every read is bounds-checked.
 
-use super::document::{get_usize, number, Document, ViewBytes};
+use super::document::{get_usize, number, Buffer, Document, ViewBytes};
 use serde_json::{Map, Value};
+use std::borrow::Cow;
 
 /// Component type codes.
 pub const FLOAT: u64 = 5126;
@@ -77,21 +78,38 @@ fn decode_component(bytes: &[u8], code: u64, normalized: bool) -> f64 {
     }
 }
 
-/// The bytes `[start, start+len)` of bufferView `view` plus its stride, bounds-checked.
-fn view_slice<'a>(doc: &'a Document, view: usize, what: &str) -> Result<(&'a [u8], Option<usize>), String> {
+/// A bufferView, bounds-checked against its buffer.
+struct ViewSlice<'a> {
+    buffer: &'a Buffer,
+    offset: usize,
+    len: usize,
+    stride: Option<usize>,
+}
+
+impl ViewSlice<'_> {
+    /// Bytes `[start, end)` of the view (`end <= len`, checked by the caller).
+    fn bytes(&self, start: usize, end: usize) -> Result<Cow<'_, [u8]>, String> {
+        self.buffer
+            .bytes(self.offset + start, self.offset + end)
+            .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))
+    }
+}
+
+/// BufferView `view`, bounds-checked.
+fn view_slice<'a>(doc: &'a Document, view: usize, what: &str) -> Result<ViewSlice<'a>, String> {
     let v = doc.get("bufferViews", view).ok_or_else(|| format!("{what}: bufferView {view} does not exist"))?;
     let buffer = get_usize(v, "buffer").ok_or_else(|| format!("bufferView {view} has no buffer"))?;
     let offset = get_usize(v, "byteOffset").unwrap_or(0);
     let length = get_usize(v, "byteLength").ok_or_else(|| format!("bufferView {view} has no byteLength"))?;
     let data = doc.buffers.get(buffer).ok_or_else(|| format!("bufferView {view}: buffer {buffer} does not exist"))?;
-    let end = offset.checked_add(length).filter(|&e| e <= data.len()).ok_or_else(|| {
-        format!(
+    if offset.checked_add(length).is_none_or(|e| e > data.len()) {
+        return Err(format!(
             "bufferView {view} (bytes {offset}..{}) is out of bounds of buffer {buffer} ({} bytes)",
             offset + length,
             data.len()
-        )
-    })?;
-    Ok((&data[offset..end], get_usize(v, "byteStride")))
+        ));
+    }
+    Ok(ViewSlice { buffer: data, offset, len: length, stride: get_usize(v, "byteStride") })
 }
 
 /// Decodes accessor `index` to f64, flattened (`count * components` values).
@@ -102,30 +120,30 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
     let elem = csize * l.components;
     let mut out = vec![0.0; l.count * l.components];
     if let Some(view) = get_usize(acc, "bufferView") {
-        let (bytes, stride) = view_slice(doc, view, &format!("accessor {index}"))?;
+        let slice = view_slice(doc, view, &format!("accessor {index}"))?;
         let offset = get_usize(acc, "byteOffset").unwrap_or(0);
-        let stride = stride.unwrap_or(elem);
+        let stride = slice.stride.unwrap_or(elem);
         if stride < elem {
             return Err(format!("accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"));
         }
-        if l.count > 0 {
-            let needed = offset + stride * (l.count - 1) + elem;
-            if needed > bytes.len() {
-                return Err(format!(
-                    "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
-                    bytes.len()
-                ));
-            }
+        let needed = if l.count > 0 { offset + stride * (l.count - 1) + elem } else { offset };
+        if needed > slice.len {
+            return Err(format!(
+                "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
+                slice.len
+            ));
         }
+        // only the accessor's own bytes are read (a view may hold many accessors)
+        let bytes = slice.bytes(offset, needed.max(offset))?;
         if l.component_type == FLOAT && stride == elem {
             // the common case (animation data): tightly packed f32
-            let packed = &bytes[offset..offset + elem * l.count];
+            let packed = &bytes[..elem * l.count];
             for (o, c) in out.iter_mut().zip(packed.chunks_exact(4)) {
                 *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
             }
         } else {
             for i in 0..l.count {
-                let base = offset + i * stride;
+                let base = i * stride;
                 for c in 0..l.components {
                     let at = base + c * csize;
                     out[i * l.components + c] =
@@ -154,15 +172,18 @@ fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &
     };
     let iview = get_usize(ind, "bufferView").ok_or_else(|| format!("{what}: indices have no bufferView"))?;
     let vview = get_usize(val, "bufferView").ok_or_else(|| format!("{what}: values have no bufferView"))?;
-    let (ibytes, _) = view_slice(doc, iview, &what)?;
-    let (vbytes, _) = view_slice(doc, vview, &what)?;
+    let islice = view_slice(doc, iview, &what)?;
+    let vslice = view_slice(doc, vview, &what)?;
     let ioff = get_usize(ind, "byteOffset").unwrap_or(0);
     let voff = get_usize(val, "byteOffset").unwrap_or(0);
     let csize = component_size(l.component_type).unwrap();
     let elem = csize * l.components;
-    if ioff + n * isize > ibytes.len() || voff + n * elem > vbytes.len() {
+    if ioff + n * isize > islice.len || voff + n * elem > vslice.len {
         return Err(format!("{what}: indices or values are out of bounds of their bufferView"));
     }
+    let ibytes = islice.bytes(ioff, ioff + n * isize)?;
+    let vbytes = vslice.bytes(voff, voff + n * elem)?;
+    let (ioff, voff) = (0, 0);
     let mut prev: Option<usize> = None;
     for k in 0..n {
         let at = ioff + k * isize;

@@ -1,8 +1,11 @@
 //! The in-memory asset.
 
 use serde_json::{Map, Value};
+use std::borrow::Cow;
 use std::collections::HashMap;
+use std::ops::Range;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// Where a buffer's bytes came from, which decides how it may be written back.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,38 +20,133 @@ pub enum BufferSource {
     New,
 }
 
-/// The bytes of one buffer: a range of an owned allocation, so that a GLB's BIN chunk is used
-/// where it was read, without a copy.
-#[derive(Clone, Debug, Default)]
+/// The bytes of one buffer: in memory (possibly a range of a larger allocation, so that a
+/// GLB's BIN chunk is used where it was read), or a range of the input file read on demand,
+/// so that large assets are never held in memory whole.
+#[derive(Clone, Debug)]
 pub struct Buffer {
-    bytes: Vec<u8>,
-    range: std::ops::Range<usize>,
+    store: Store,
+}
+
+#[derive(Clone, Debug)]
+enum Store {
+    Memory { bytes: Arc<Vec<u8>>, range: Range<usize> },
+    File { file: Arc<FileSource>, offset: u64, len: usize },
+}
+
+/// An input file whose bytes are read on demand, with what it looked like when opened.
+#[derive(Debug)]
+pub struct FileSource {
+    pub file: std::fs::File,
+    pub path: PathBuf,
+    pub len: u64,
+    pub modified: Option<std::time::SystemTime>,
+}
+
+impl FileSource {
+    /// Whether the file still has the size and modification time it had when opened.
+    pub fn unchanged(&self) -> bool {
+        std::fs::metadata(&self.path).is_ok_and(|m| m.len() == self.len && m.modified().ok() == self.modified)
+    }
 }
 
 impl Buffer {
     /// A buffer holding all of `bytes`.
     pub fn new(bytes: Vec<u8>) -> Self {
         let range = 0..bytes.len();
-        Buffer { bytes, range }
+        Buffer { store: Store::Memory { bytes: Arc::new(bytes), range } }
     }
 
     /// A buffer holding `range` of `bytes`.
-    pub fn slice_of(bytes: Vec<u8>, range: std::ops::Range<usize>) -> Self {
+    pub fn slice_of(bytes: Vec<u8>, range: Range<usize>) -> Self {
         assert!(range.end <= bytes.len());
-        Buffer { bytes, range }
+        Buffer { store: Store::Memory { bytes: Arc::new(bytes), range } }
+    }
+
+    /// A buffer that is `len` bytes of `file` from `offset`, read when needed.
+    pub fn in_file(file: Arc<FileSource>, offset: u64, len: usize) -> Self {
+        Buffer { store: Store::File { file, offset, len } }
+    }
+
+    /// Byte length.
+    pub fn len(&self) -> usize {
+        match &self.store {
+            Store::Memory { range, .. } => range.len(),
+            Store::File { len, .. } => *len,
+        }
+    }
+
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The file the bytes are read from, if they are not in memory.
+    pub fn file(&self) -> Option<&FileSource> {
+        match &self.store {
+            Store::File { file, .. } => Some(file),
+            Store::Memory { .. } => None,
+        }
     }
 
     /// Shortens the buffer to `len` bytes.
-    pub fn truncate(&mut self, len: usize) {
-        self.range.end = self.range.end.min(self.range.start + len);
+    pub fn truncate(&mut self, new_len: usize) {
+        match &mut self.store {
+            Store::Memory { range, .. } => range.end = range.end.min(range.start + new_len),
+            Store::File { len, .. } => *len = (*len).min(new_len),
+        }
+    }
+
+    /// Bytes `[start, end)` (within the buffer: callers check the bounds).
+    pub fn bytes(&self, start: usize, end: usize) -> std::io::Result<Cow<'_, [u8]>> {
+        assert!(start <= end && end <= self.len(), "byte range checked by the caller");
+        match &self.store {
+            Store::Memory { bytes, range } => Ok(Cow::Borrowed(&bytes[range.start + start..range.start + end])),
+            Store::File { file, offset, .. } => {
+                let mut out = vec![0; end - start];
+                read_exact_at(&file.file, &mut out, offset + start as u64)?;
+                Ok(Cow::Owned(out))
+            }
+        }
+    }
+
+    /// Writes bytes `[start, end)` to `out` (from a file in 1 MiB pieces).
+    pub fn copy_to(&self, start: usize, end: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
+        match &self.store {
+            Store::Memory { .. } => out.write_all(&self.bytes(start, end)?),
+            Store::File { file, offset, .. } => {
+                let mut chunk = vec![0; (end - start).min(1 << 20)];
+                let mut at = start;
+                while at < end {
+                    let n = chunk.len().min(end - at);
+                    read_exact_at(&file.file, &mut chunk[..n], offset + at as u64)?;
+                    out.write_all(&chunk[..n])?;
+                    at += n;
+                }
+                Ok(())
+            }
+        }
     }
 }
 
-impl std::ops::Deref for Buffer {
-    type Target = [u8];
-    fn deref(&self) -> &[u8] {
-        &self.bytes[self.range.clone()]
+/// Fills `buf` from `file` at `offset` (positional: safe from several threads at once).
+#[cfg(unix)]
+pub(crate) fn read_exact_at(file: &std::fs::File, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    std::os::unix::fs::FileExt::read_exact_at(file, buf, offset)
+}
+
+/// Fills `buf` from `file` at `offset`.
+#[cfg(windows)]
+pub(crate) fn read_exact_at(file: &std::fs::File, mut buf: &mut [u8], mut offset: u64) -> std::io::Result<()> {
+    while !buf.is_empty() {
+        let n = std::os::windows::fs::FileExt::seek_read(file, buf, offset)?;
+        if n == 0 {
+            return Err(std::io::ErrorKind::UnexpectedEof.into());
+        }
+        buf = &mut buf[n..];
+        offset += n as u64;
     }
+    Ok(())
 }
 
 /// Bytes of a bufferView added by the tool.

@@ -1,20 +1,62 @@
 //! Reading: bytes → [`Document`], with one clear message for whatever is wrong.
 
-use super::document::{get_usize, Buffer, BufferSource, Document};
+use super::document::{get_usize, Buffer, BufferSource, Document, FileSource};
 use super::uri::{decode_data_uri, percent_decode};
 use serde_json::Value;
+use std::borrow::Cow;
 use std::collections::HashMap;
+use std::ops::Range;
 use std::path::Path;
+use std::sync::Arc;
 
 const GLB_MAGIC: &[u8; 4] = b"glTF";
 const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
+/// Buffers larger than this are not loaded but read from their file when needed, so a large
+/// asset costs the memory of what is written, not of what is read.
+pub const FILE_BACKED_MIN: usize = 16 << 20;
+
 /// Reads a .glb or .gltf file (the container is recognized by its first bytes, not its name).
 pub fn read(path: &Path) -> Result<Document, String> {
-    let bytes = std::fs::read(path).map_err(|e| format!("cannot read: {}", io_reason(&e)))?;
+    read_with(path, FILE_BACKED_MIN)
+}
+
+/// [`read`], with buffers of more than `file_backed_min` bytes left in their files.
+pub fn read_with(path: &Path, file_backed_min: usize) -> Result<Document, String> {
+    let cannot = |e: std::io::Error| format!("cannot read: {}", io_reason(&e));
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse_owned(bytes, &base)
+    let source = open_source(path).map_err(cannot)?;
+    let mut magic = [0u8; 4];
+    let is_glb = source.len >= 4 && read_at(&source, 0, &mut magic).is_ok() && &magic == GLB_MAGIC;
+    if !is_glb || source.len as usize <= file_backed_min {
+        let bytes = std::fs::read(path).map_err(cannot)?;
+        return parse_owned_with(bytes, &base, file_backed_min);
+    }
+    // A large GLB: only its JSON chunk is read now; the BIN chunk stays in the file.
+    let source = Arc::new(source);
+    let read = |at: usize, len: usize| -> Result<Cow<'_, [u8]>, String> {
+        let mut buf = vec![0; len];
+        read_at(&source, at as u64, &mut buf).map_err(cannot)?;
+        Ok(Cow::Owned(buf))
+    };
+    let (json_range, bin) = glb_chunks(source.len as usize, &read)?;
+    let json = parse_json(&read(json_range.start, json_range.len())?)?;
+    let bin = bin.map(|r| Buffer::in_file(source.clone(), r.start as u64, r.len()));
+    finish(json, bin, &base, file_backed_min)
+}
+
+fn open_source(path: &Path) -> std::io::Result<FileSource> {
+    let file = std::fs::File::open(path)?;
+    let meta = file.metadata()?;
+    if meta.is_dir() {
+        return Err(std::io::Error::other("is a directory"));
+    }
+    Ok(FileSource { file, path: path.to_path_buf(), len: meta.len(), modified: meta.modified().ok() })
+}
+
+fn read_at(source: &FileSource, at: u64, buf: &mut [u8]) -> std::io::Result<()> {
+    super::document::read_exact_at(&source.file, buf, at)
 }
 
 /// The reason of an I/O error without the OS error number.
@@ -31,29 +73,36 @@ pub fn io_reason(e: &std::io::Error) -> String {
 
 /// Parses a GLB container or glTF JSON; external files resolve against `base_dir`.
 pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
-    parse_owned(bytes.to_vec(), base_dir)
+    parse_owned_with(bytes.to_vec(), base_dir, FILE_BACKED_MIN)
 }
 
 /// [`parse`], keeping a GLB's BIN chunk inside `bytes` instead of copying it.
-pub fn parse_owned(bytes: Vec<u8>, base_dir: &Path) -> Result<Document, String> {
-    let (json, bin) = parse_json(&bytes)?;
-    let bin = bin.map(|(start, end)| Buffer::slice_of(bytes, start..end));
-    let (buffers, sources) = load_buffers(&json, bin, base_dir)?;
+fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
+    if bytes.starts_with(GLB_MAGIC) {
+        let read = |at: usize, len: usize| -> Result<Cow<'_, [u8]>, String> {
+            Ok(Cow::Borrowed(&bytes[at..at + len])) // glb_chunks checks every range against the length
+        };
+        let (json_range, bin) = glb_chunks(bytes.len(), &read)?;
+        let json = parse_json(&bytes[json_range])?;
+        let bin = bin.map(|r| Buffer::slice_of(bytes, r));
+        return finish(json, bin, base_dir, file_backed_min);
+    }
+    let start = bytes.iter().position(|b| !b.is_ascii_whitespace());
+    let looks_json = start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
+    if !looks_json {
+        return Err("not a glTF file (neither a GLB container nor JSON)".into());
+    }
+    let json = parse_json(&bytes)?;
+    finish(json, None, base_dir, file_backed_min)
+}
+
+fn finish(json: Value, bin: Option<Buffer>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
+    let (buffers, sources) = load_buffers(&json, bin, base_dir, file_backed_min)?;
     Ok(Document { json, buffers, sources, base_dir: base_dir.to_path_buf(), pending_views: HashMap::new() })
 }
 
-/// The JSON and the byte range of the BIN chunk, if any.
-fn parse_json(bytes: &[u8]) -> Result<(Value, Option<(usize, usize)>), String> {
-    let (json_bytes, bin) = if bytes.starts_with(GLB_MAGIC) {
-        split_glb(bytes)?
-    } else {
-        let start = bytes.iter().position(|b| !b.is_ascii_whitespace());
-        let looks_json = start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
-        if !looks_json {
-            return Err("not a glTF file (neither a GLB container nor JSON)".into());
-        }
-        (bytes, None)
-    };
+/// The JSON of a glTF, checked to be a glTF 2.0 asset.
+fn parse_json(json_bytes: &[u8]) -> Result<Value, String> {
     let json_bytes = json_bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json_bytes);
     let json: Value = serde_json::from_slice(json_bytes).map_err(|e| {
         if e.is_eof() {
@@ -63,34 +112,41 @@ fn parse_json(bytes: &[u8]) -> Result<(Value, Option<(usize, usize)>), String> {
         }
     })?;
     check_asset(&json)?;
-    Ok((json, bin))
+    Ok(json)
 }
 
 fn strip_position(msg: &str) -> String {
     msg.split(" at line ").next().unwrap_or(msg).to_string()
 }
 
-/// Splits a GLB into its JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4).
-/// The JSON chunk and the byte range of the BIN chunk.
-type GlbChunks<'a> = (&'a [u8], Option<(usize, usize)>);
+/// Reads `len` bytes at an offset of the container.
+type ReadAt<'a> = dyn Fn(usize, usize) -> Result<Cow<'a, [u8]>, String> + 'a;
 
-fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
-    let u32_at = |i: usize| -> Option<u32> { bytes.get(i..i + 4).map(|b| u32::from_le_bytes(b.try_into().unwrap())) };
-    let version = u32_at(4).ok_or("truncated GLB: header is shorter than 12 bytes")?;
+/// The byte ranges of a GLB's JSON chunk and optional BIN chunk (glTF 2.0 spec, section 4.4),
+/// for a container of `total` bytes read through `read` (only headers are read here).
+fn glb_chunks(total: usize, read: &ReadAt<'_>) -> Result<(Range<usize>, Option<Range<usize>>), String> {
+    let u32_at = |i: usize| -> Result<u32, String> {
+        if i + 4 > total {
+            return Err("truncated GLB: header is shorter than 12 bytes".into());
+        }
+        Ok(u32::from_le_bytes(read(i, 4)?.as_ref().try_into().unwrap()))
+    };
+    let version = u32_at(4)?;
     if version != 2 {
         return Err(format!("GLB version {version} is not supported (glTF 2.0 uses version 2)"));
     }
-    let length = u32_at(8).ok_or("truncated GLB: header is shorter than 12 bytes")? as usize;
-    if length > bytes.len() {
-        return Err(format!("truncated GLB: header says {length} bytes, file has {}", bytes.len()));
+    let length = u32_at(8)? as usize;
+    if length > total {
+        return Err(format!("truncated GLB: header says {length} bytes, file has {total}"));
     }
     let mut pos = 12;
     let mut json = None;
     let mut bin = None;
     while pos < length {
-        let (Some(chunk_len), Some(kind)) = (u32_at(pos), u32_at(pos + 4)) else {
+        if pos + 8 > length {
             return Err(format!("truncated GLB: chunk header at byte {pos} is cut off"));
-        };
+        }
+        let (chunk_len, kind) = (u32_at(pos)?, u32_at(pos + 4)?);
         let start = pos + 8;
         let end = start.checked_add(chunk_len as usize).filter(|&e| e <= length).ok_or_else(|| {
             format!(
@@ -99,9 +155,9 @@ fn split_glb(bytes: &[u8]) -> Result<GlbChunks<'_>, String> {
             )
         })?;
         match kind {
-            CHUNK_JSON if json.is_none() && pos == 12 => json = Some(&bytes[start..end]),
+            CHUNK_JSON if json.is_none() && pos == 12 => json = Some(start..end),
             CHUNK_JSON => return Err("GLB has a second JSON chunk".into()),
-            CHUNK_BIN if bin.is_none() => bin = Some((start, end)),
+            CHUNK_BIN if bin.is_none() => bin = Some(start..end),
             CHUNK_BIN => return Err("GLB has a second BIN chunk".into()),
             _ => {} // unknown chunk types must be ignored (spec)
         }
@@ -125,7 +181,12 @@ fn check_asset(json: &Value) -> Result<(), String> {
 
 type Buffers = (Vec<Buffer>, Vec<BufferSource>);
 
-fn load_buffers(json: &Value, mut bin: Option<Buffer>, base_dir: &Path) -> Result<Buffers, String> {
+fn load_buffers(
+    json: &Value,
+    mut bin: Option<Buffer>,
+    base_dir: &Path,
+    file_backed_min: usize,
+) -> Result<Buffers, String> {
     let mut buffers = Vec::new();
     let mut sources = Vec::new();
     let list = json.get("buffers").and_then(Value::as_array).cloned().unwrap_or_default();
@@ -144,9 +205,15 @@ fn load_buffers(json: &Value, mut bin: Option<Buffer>, base_dir: &Path) -> Resul
                 None => {
                     let rel = percent_decode(uri);
                     let path = base_dir.join(&rel);
-                    let bytes = std::fs::read(&path)
-                        .map_err(|e| format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e)))?;
-                    (Buffer::new(bytes), BufferSource::File(rel))
+                    let cannot = |e: std::io::Error| format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e));
+                    let source = open_source(&path).map_err(cannot)?;
+                    let buffer = if source.len as usize > file_backed_min {
+                        let len = source.len as usize;
+                        Buffer::in_file(Arc::new(source), 0, len)
+                    } else {
+                        Buffer::new(std::fs::read(&path).map_err(cannot)?)
+                    };
+                    (buffer, BufferSource::File(rel))
                 }
             },
         };
@@ -189,7 +256,7 @@ mod tests {
     #[test]
     fn reads_glb_with_bin() {
         let doc = parse(&glb(MIN, &[1, 2, 3, 4]), Path::new(".")).unwrap();
-        assert_eq!(&doc.buffers[0][..], &[1, 2, 3, 4]);
+        assert_eq!(doc.buffers[0].bytes(0, 4).unwrap().as_ref(), &[1, 2, 3, 4]);
         assert_eq!(doc.sources[0], BufferSource::GlbChunk);
     }
 

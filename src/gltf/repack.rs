@@ -204,7 +204,7 @@ impl LaidOut {
     pub fn write_buffer(&self, doc: &Document, i: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
         for p in &self.pieces[i] {
             match *p {
-                Piece::Input { buffer, start, end } => out.write_all(&doc.buffers[buffer][start..end])?,
+                Piece::Input { buffer, start, end } => doc.buffers[buffer].copy_to(start, end, out)?,
                 Piece::Pending(v) => self.pending[&v].write_to(out)?,
                 Piece::Zeros(n) => out.write_all(&vec![0; n])?,
             }

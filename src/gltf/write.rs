@@ -71,6 +71,9 @@ pub fn write(
         }
     };
     files.push(Output { path: path.to_path_buf(), content: main });
+    if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
+        return Err("the input changed while it was being processed; nothing was written".into());
+    }
     let written = files.iter().map(|f| f.path.clone()).collect();
     commit(doc, &laid, files)?;
     Ok((stats, written))
