@@ -15,6 +15,7 @@
 //! for c in &report.channels { println!("{:?}: {} samples", c.node_name, c.times.len()); }
 //! ```
 
+pub mod analysis;
 pub mod error;
 pub mod geometry;
 pub mod gltf;
@@ -188,6 +189,7 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
         accel: opts.accel,
         keys: match &opts.keys {
             KeySpec::Input => Value::from("input"),
+            KeySpec::Auto => Value::from("auto"),
             KeySpec::Times(t) => Value::from(t.clone()),
         },
         channels: Vec::new(),

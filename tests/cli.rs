@@ -523,7 +523,7 @@ fn keys_list_and_baked_warning() {
     let dir = tmp();
     let input = fixture("baked.glb");
     let out = dir.path().join("baked.glb");
-    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--keys".as_ref(), "input".as_ref()]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -38,10 +38,11 @@ struct Cli {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     accels: Option<Vec<f64>>,
 
-    /// Speed key-frames: `input` (every keyframe of the channel) or times in seconds,
-    /// comma-separated (the channel's first and last keys are always key-frames). For baked
-    /// animations (one key per frame) give the key poses' times here.
-    #[arg(long, default_value = "input")]
+    /// Speed key-frames: `auto` (found in the motion of channels whose keys are one frame apart,
+    /// as in a baked animation; every keyframe of other channels), `input` (every keyframe of the
+    /// channel) or times in seconds, comma-separated (the channel's first and last keys are
+    /// always key-frames).
+    #[arg(long, default_value = "auto")]
     keys: String,
 
     /// Output frame rate: the retimed track gets a key at every frame k/fps of its span.

@@ -6,17 +6,22 @@ use crate::geometry::Path;
 #[derive(Clone, Debug, PartialEq, Default)]
 pub enum KeySpec {
     /// Every input keyframe of the channel is a speed key-frame.
-    #[default]
     Input,
+    /// Found in the motion where the channel's keys are one frame apart (a baked animation):
+    /// [`crate::analysis::auto_keys`]; every input keyframe otherwise (as `Input`).
+    #[default]
+    Auto,
     /// These times (seconds); the channel's first and last keys are always key-frames too.
     Times(Vec<f64>),
 }
 
 impl KeySpec {
-    /// Parses `input` or a comma-separated list of times in seconds.
+    /// Parses `auto`, `input` or a comma-separated list of times in seconds.
     pub fn parse(text: &str) -> Result<Self, String> {
-        if text.trim() == "input" {
-            return Ok(KeySpec::Input);
+        match text.trim() {
+            "input" => return Ok(KeySpec::Input),
+            "auto" => return Ok(KeySpec::Auto),
+            _ => {}
         }
         let mut times = Vec::new();
         for part in text.split(',').map(str::trim).filter(|p| !p.is_empty()) {
@@ -27,7 +32,7 @@ impl KeySpec {
             times.push(t);
         }
         if times.is_empty() {
-            return Err("--keys: expected 'input' or times in seconds like 0,0.5,1.25".into());
+            return Err("--keys: expected 'auto', 'input' or times in seconds like 0,0.5,1.25".into());
         }
         times.sort_by(f64::total_cmp);
         Ok(KeySpec::Times(times))
@@ -51,6 +56,7 @@ impl KeySpec {
         };
         let mut keys = match self {
             KeySpec::Input => return track_times.to_vec(),
+            KeySpec::Auto => return crate::analysis::auto_keys(path, fps, &crate::model::SpeedModel::default()),
             KeySpec::Times(list) => {
                 let mut k = vec![first];
                 k.extend(list.iter().map(|&t| snap(t)).filter(|&t| t > first && t < last));

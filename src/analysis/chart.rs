@@ -1,0 +1,1 @@
+//! The spacing chart (see docs/ANALYSIS.md).

@@ -1,0 +1,469 @@
+//! Speed key-frames of a dense trajectory (samples at times t_i with arc lengths w_i).
+//!
+//! **Cost of a subsequence** a..b (sample indices, both key-frames): how far the motion is from
+//! the model's, in arc length, with the best Δ:
+//!
+//! ```text
+//! C(a, b) = min over Δ in the positive range of  Σ_{a<i<b} ( w_i - w_a - L ẇ_i(Δ) )²,   L = w_b - w_a
+//! ```
+//!
+//! with ẇ_i(Δ) the model's arc-length fractions on the subsequence's grid (Eq. 4; exact, see
+//! [`super::fit`]). Residuals in arc length, not in speed: position noise of SD σ adds about
+//! σ to each w_i (the step errors telescope), independently from sample to sample, where it
+//! would add correlated errors of √2 σ to every step length.
+//!
+//! **[`detect_keys`]** (the method `--keys auto` uses): the segmentation minimizing
+//! Σ C' + β · (number of subsequences), found exactly by dynamic programming (optimal
+//! partitioning) over every subsequence of at least `min_steps` steps, `min_duration` (0.12 s)
+//! and at most `max_duration` (4 s). C' is C with the subsequence's start arc length and length
+//! fitted too ([`segment_cost_free`]). β = `penalty` · σ² · ln n (a BIC-like penalty; `penalty`
+//! 2.5, tuned on synthetic trajectories of another seed than the evaluation's), where σ² is the
+//! noise variance estimated from the data (a local cubic fit of w over 7 samples, median of the
+//! standardized residuals) plus a floor of (`floor` × the mean step)², 2% by default, that
+//! stands for the model's own error on real motion. [`detect_keys_in_positions`] first measures
+//! arc length along a smoothed path when the positions are noisy ([`projected_arclen`]).
+//!
+//! **[`detect_keys_baseline`]**: the paper's method (section 5.3), as reconstructed here: a
+//! window of 0.46 s centred on each sample, an F-test (ANOVA of nested least-squares fits) of
+//! "one subsequence over the window" against "two subsequences that meet at this sample"
+//! (2 more parameters: a second Δ and the key-frame's arc length), key-frames where p < α, one per
+//! half-window (the largest F). Each half-window has at least 3 steps, so that the test has
+//! residual degrees of freedom at 12 samples/s.
+
+use super::fit::{eval_poly, minimize_poly, model_fraction_polys, rss_poly};
+use crate::model::SpeedModel;
+use glam::{DMat4, DVec3, DVec4};
+use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+
+/// Options of [`detect_keys`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct DetectOptions {
+    /// β in units of σ² ln n.
+    pub penalty: f64,
+    /// The noise floor σ_min as a fraction of the mean step length.
+    pub floor: f64,
+    /// Fewest steps (samples - 1) in a subsequence.
+    pub min_steps: usize,
+    /// Shortest subsequence (s).
+    pub min_duration: f64,
+    /// Longest subsequence (s); longer motions are split.
+    pub max_duration: f64,
+}
+
+impl Default for DetectOptions {
+    fn default() -> Self {
+        DetectOptions { penalty: 2.5, floor: 0.02, min_steps: 2, min_duration: 0.12, max_duration: 4.0 }
+    }
+}
+
+/// Options of [`detect_keys_baseline`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct BaselineOptions {
+    /// The window (s), centred on the candidate key-frame.
+    pub window: f64,
+    /// Significance level of the F-test.
+    pub alpha: f64,
+    /// Fewest steps on each side of the candidate.
+    pub min_side_steps: usize,
+}
+
+impl Default for BaselineOptions {
+    fn default() -> Self {
+        BaselineOptions { window: 0.46, alpha: 0.05, min_side_steps: 3 }
+    }
+}
+
+/// C(a, b): the least-squares arc-length residual of the best model fit to samples a..=b.
+pub fn segment_cost(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
+    if b <= a + 1 {
+        return 0.0;
+    }
+    let length = w[b] - w[a];
+    if length <= 0.0 {
+        return w[a + 1..b].iter().map(|x| (x - w[a]).powi(2)).sum();
+    }
+    let polys = model_fraction_polys(model, &times[a..=b]);
+    let interior: Vec<Vec<f64>> =
+        polys[1..polys.len() - 1].iter().map(|p| p.iter().map(|c| c * length).collect()).collect();
+    let y: Vec<f64> = w[a + 1..b].iter().map(|x| x - w[a]).collect();
+    let rss = rss_poly(&y, &interior, |_| 1.0);
+    let (lo, hi) = model.positive_range;
+    minimize_poly(&rss, lo, hi).1.max(0.0)
+}
+
+/// C(a, b) with the subsequence's start arc length and length free (fitted by least squares
+/// with Δ), every sample a..=b counted: min over Δ, α, L ≥ 0 of Σ (w_i - α - L ẇ_i(Δ))². With
+/// the key-frames' own arc lengths fitted rather than taken as measured, noise at a key-frame
+/// sample does not tilt the whole fit.
+pub fn segment_cost_free(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
+    let n = (b - a + 1) as f64;
+    let ws = &w[a..=b];
+    let mean_w = ws.iter().sum::<f64>() / n;
+    let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
+    if b <= a + 1 || sww <= 0.0 {
+        return 0.0;
+    }
+    let polys = model_fraction_polys(model, &times[a..=b]);
+    let deg = polys.iter().map(Vec::len).max().unwrap();
+    let mut mean_f = vec![0.0; deg];
+    for p in &polys {
+        for (m, c) in mean_f.iter_mut().zip(p) {
+            *m += c / n;
+        }
+    }
+    // P(Δ) = Σ (w_i - w̄)(f_i - f̄),  Q(Δ) = Σ (f_i - f̄)²
+    let mut pp = vec![0.0; deg];
+    let mut qq = vec![0.0; 2 * deg - 1];
+    let mut g = vec![0.0; deg];
+    for (x, p) in ws.iter().zip(&polys) {
+        for k in 0..deg {
+            g[k] = p.get(k).copied().unwrap_or(0.0) - mean_f[k];
+            pp[k] += (x - mean_w) * g[k];
+        }
+        for i in 0..deg {
+            for j in 0..deg {
+                qq[i + j] += g[i] * g[j];
+            }
+        }
+    }
+    let rss = |d: f64| {
+        let (p, q) = (eval_poly(&pp, d), eval_poly(&qq, d));
+        if p <= 0.0 || q <= 0.0 {
+            sww
+        } else {
+            (sww - p * p / q).max(0.0)
+        }
+    };
+    let (lo, hi) = model.positive_range;
+    const STEPS: usize = 120;
+    let h = (hi - lo) / STEPS as f64;
+    let (mut bi, mut bv) = (0, f64::INFINITY);
+    for i in 0..=STEPS {
+        let v = rss(lo + h * i as f64);
+        if v < bv {
+            (bi, bv) = (i, v);
+        }
+    }
+    // golden-section search in the two cells around the best grid point
+    let (mut x0, mut x1) = (lo + h * bi.saturating_sub(1) as f64, (lo + h * (bi + 1) as f64).min(hi));
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..30 {
+        let (c, d) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
+        if rss(c) < rss(d) {
+            x1 = d;
+        } else {
+            x0 = c;
+        }
+    }
+    bv.min(rss(0.5 * (x0 + x1)))
+}
+
+/// The noise SD of arc lengths `w` at `times`: each sample against a cubic fitted by least
+/// squares to the 7 samples around it (5 or fewer at the ends), residuals standardized by their
+/// leverage, 1.4826 × their median absolute value. 0 with fewer than 6 samples.
+pub fn noise_sigma(times: &[f64], w: &[f64]) -> f64 {
+    let n = times.len();
+    if n < 6 {
+        return 0.0;
+    }
+    let half = 3usize;
+    let mut r = Vec::with_capacity(n);
+    for c in 0..n {
+        let a = c.saturating_sub(half).min(n.saturating_sub(2 * half + 1));
+        let b = (a + 2 * half).min(n - 1);
+        if b - a < 5 {
+            continue;
+        }
+        let scale = (times[b] - times[a]).max(1e-12) / 2.0;
+        let mid = 0.5 * (times[a] + times[b]);
+        let row = |i: usize| {
+            let x = (times[i] - mid) / scale;
+            DVec4::new(1.0, x, x * x, x * x * x)
+        };
+        let mut ata = DMat4::ZERO;
+        let mut aty = DVec4::ZERO;
+        for i in a..=b {
+            let v = row(i);
+            ata += DMat4::from_cols(v * v.x, v * v.y, v * v.z, v * v.w);
+            aty += v * (w[i] - w[c]);
+        }
+        if ata.determinant().abs() < 1e-12 {
+            continue;
+        }
+        let inv = ata.inverse();
+        let coef = inv * aty;
+        let v = row(c);
+        let leverage = v.dot(inv * v);
+        if leverage >= 1.0 - 1e-9 {
+            continue;
+        }
+        r.push((-coef.dot(v)).abs() / (1.0 - leverage).sqrt());
+    }
+    if r.is_empty() {
+        return 0.0;
+    }
+    r.sort_by(f64::total_cmp);
+    1.4826 * r[r.len() / 2]
+}
+
+/// The SD of independent noise on the coordinates of `positions` (evenly sampled): 1.4826 × the
+/// median absolute third difference over √20, pooled over x, y and z. Third differences cancel
+/// smooth motion (up to its jerk) and the median ignores the few that straddle a key-frame.
+pub fn position_noise(positions: &[DVec3]) -> f64 {
+    let mut d: Vec<f64> = positions
+        .windows(4)
+        .flat_map(|p| {
+            let v = p[3] - 3.0 * p[2] + 3.0 * p[1] - p[0];
+            [v.x.abs(), v.y.abs(), v.z.abs()]
+        })
+        .collect();
+    if d.is_empty() {
+        return 0.0;
+    }
+    d.sort_by(f64::total_cmp);
+    1.4826 * d[d.len() / 2] / 20f64.sqrt()
+}
+
+/// Arc lengths through noisy positions with the noise's bias removed from each step: position
+/// noise of SD σ lengthens a step d to about √(d² + 6σ²) on average, so each step counts as
+/// √(max(|Δp|² - 6σ², 0)).
+pub fn debiased_arclen(positions: &[DVec3], sigma: f64) -> Vec<f64> {
+    let mut w = Vec::with_capacity(positions.len());
+    let mut acc = 0.0;
+    for (i, p) in positions.iter().enumerate() {
+        if i > 0 {
+            acc += (p.distance_squared(positions[i - 1]) - 6.0 * sigma * sigma).max(0.0).sqrt();
+        }
+        w.push(acc);
+    }
+    w
+}
+
+/// Arc lengths of noisy positions measured along a smoothed path: the path is the polyline
+/// through local quadratic fits (in time, over 7 samples) of the positions, and each position
+/// counts at the arc length of its nearest point on that path (searched near its own sample).
+/// Noise across the path then no longer lengthens the motion, and noise along it stays
+/// independent from sample to sample (chord lengths would add it up). Without noise this is
+/// the chord length of the positions.
+pub fn projected_arclen(times: &[f64], positions: &[DVec3], sigma: f64) -> Vec<f64> {
+    let n = positions.len();
+    if sigma <= 0.0 || n < 8 {
+        return super::Samples::from_positions(times.to_vec(), positions.to_vec()).arclen;
+    }
+    let smooth: Vec<DVec3> = (0..n)
+        .map(|c| {
+            let a = c.saturating_sub(3).min(n - 7);
+            let b = a + 6;
+            let scale = (times[b] - times[a]).max(1e-12) / 2.0;
+            let mid = 0.5 * (times[a] + times[b]);
+            let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
+            let (mut y0, mut y1, mut y2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+            for i in a..=b {
+                let x = (times[i] - mid) / scale;
+                s0 += 1.0;
+                s1 += x;
+                s2 += x * x;
+                s3 += x * x * x;
+                s4 += x * x * x * x;
+                y0 += positions[i];
+                y1 += positions[i] * x;
+                y2 += positions[i] * x * x;
+            }
+            let m = glam::DMat3::from_cols_array(&[s0, s1, s2, s1, s2, s3, s2, s3, s4]).inverse();
+            let x = (times[c] - mid) / scale;
+            let coef = |k: usize| y0 * m.col(0)[k] + y1 * m.col(1)[k] + y2 * m.col(2)[k];
+            coef(0) + coef(1) * x + coef(2) * x * x
+        })
+        .collect();
+    let mut cum = vec![0.0];
+    for i in 1..n {
+        cum.push(cum[i - 1] + smooth[i].distance(smooth[i - 1]));
+    }
+    (0..n)
+        .map(|i| {
+            let mut best = (f64::INFINITY, cum[i]);
+            for s in i.saturating_sub(3)..(i + 3).min(n - 1) {
+                let (a, b) = (smooth[s], smooth[s + 1]);
+                let ab = b - a;
+                let len2 = ab.length_squared();
+                let u = if len2 > 0.0 { ((positions[i] - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                let d = (a + ab * u).distance_squared(positions[i]);
+                if d < best.0 {
+                    best = (d, cum[s] + u * len2.sqrt());
+                }
+            }
+            best.1
+        })
+        .collect()
+}
+
+/// The speed key-frames of sampled positions: [`detect_keys`] on their arc lengths along a
+/// smoothed path ([`projected_arclen`]) when they are noisy.
+pub fn detect_keys_in_positions(
+    times: &[f64],
+    positions: &[DVec3],
+    model: &SpeedModel,
+    opts: &DetectOptions,
+) -> Vec<usize> {
+    let w = projected_arclen(times, positions, position_noise(positions));
+    detect_keys(times, &w, model, opts)
+}
+
+/// The speed key-frames of the samples: indices into `times`, the first and last included.
+pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOptions) -> Vec<usize> {
+    let n = times.len();
+    assert_eq!(n, w.len());
+    if n < 2 {
+        return (0..n).collect();
+    }
+    let last = n - 1;
+    let total = w[last] - w[0];
+    if total <= 0.0 || last < 2 * opts.min_steps {
+        return vec![0, last];
+    }
+    let sigma = noise_sigma(times, w);
+    let floor = opts.floor * total / last as f64;
+    let beta = opts.penalty * (sigma * sigma + floor * floor) * (n as f64).ln();
+    // best[b]: the least penalized cost of samples 0..=b ending with a key-frame at b
+    let mut best = vec![f64::INFINITY; n];
+    let mut from = vec![usize::MAX; n];
+    best[0] = 0.0;
+    for b in opts.min_steps..n {
+        let mut a = b - opts.min_steps;
+        loop {
+            let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
+            if best[a].is_finite() && long_enough {
+                let c = best[a] + segment_cost_free(model, times, w, a, b) + beta;
+                if c < best[b] {
+                    best[b] = c;
+                    from[b] = a;
+                }
+            }
+            if a == 0 || times[b] - times[a - 1] > opts.max_duration + 1e-9 {
+                break;
+            }
+            a -= 1;
+        }
+    }
+    if !best[last].is_finite() {
+        return vec![0, last];
+    }
+    let mut keys = vec![last];
+    let mut b = last;
+    while b > 0 {
+        b = from[b];
+        keys.push(b);
+    }
+    keys.reverse();
+    keys
+}
+
+/// One F-test of the baseline scan: (F, p-value) for a key-frame at sample `c` against one
+/// subsequence over samples a..=b.
+pub fn f_test(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, c: usize, b: usize) -> (f64, f64) {
+    let df = (b - a) as f64 - 4.0;
+    let one = segment_cost(model, times, w, a, b);
+    let mean_step = ((w[b] - w[a]) / (b - a) as f64).max(1e-300);
+    let two = (segment_cost(model, times, w, a, c) + segment_cost(model, times, w, c, b))
+        .max(df * (1e-5 * mean_step).powi(2))
+        .min(one);
+    let f = ((one - two) / 2.0) / (two / df);
+    let p = match FisherSnedecor::new(2.0, df) {
+        Ok(dist) if f.is_finite() => 1.0 - dist.cdf(f),
+        _ => 1.0,
+    };
+    (f, p)
+}
+
+/// The paper's scan (see the module doc): key-frame indices, first and last included.
+pub fn detect_keys_baseline(times: &[f64], w: &[f64], model: &SpeedModel, opts: &BaselineOptions) -> Vec<usize> {
+    let n = times.len();
+    if n < 2 {
+        return (0..n).collect();
+    }
+    let half = opts.window / 2.0;
+    let tol = 1e-6;
+    let k = opts.min_side_steps;
+    let mut found: Vec<(f64, usize)> = Vec::new();
+    for c in k..n.saturating_sub(k) {
+        let mut a = times.partition_point(|&t| t < times[c] - half - tol);
+        a = a.min(c - k);
+        let mut b = times.partition_point(|&t| t <= times[c] + half + tol) - 1;
+        b = b.max(c + k).min(n - 1);
+        if b - c < k || w[b] <= w[a] {
+            continue;
+        }
+        let (f, p) = f_test(model, times, w, a, c, b);
+        if p < opts.alpha {
+            found.push((f, c));
+        }
+    }
+    found.sort_by(|x, y| y.0.total_cmp(&x.0));
+    let mut keys: Vec<usize> = Vec::new();
+    for (_, c) in found {
+        if keys.iter().all(|&q| (times[q] - times[c]).abs() > half + tol) {
+            keys.push(c);
+        }
+    }
+    keys.push(0);
+    keys.push(n - 1);
+    keys.sort_unstable();
+    keys.dedup();
+    keys
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::arc_fractions;
+
+    /// Two model subsequences of 0.5 s at 24 fps meeting at 0.5 s with a speed change.
+    fn two_pieces() -> (Vec<f64>, Vec<f64>) {
+        let m = SpeedModel::default();
+        let t: Vec<f64> = (0..=24).map(|k| k as f64 / 24.0).collect();
+        let first = arc_fractions(&m, &t[..=12], 0.3);
+        let second = arc_fractions(&m, &t[12..], -0.2);
+        let mut w: Vec<f64> = first.iter().map(|f| f * 1.0).collect();
+        w.extend(second[1..].iter().map(|f| 1.0 + 2.0 * f));
+        (t, w)
+    }
+
+    #[test]
+    fn model_motion_costs_nothing() {
+        let m = SpeedModel::default();
+        let (t, w) = two_pieces();
+        assert!(segment_cost(&m, &t, &w, 0, 12) < 1e-14);
+        assert!(segment_cost(&m, &t, &w, 12, 24) < 1e-14);
+        assert!(segment_cost(&m, &t, &w, 0, 24) > 1e-4);
+    }
+
+    #[test]
+    fn finds_the_key_frame_of_clean_model_motion() {
+        let m = SpeedModel::default();
+        let (t, w) = two_pieces();
+        assert_eq!(detect_keys(&t, &w, &m, &DetectOptions::default()), vec![0, 12, 24]);
+        // the scan finds it too, and more: a window inside a subsequence is not a model
+        // subsequence, so without noise the two-piece fit is always significantly better
+        let scan = detect_keys_baseline(&t, &w, &m, &BaselineOptions::default());
+        assert!(scan.contains(&12), "{scan:?}");
+    }
+
+    #[test]
+    fn still_and_even_motion_have_no_inner_key_frames() {
+        let m = SpeedModel::default();
+        let t: Vec<f64> = (0..48).map(|k| k as f64 / 24.0).collect();
+        assert_eq!(detect_keys(&t, &vec![2.0; 48], &m, &DetectOptions::default()), vec![0, 47]);
+        let fr = arc_fractions(&m, &t, 0.0);
+        assert_eq!(detect_keys(&t, &fr, &m, &DetectOptions::default()), vec![0, 47]);
+    }
+
+    #[test]
+    fn noise_sigma_measures_white_noise() {
+        let mut rng = fastrand::Rng::with_seed(7);
+        let t: Vec<f64> = (0..400).map(|k| k as f64 / 24.0).collect();
+        let w: Vec<f64> =
+            t.iter().map(|x| 3.0 * x + 0.2 * x * x + 0.01 * super::super::synth::gauss(&mut rng)).collect();
+        let s = noise_sigma(&t, &w);
+        assert!((s - 0.01).abs() < 0.0015, "{s}");
+    }
+}

@@ -1,0 +1,72 @@
+//! Flags shared by the analysis subcommands (analyze, chart, plot).
+
+use clap::{Args, Parser};
+use ease_gltf::analysis::AnalyzeOptions;
+use ease_gltf::plan::Selection;
+use ease_gltf::{Error, KeySpec, SpeedModel};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug, Clone)]
+pub struct Common {
+    /// Speed key-frames: `auto` (recorded by a --chart run, else found in channels whose keys
+    /// are one frame apart, else every input key), `input` (every input key), or times in
+    /// seconds, comma-separated.
+    #[arg(long, default_value = "auto")]
+    pub keys: String,
+
+    /// Frame rate: non-baked channels are sampled at every frame; frames are counted in it.
+    #[arg(long, default_value_t = 24.0)]
+    pub fps: f64,
+
+    /// Only these nodes (names or indices, comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub nodes: Option<Vec<String>>,
+
+    /// Only this animation (name or index).
+    #[arg(long)]
+    pub animation: Option<String>,
+
+    /// Coefficient table (JSON, as for the single-file command).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+}
+
+impl Common {
+    /// The analysis options these flags give (the built-in model; see [`load_model`]).
+    pub fn options(&self) -> Result<AnalyzeOptions, Error> {
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
+            return Err(Error::Usage(format!("--fps {} must be a frame rate in (0, 1000]", self.fps)));
+        }
+        Ok(AnalyzeOptions {
+            keys: KeySpec::parse(&self.keys).map_err(Error::Usage)?,
+            fps: self.fps,
+            selection: Selection { nodes: self.nodes.clone(), animation: self.animation.clone() },
+            model: SpeedModel::default(),
+        })
+    }
+}
+
+/// The coefficient table of `--model`, or the built-in one.
+pub fn load_model(path: &Option<PathBuf>) -> Result<SpeedModel, Error> {
+    match path {
+        None => Ok(SpeedModel::default()),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                Error::Usage(format!("{}: cannot read --model: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
+            })?;
+            SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))
+        }
+    }
+}
+
+/// Parses the arguments; on error (or --help) prints clap's message and gives the exit code.
+pub fn parse_or_exit<T: Parser>(args: Vec<std::ffi::OsString>) -> Result<T, ExitCode> {
+    // the subcommand's name is the first argument after the program
+    let args: Vec<_> = args.into_iter().enumerate().filter(|(i, _)| *i != 1).map(|(_, a)| a).collect();
+    T::try_parse_from(args).map_err(|e| {
+        let code = if e.use_stderr() { 2 } else { 0 };
+        let _ = e.print();
+        ExitCode::from(code)
+    })
+}
