@@ -17,7 +17,7 @@ fn main() {
     let mut count = 200usize;
     let mut seed = 2024u64;
     let mut fps = vec![12.0, 24.0];
-    let mut noise = vec![0.0, 0.05, 0.1, 0.2, 0.3, 0.5];
+    let mut noise = vec![0.0, 0.05, 0.1, 0.125, 0.15, 0.2, 0.3];
     let mut json = false;
     let mut detect = DetectOptions::default();
     let mut args = std::env::args().skip(1);

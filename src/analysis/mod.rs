@@ -211,6 +211,9 @@ pub struct ChannelAnalysis {
     /// Index of each key-frame in `samples`.
     #[serde(skip)]
     pub key_index: Vec<usize>,
+    /// The channel's path.
+    #[serde(skip)]
+    pub path: Path,
     pub subsequences: Vec<SubsequenceAnalysis>,
 }
 
@@ -282,6 +285,7 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
                 key_frames: keys,
                 samples,
                 key_index,
+                path: traj.clone(),
                 subsequences,
             });
         }

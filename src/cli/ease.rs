@@ -75,6 +75,12 @@ struct Cli {
     #[arg(long)]
     in_place: bool,
 
+    /// Apply a spacing chart (from `ease-gltf chart`, edited): per node and subsequence its
+    /// frames F and acceleration A; overrides --keys/--accel/--accels for the nodes it lists.
+    /// The output records its key-frame times, so that its chart gives back these F and A.
+    #[arg(long)]
+    chart: Option<PathBuf>,
+
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -94,6 +100,23 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
             SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))?
         }
     };
+    let (timings, stamp) = match &cli.chart {
+        None => (Vec::new(), None),
+        Some(p) => {
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                Error::Usage(format!("{}: cannot read --chart: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
+            })?;
+            let doc = ease_gltf::gltf::read::read(&cli.input).map_err(|m| Error::file(&cli.input, m))?;
+            let (t, s) = ease_gltf::analysis::chart::timings_from_chart(
+                &text,
+                &p.display().to_string(),
+                &doc,
+                &cli.input,
+                &model,
+            )?;
+            (t, Some(s))
+        }
+    };
     Ok(EaseOptions {
         accel: cli.accel,
         accels: cli.accels.clone(),
@@ -104,8 +127,8 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         model,
         embed: cli.embed,
         in_place: cli.in_place,
-        timings: Vec::new(),
-        stamp: None,
+        timings,
+        stamp,
     })
 }
 
