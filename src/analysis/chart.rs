@@ -102,7 +102,13 @@ pub fn chart_of(analysis: &FileAnalysis, names: &Names) -> Chart {
                 .collect(),
         })
         .collect();
-    Chart { chart: "ease-gltf spacing chart".into(), version: 1, file: Some(analysis.file.clone()), fps: analysis.fps, nodes }
+    Chart {
+        chart: "ease-gltf spacing chart".into(),
+        version: 1,
+        file: Some(analysis.file.clone()),
+        fps: analysis.fps,
+        nodes,
+    }
 }
 
 /// Node and animation names of a document: references by name where the name is unique.
@@ -143,8 +149,12 @@ impl Names {
     }
 
     fn list(list: &[Option<String>]) -> String {
-        let v: Vec<String> =
-            list.iter().enumerate().take(12).map(|(i, n)| n.as_ref().map_or(i.to_string(), |n| format!("'{n}'"))).collect();
+        let v: Vec<String> = list
+            .iter()
+            .enumerate()
+            .take(12)
+            .map(|(i, n)| n.as_ref().map_or(i.to_string(), |n| format!("'{n}'")))
+            .collect();
         if v.is_empty() {
             "none".into()
         } else {
@@ -176,15 +186,20 @@ pub fn timings_from_chart(
         return Err(err(format!("fps {fps} must be a frame rate in (0, 1000]")));
     }
     let names = Names::of(doc);
-    let analysis = super::analyze_document(doc, input, &AnalyzeOptions { keys: crate::KeySpec::Input, fps, ..Default::default() })?;
+    let analysis = super::analyze_document(
+        doc,
+        input,
+        &AnalyzeOptions { keys: crate::KeySpec::Input, fps, ..Default::default() },
+    )?;
     let mut timings = Vec::new();
     let mut record = Vec::new();
     let mut seen: Vec<(usize, Option<usize>)> = Vec::new();
     for cn in &chart.nodes {
         let who = format!("node {}", serde_json::to_string(&cn.node).unwrap());
         let err = |m: String| err(format!("{who}: {m}"));
-        let node = Names::find(&names.nodes, &cn.node)
-            .ok_or_else(|| err(format!("no such node in {} (nodes: {})", input.display(), Names::list(&names.nodes))))?;
+        let node = Names::find(&names.nodes, &cn.node).ok_or_else(|| {
+            err(format!("no such node in {} (nodes: {})", input.display(), Names::list(&names.nodes)))
+        })?;
         let anim = match &cn.animation {
             None => None,
             Some(a) => Some(Names::find(&names.animations, a).ok_or_else(|| {
@@ -233,7 +248,11 @@ pub fn timings_from_chart(
             if j > 0 {
                 let prev = subs[j - 1].end;
                 if (q.start - prev).abs() > 1e-6 {
-                    let what = if q.start < prev { "overlaps the previous one" } else { "leaves a gap after the previous one" };
+                    let what = if q.start < prev {
+                        "overlaps the previous one"
+                    } else {
+                        "leaves a gap after the previous one"
+                    };
                     return Err(err(format!("{at} {what}, which ends at {prev} s: subsequences must meet")));
                 }
             }
