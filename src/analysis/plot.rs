@@ -267,8 +267,10 @@ fn path_panel(s: &mut String, y: f64, c: &ChannelAnalysis) {
     let span = ha.0.max(va.0).max(1e-12);
     let scale = (w / span).min(h / span);
     let comp = |v: &glam::DVec3, k: usize| [v.x, v.y, v.z][k];
-    let px = |v: &glam::DVec3| x0 + (comp(v, ha.1) - comp(&lo, ha.1)) * scale;
-    let py = |v: &glam::DVec3| y0 + h - (comp(v, va.1) - comp(&lo, va.1)) * scale;
+    // centred in the panel, the same scale on both axes
+    let (cx, cy) = ((w - ha.0 * scale) / 2.0, (h - va.0 * scale) / 2.0);
+    let px = |v: &glam::DVec3| x0 + cx + (comp(v, ha.1) - comp(&lo, ha.1)) * scale;
+    let py = |v: &glam::DVec3| y0 + h - cy - (comp(v, va.1) - comp(&lo, va.1)) * scale;
     let _ = writeln!(s, r##"<rect x="{x0}" y="{y0}" width="{w}" height="{h}" fill="none" stroke="#ddd"/>"##);
     let _ = writeln!(
         s,

@@ -14,9 +14,14 @@ pub fn fixture(name: &str) -> PathBuf {
 }
 
 pub fn corpus_dir() -> PathBuf {
-    let dir =
-        std::env::var_os("EASE_GLTF_CORPUS").map(PathBuf::from).unwrap_or_else(|| repo().join("../shared/corpus"));
-    assert!(dir.is_dir(), "corpus folder {} is missing (set EASE_GLTF_CORPUS)", dir.display());
+    let dir = std::env::var_os("EASE_GLTF_CORPUS")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| repo().join("../shared/corpus"));
+    assert!(
+        dir.is_dir(),
+        "corpus folder {} is missing (set EASE_GLTF_CORPUS)",
+        dir.display()
+    );
     dir
 }
 
@@ -25,13 +30,21 @@ pub fn bin() -> PathBuf {
 }
 
 pub fn run(args: &[&std::ffi::OsStr]) -> Output {
-    Command::new(bin()).args(args).output().expect("run ease-gltf")
+    Command::new(bin())
+        .args(args)
+        .output()
+        .expect("run ease-gltf")
 }
 
 /// Runs the tool with `--json` and returns the parsed report (panics on failure).
 pub fn ease(input: &Path, output: &Path, extra: &[&str]) -> serde_json::Value {
-    let mut args: Vec<&std::ffi::OsStr> =
-        vec![input.as_os_str(), "-o".as_ref(), output.as_os_str(), "--json".as_ref(), "-q".as_ref()];
+    let mut args: Vec<&std::ffi::OsStr> = vec![
+        input.as_os_str(),
+        "-o".as_ref(),
+        output.as_os_str(),
+        "--json".as_ref(),
+        "-q".as_ref(),
+    ];
     args.extend(extra.iter().map(|s| std::ffi::OsStr::new(*s)));
     let out = run(&args);
     assert!(
@@ -62,9 +75,16 @@ pub fn validate(files: &[PathBuf]) -> Vec<Validation> {
         repo().join("tests/validator/node_modules/gltf-validator").is_dir(),
         "the Khronos validator is not installed: run `npm ci --prefix tests/validator` (scripts/test does)"
     );
-    let out =
-        Command::new("node").arg(&script).args(files).output().expect("node must be installed to run the validator");
-    assert!(out.status.success(), "validator failed: {}", String::from_utf8_lossy(&out.stderr));
+    let out = Command::new("node")
+        .arg(&script)
+        .args(files)
+        .output()
+        .expect("node must be installed to run the validator");
+    assert!(
+        out.status.success(),
+        "validator failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let list: Vec<Validation> = String::from_utf8_lossy(&out.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).expect("validator line is JSON"))
@@ -86,11 +106,13 @@ pub fn read_translation(
     anim: usize,
     node: usize,
 ) -> (Vec<f32>, Vec<[f32; 3]>, gltf::animation::Interpolation) {
-    let (doc, buffers, _) =
-        gltf::import(path).unwrap_or_else(|e| panic!("gltf crate cannot read {}: {e}", path.display()));
+    let (doc, buffers, _) = gltf::import(path)
+        .unwrap_or_else(|e| panic!("gltf crate cannot read {}: {e}", path.display()));
     let a = doc.animations().nth(anim).expect("animation");
     for ch in a.channels() {
-        if ch.target().node().index() == node && ch.target().property() == gltf::animation::Property::Translation {
+        if ch.target().node().index() == node
+            && ch.target().property() == gltf::animation::Property::Translation
+        {
             let reader = ch.reader(|b| Some(&buffers[b.index()]));
             let times: Vec<f32> = reader.read_inputs().unwrap().collect();
             let values = match reader.read_outputs().unwrap() {
@@ -100,16 +122,28 @@ pub fn read_translation(
             return (times, values, ch.sampler().interpolation());
         }
     }
-    panic!("no translation channel for node {node} in animation {anim} of {}", path.display());
+    panic!(
+        "no translation channel for node {node} in animation {anim} of {}",
+        path.display()
+    );
 }
 
 /// Evaluates a LINEAR/STEP/CUBICSPLINE translation track at time t (spec formulas, f64).
-pub fn eval(times: &[f32], values: &[[f32; 3]], interp: gltf::animation::Interpolation, t: f64) -> [f64; 3] {
+pub fn eval(
+    times: &[f32],
+    values: &[[f32; 3]],
+    interp: gltf::animation::Interpolation,
+    t: f64,
+) -> [f64; 3] {
     use gltf::animation::Interpolation::*;
     let n = times.len();
     let v = |i: usize| -> [f64; 3] {
         let k = if interp == CubicSpline { 3 * i + 1 } else { i };
-        [values[k][0] as f64, values[k][1] as f64, values[k][2] as f64]
+        [
+            values[k][0] as f64,
+            values[k][1] as f64,
+            values[k][2] as f64,
+        ]
     };
     if t <= times[0] as f64 {
         return v(0);
@@ -128,7 +162,13 @@ pub fn eval(times: &[f32], values: &[[f32; 3]], interp: gltf::animation::Interpo
         }
         CubicSpline => {
             let dt = t1 - t0;
-            let g = |k: usize| [values[k][0] as f64, values[k][1] as f64, values[k][2] as f64];
+            let g = |k: usize| {
+                [
+                    values[k][0] as f64,
+                    values[k][1] as f64,
+                    values[k][2] as f64,
+                ]
+            };
             let (p0, b0, a1, p1) = (g(3 * i + 1), g(3 * i + 2), g(3 * i + 3), g(3 * i + 4));
             let (u2, u3) = (u * u, u * u * u);
             [0, 1, 2].map(|c| {
@@ -158,13 +198,22 @@ pub fn measured_accel(times: &[f64], pos: &[[f64; 3]]) -> Option<f64> {
         return None;
     }
     let total = times[n - 1] - times[0];
-    let delta: Vec<f64> = (0..n - 1).map(|k| d[k] / (times[k + 1] - times[k]) / (l / total)).collect();
+    let delta: Vec<f64> = (0..n - 1)
+        .map(|k| d[k] / (times[k + 1] - times[k]) / (l / total))
+        .collect();
     let mean_t = times[..n - 1].iter().sum::<f64>() / (n - 1) as f64;
     let h: Vec<f64> = times[..n - 1].iter().map(|t| t - mean_t).collect();
     let hmax = h.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let th: Vec<f64> = h.iter().map(|x| x / hmax).collect();
-    let (mx, my) = (th.iter().sum::<f64>() / th.len() as f64, delta.iter().sum::<f64>() / delta.len() as f64);
-    let sxy: f64 = th.iter().zip(&delta).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let (mx, my) = (
+        th.iter().sum::<f64>() / th.len() as f64,
+        delta.iter().sum::<f64>() / delta.len() as f64,
+    );
+    let sxy: f64 = th
+        .iter()
+        .zip(&delta)
+        .map(|(x, y)| (x - mx) * (y - my))
+        .sum();
     let sxx: f64 = th.iter().map(|x| (x - mx).powi(2)).sum();
     Some(sxy / sxx)
 }
