@@ -116,6 +116,35 @@ impl Path {
 
     /// [`Path::points_at_arclens`] into `out` (same length as `w`).
     pub fn points_at_arclens_into(&self, w: &[f64], out: &mut [DVec3]) {
+        self.walk(w, |k, i, u| out[k] = self.segments[i].eval(u));
+    }
+
+    /// Times at which the original motion has travelled the non-decreasing arc lengths `w`
+    /// (the inverse of [`Path::arclen_at_time`], found by the same walk as
+    /// [`Path::points_at_arclens`], so `point_at_time` of each answer is the point that call
+    /// gives, up to rounding). Non-decreasing; where the part stands still (a flat stretch of
+    /// arc length) the answer is the start of the stretch for its arc length and beyond it for
+    /// anything larger.
+    pub fn times_at_arclens(&self, w: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; w.len()];
+        self.times_at_arclens_into(w, &mut out);
+        out
+    }
+
+    /// [`Path::times_at_arclens`] into `out` (same length as `w`).
+    pub fn times_at_arclens_into(&self, w: &[f64], out: &mut [f64]) {
+        self.walk(w, |k, i, u| {
+            out[k] = match u {
+                0.0 => self.times[i],
+                1.0 => self.times[i + 1],
+                _ => self.times[i] + u * (self.times[i + 1] - self.times[i]),
+            }
+        });
+    }
+
+    /// Calls `f(k, segment, parameter)` for each of the non-decreasing arc lengths `w[k]`,
+    /// walking the table forward once; the parameters never decrease.
+    fn walk(&self, w: &[f64], mut f: impl FnMut(usize, usize, f64)) {
         let n = self.segments.len();
         if n == 0 {
             return;
@@ -124,7 +153,7 @@ impl Path {
         // First segment whose end reaches `first`.
         let mut i = self.cum[1..].partition_point(|&c| c < first).min(n - 1);
         let mut last_u = 0.0f64;
-        for (&s, o) in w.iter().zip(out.iter_mut()) {
+        for (k, &s) in w.iter().enumerate() {
             let mut moved = false;
             while i + 1 < n && self.cum[i + 1] < s {
                 i += 1;
@@ -147,7 +176,7 @@ impl Path {
             }
             .max(last_u);
             last_u = u;
-            *o = self.segments[i].eval(u);
+            f(k, i, u);
         }
     }
 
@@ -236,5 +265,19 @@ mod tests {
         assert_eq!(w, p.key_arclens()[1]);
         let back = p.points_at_arclens(&[w])[0];
         assert!((back - DVec3::X).length() < 1e-9);
+        let t = p.times_at_arclens(&[w])[0];
+        assert!((t - 0.5).abs() < 1e-9, "{t}");
+    }
+
+    #[test]
+    fn times_at_arclens_inverts_arclen_at_time() {
+        let p = bent();
+        // Segment 2 (t 2..3) stands still: arc length 17 is reached at t = 2.
+        let t = p.times_at_arclens(&[0.0, 2.5, 5.0, 11.0, 17.0]);
+        assert_eq!(t, vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+        for &x in &[0.1, 0.7, 1.3, 1.9] {
+            let back = p.times_at_arclens(&[p.arclen_at_time(x)])[0];
+            assert!((back - x).abs() < 1e-12, "{x} -> {back}");
+        }
     }
 }

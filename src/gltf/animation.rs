@@ -173,3 +173,56 @@ pub fn duplicate_sampler(doc: &mut Document, a: usize, s: usize) -> usize {
 pub fn set_channel_sampler(doc: &mut Document, a: usize, c: usize, s: usize) {
     doc.array_mut("animations")[a]["channels"][c]["sampler"] = Value::from(s);
 }
+
+/// The keys of any sampler, as stored: times and flat output values, `width` numbers per value
+/// (3 for translation and scale, 4 for rotation, the morph target count for weights, the
+/// pointed-at type's size for KHR_animation_pointer). CUBICSPLINE stores in-tangent, value and
+/// out-tangent per key (`3 * width` numbers per key, in that order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Keys {
+    pub times: Vec<f64>,
+    pub values: Vec<f64>,
+    pub width: usize,
+    pub interpolation: Interpolation,
+}
+
+/// Reads sampler `s` of animation `a` whatever it animates, checking that times are finite and
+/// strictly increasing, that the outputs divide into one value (three for CUBICSPLINE) per key
+/// and that every number is finite.
+pub fn read_keys(doc: &Document, a: usize, s: usize) -> Result<Keys, String> {
+    let what = format!("animation {a} sampler {s}");
+    let sampler = &doc.array("animations")[a]["samplers"][s];
+    let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
+    let output = get_usize(sampler, "output").ok_or_else(|| format!("{what} has no output"))?;
+    let interpolation = interpolation(doc, a, s)?;
+    let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
+    if tl.components != 1 {
+        return Err(format!("{what}: input accessor {input} must be SCALAR"));
+    }
+    for (k, t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!("{what}: input time {k} is {t} (times must be finite)"));
+        }
+        if k > 0 && *t <= times[k - 1] {
+            return Err(format!(
+                "{what}: input times are not strictly increasing (key {k} at {t} s follows {} s)",
+                times[k - 1]
+            ));
+        }
+    }
+    let (values, _) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
+    let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+    let slots = times.len() * per_key;
+    if slots == 0 || values.is_empty() || values.len() % slots != 0 {
+        return Err(format!(
+            "{what}: {} input times but {} output numbers (not a whole number of values per key for {})",
+            times.len(),
+            values.len(),
+            interpolation.as_str()
+        ));
+    }
+    if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+        return Err(format!("{what}: output number {k} is not finite"));
+    }
+    Ok(Keys { width: values.len() / slots, times, values, interpolation })
+}

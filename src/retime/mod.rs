@@ -3,10 +3,14 @@
 //! - [`keyframes`]: `--keys input` or an explicit list of times → key-frame times per channel.
 //! - [`samples`]: every output frame (or drawing, `--on N`) plus every key-frame time exactly.
 //! - [`bake`]: per subsequence, the model's arc lengths (Eq. 4) → positions on the path.
+//! - [`warp`]: the time warp τ those arc lengths define (output time → source time).
+//! - [`resample`]: any channel sampled at arbitrary times, and written again through τ.
 
 pub mod bake;
 pub mod keyframes;
+pub mod resample;
 pub mod samples;
+pub mod warp;
 
 pub use bake::{bake, Baked, KeyTiming, Subsequence};
 pub use keyframes::KeySpec;

@@ -1,0 +1,361 @@
+//! Sampling any animation channel at arbitrary times (glTF 2.0 spec, Appendix C), and writing
+//! a channel again at the output times of a time warp.
+//!
+//! - STEP: the value of the last key at or before t.
+//! - LINEAR: component-wise lerp; rotations (unit quaternions, x y z w) by slerp along the
+//!   shorter arc (`a = acos|q_k·q_{k+1}|`, the second key negated when the dot is negative).
+//! - CUBICSPLINE: the Hermite curve of each component with the tangents scaled by the key
+//!   interval; for rotations the result is normalized.
+//! - Before the first key the first value, after the last key the last value.
+//!
+//! Any width works: 3 for translation and scale, 4 for rotation, N for N morph weights (whose
+//! CUBICSPLINE keys hold 3N numbers: N in-tangents, N values, N out-tangents), the pointed-at
+//! type's size for KHR_animation_pointer.
+
+use super::warp::Warp;
+use crate::gltf::animation::{Interpolation, Keys};
+
+/// How a channel's values combine between keys.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Components interpolate independently (translation, scale, weights, most pointers).
+    Vector,
+    /// A unit quaternion x y z w (node rotation, also through KHR_animation_pointer).
+    Rotation,
+}
+
+impl Kind {
+    /// The kind of a channel animating `path` (`translation`, `rotation`, `scale`, `weights`,
+    /// or a KHR_animation_pointer JSON pointer).
+    pub fn of_path(path: &str) -> Kind {
+        if path == "rotation" || (path.starts_with("/nodes/") && path.ends_with("/rotation")) {
+            Kind::Rotation
+        } else {
+            Kind::Vector
+        }
+    }
+}
+
+/// The stored value of key `k`.
+fn value(keys: &Keys, k: usize) -> &[f64] {
+    let w = keys.width;
+    let at = if keys.interpolation == Interpolation::CubicSpline { (3 * k + 1) * w } else { k * w };
+    &keys.values[at..at + w]
+}
+
+/// The channel's value at time `t`, written to `out` (`keys.width` numbers).
+pub fn sample(keys: &Keys, kind: Kind, t: f64, out: &mut [f64]) {
+    let (w, times) = (keys.width, &keys.times);
+    let n = times.len();
+    assert_eq!(out.len(), w, "output width");
+    if n == 1 || t <= times[0] || t.is_nan() {
+        out.copy_from_slice(value(keys, 0));
+    } else if t >= times[n - 1] {
+        out.copy_from_slice(value(keys, n - 1));
+    } else {
+        let i = times.partition_point(|&x| x <= t) - 1;
+        let (t0, t1) = (times[i], times[i + 1]);
+        let u = (t - t0) / (t1 - t0);
+        match keys.interpolation {
+            Interpolation::Step => out.copy_from_slice(value(keys, i)),
+            Interpolation::Linear if t == t0 => out.copy_from_slice(value(keys, i)),
+            Interpolation::Linear => match kind {
+                Kind::Vector => {
+                    let (a, b) = (value(keys, i), value(keys, i + 1));
+                    for c in 0..w {
+                        out[c] = (1.0 - u) * a[c] + u * b[c];
+                    }
+                }
+                Kind::Rotation => slerp(value(keys, i), value(keys, i + 1), u, out),
+            },
+            Interpolation::CubicSpline => {
+                let dt = t1 - t0;
+                let base = |k: usize, slot: usize| &keys.values[(3 * k + slot) * w..(3 * k + slot + 1) * w];
+                let (v0, b0, a1, v1) = (base(i, 1), base(i, 2), base(i + 1, 0), base(i + 1, 1));
+                let (u2, u3) = (u * u, u * u * u);
+                let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+                let h10 = u3 - 2.0 * u2 + u;
+                let h01 = -2.0 * u3 + 3.0 * u2;
+                let h11 = u3 - u2;
+                for c in 0..w {
+                    out[c] = h00 * v0[c] + h10 * dt * b0[c] + h01 * v1[c] + h11 * dt * a1[c];
+                }
+            }
+        }
+    }
+    if kind == Kind::Rotation {
+        normalize(out);
+    }
+}
+
+/// The channel's value at time `t`.
+pub fn sample_vec(keys: &Keys, kind: Kind, t: f64) -> Vec<f64> {
+    let mut out = vec![0.0; keys.width];
+    sample(keys, kind, t, &mut out);
+    out
+}
+
+fn normalize(q: &mut [f64]) {
+    let len = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if len > 0.0 && len.is_finite() {
+        q.iter_mut().for_each(|x| *x /= len);
+    }
+}
+
+/// Spherical linear interpolation along the shorter arc (glTF 2.0 spec, Appendix C), normalized.
+pub fn slerp(a: &[f64], b: &[f64], u: f64, out: &mut [f64]) {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let s = if dot < 0.0 { -1.0 } else { 1.0 };
+    let d = dot.abs();
+    let (ka, kb) = if d > 1.0 - 1e-9 {
+        // (Nearly) the same rotation: lerp, normalized below; the error is O(angle³).
+        (1.0 - u, u)
+    } else {
+        let angle = d.min(1.0).acos();
+        let sin = angle.sin();
+        (((1.0 - u) * angle).sin() / sin, (u * angle).sin() / sin)
+    };
+    for c in 0..a.len() {
+        out[c] = ka * a[c] + s * kb * b[c];
+    }
+    normalize(out);
+}
+
+/// A channel written again: times and values as stored (f32).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Resampled {
+    pub times: Vec<f32>,
+    pub values: Vec<f32>,
+    pub width: usize,
+    pub interpolation: Interpolation,
+}
+
+/// The channel `keys` retimed through `warp`, so that its value at output time h is the
+/// input's at τ(h).
+///
+/// - STEP keys stay STEP keys, each moved to τ⁻¹ of its time (τ is monotone); keys that land on
+///   the same output time keep the later value.
+/// - LINEAR and CUBICSPLINE channels are sampled at the warp's output times, plus τ⁻¹ of their
+///   keys outside the warp's source span (there τ has slope 1), and written LINEAR, or STEP
+///   when `held` (animation "on twos": every part holds its drawing).
+/// - Rotations are normalized and made sign-continuous (the same rotations, interpolated the
+///   same by any reader).
+pub fn resample(keys: &Keys, kind: Kind, warp: &Warp, held: bool) -> Resampled {
+    let w = keys.width;
+    if keys.interpolation == Interpolation::Step {
+        return remap_step(keys, warp);
+    }
+    let h = warp.output_times();
+    let tau = warp.source_times();
+    let (first, last) = (tau[0], tau[tau.len() - 1]);
+    let mut times: Vec<f64> = keys.times.iter().filter(|&&t| t < first).map(|&t| warp.inverse(t)).collect();
+    times.extend_from_slice(h);
+    times.extend(keys.times.iter().filter(|&&t| t > last).map(|&t| warp.inverse(t)));
+    // Round to f32 (the stored precision) and keep strictly increasing times.
+    let mut out_times: Vec<f32> = Vec::with_capacity(times.len());
+    for t in times {
+        let t32 = t as f32;
+        if out_times.last().is_none_or(|&p| t32 > p) {
+            out_times.push(t32);
+        }
+    }
+    let mut values = Vec::with_capacity(out_times.len() * w);
+    let mut v = vec![0.0; w];
+    let mut prev: Option<Vec<f64>> = None;
+    for &t in &out_times {
+        sample(keys, kind, warp.at(t as f64), &mut v);
+        if kind == Kind::Rotation {
+            if let Some(p) = &prev {
+                if p.iter().zip(&v).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+                    v.iter_mut().for_each(|x| *x = -*x);
+                }
+            }
+            prev = Some(v.clone());
+        }
+        values.extend(v.iter().map(|&x| x as f32));
+    }
+    let interpolation = if held { Interpolation::Step } else { Interpolation::Linear };
+    Resampled { times: out_times, values, width: w, interpolation }
+}
+
+/// STEP keys moved to τ⁻¹ of their times.
+fn remap_step(keys: &Keys, warp: &Warp) -> Resampled {
+    let w = keys.width;
+    let mut times: Vec<f32> = Vec::with_capacity(keys.times.len());
+    let mut values: Vec<f32> = Vec::with_capacity(keys.values.len());
+    for (k, &t) in keys.times.iter().enumerate() {
+        let h = warp.inverse_f32(t);
+        let v = value(keys, k).iter().map(|&x| x as f32);
+        if times.last().is_some_and(|&p| h <= p) {
+            // Lands on (or, by rounding, before) the previous key: the later value wins.
+            values.truncate(values.len() - w);
+            values.extend(v);
+        } else {
+            times.push(h);
+            values.extend(v);
+        }
+    }
+    Resampled { times, values, width: w, interpolation: Interpolation::Step }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::{DQuat, DVec3};
+    use proptest::prelude::*;
+
+    fn keys(times: &[f64], values: &[f64], width: usize, interpolation: Interpolation) -> Keys {
+        Keys { times: times.to_vec(), values: values.to_vec(), width, interpolation }
+    }
+
+    fn quat(v: &[f64]) -> DQuat {
+        DQuat::from_xyzw(v[0], v[1], v[2], v[3])
+    }
+
+    /// The angle between two rotations (q and -q are the same rotation).
+    fn angle(a: DQuat, b: DQuat) -> f64 {
+        2.0 * a.dot(b).abs().min(1.0).acos()
+    }
+
+    #[test]
+    fn linear_step_and_clamping() {
+        let k = keys(&[1.0, 2.0, 4.0], &[0.0, 10.0, 2.0, 20.0, 6.0, 40.0], 2, Interpolation::Linear);
+        assert_eq!(sample_vec(&k, Kind::Vector, 0.0), vec![0.0, 10.0]);
+        assert_eq!(sample_vec(&k, Kind::Vector, 1.5), vec![1.0, 15.0]);
+        assert_eq!(sample_vec(&k, Kind::Vector, 3.0), vec![4.0, 30.0]);
+        assert_eq!(sample_vec(&k, Kind::Vector, 9.0), vec![6.0, 40.0]);
+        let s = Keys { interpolation: Interpolation::Step, ..k };
+        assert_eq!(sample_vec(&s, Kind::Vector, 1.99), vec![0.0, 10.0]);
+        assert_eq!(sample_vec(&s, Kind::Vector, 2.0), vec![2.0, 20.0]);
+    }
+
+    #[test]
+    fn cubic_weights_use_three_n_numbers_per_key() {
+        // Two weights; key 0: in (9, 9), value (0, 1), out (1, 0); key 1: in (0, 1), value (1, 1), out (9, 9).
+        let k = keys(
+            &[0.0, 2.0],
+            &[9.0, 9.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 9.0, 9.0],
+            2,
+            Interpolation::CubicSpline,
+        );
+        assert_eq!(sample_vec(&k, Kind::Vector, 0.0), vec![0.0, 1.0]);
+        assert_eq!(sample_vec(&k, Kind::Vector, 2.0), vec![1.0, 1.0]);
+        // u = 1/2, dt = 2: h00 = h01 = 1/2, h10 = 1/8, h11 = -1/8.
+        let mid = sample_vec(&k, Kind::Vector, 1.0);
+        assert!((mid[0] - (0.5 + 0.25)).abs() < 1e-15, "{mid:?}");
+        assert!((mid[1] - (0.5 + 0.5 - 0.25)).abs() < 1e-15, "{mid:?}");
+    }
+
+    #[test]
+    fn slerp_takes_the_shorter_arc() {
+        let a = DQuat::from_rotation_z(0.1);
+        let b = -DQuat::from_rotation_z(0.5); // the same rotation as +, stored negated
+        let k = keys(&[0.0, 1.0], &[a.x, a.y, a.z, a.w, b.x, b.y, b.z, b.w], 4, Interpolation::Linear);
+        let q = quat(&sample_vec(&k, Kind::Rotation, 0.5));
+        assert!(angle(q, DQuat::from_rotation_z(0.3)) < 1e-12);
+    }
+
+    #[test]
+    fn cubic_rotation_is_normalized() {
+        // The validator's non-unit cubic quaternion case: values far from unit length.
+        let z = [0.0; 4];
+        let k = keys(
+            &[0.0, 1.0],
+            &[z, [0.0, 0.0, 0.0, 2.0], z, z, [0.0, 0.0, 3.0, 3.0], z].concat(),
+            4,
+            Interpolation::CubicSpline,
+        );
+        for t in [0.0, 0.3, 0.5, 1.0] {
+            let q = sample_vec(&k, Kind::Rotation, t);
+            let len: f64 = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            assert!((len - 1.0).abs() < 1e-15, "t {t}: |q| = {len}");
+        }
+    }
+
+    #[test]
+    fn step_keys_move_through_tau() {
+        // τ(h) = 2h on [0, 1]: a key at source 1.0 starts at output 0.5.
+        let warp = Warp::new(vec![0.0, 0.25, 0.5, 0.75, 1.0], vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+        let k = keys(&[0.0, 1.0, 1.2, 3.0], &[1.0, 2.0, 3.0, 4.0], 1, Interpolation::Step);
+        let r = resample(&k, Kind::Vector, &warp, false);
+        assert_eq!(r.interpolation, Interpolation::Step);
+        assert_eq!(r.times, vec![0.0, 0.5, 0.6, 2.0]);
+        assert_eq!(r.values, vec![1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn linear_channels_get_the_warp_times_plus_keys_outside() {
+        let warp = Warp::new(vec![0.0, 0.5, 1.0], vec![0.0, 0.8, 1.0]);
+        let k = keys(&[0.0, 2.0], &[0.0, 2.0], 1, Interpolation::Linear);
+        let r = resample(&k, Kind::Vector, &warp, false);
+        assert_eq!(r.times, vec![0.0, 0.5, 1.0, 2.0]);
+        assert_eq!(r.values, vec![0.0, 0.8, 1.0, 2.0]);
+        assert_eq!(r.interpolation, Interpolation::Linear);
+    }
+
+    /// An independent slerp: glam's.
+    fn reference_slerp(a: DQuat, b: DQuat, u: f64) -> DQuat {
+        let b = if a.dot(b) < 0.0 { -b } else { b };
+        a.slerp(b, u)
+    }
+
+    fn random_quat(axis: (f64, f64, f64), angle: f64) -> DQuat {
+        let v = DVec3::new(axis.0, axis.1, axis.2);
+        let v = if v.length() < 1e-3 { DVec3::X } else { v.normalize() };
+        DQuat::from_axis_angle(v, angle)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+        #[test]
+        fn slerp_matches_a_reference(a in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), ra in -6.3f64..6.3,
+                                     b in (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0), rb in -6.3f64..6.3,
+                                     u in 0.0f64..1.0) {
+            let (qa, qb) = (random_quat(a, ra), random_quat(b, rb));
+            let k = keys(&[0.0, 1.0], &[qa.x, qa.y, qa.z, qa.w, qb.x, qb.y, qb.z, qb.w], 4, Interpolation::Linear);
+            let got = quat(&sample_vec(&k, Kind::Rotation, u));
+            let want = reference_slerp(qa, qb, u);
+            prop_assert!(angle(got, want) < 1e-6, "angle {}", angle(got, want));
+            // Along the shorter arc: never further from either key than the keys are apart.
+            let span = angle(qa, qb);
+            prop_assert!(angle(got, qa) <= span + 1e-9 && angle(got, qb) <= span + 1e-9);
+        }
+
+        #[test]
+        fn cubic_results_are_unit_and_hit_the_keys(vals in prop::collection::vec(-2.0f64..2.0, 24), u in 0.0f64..1.0) {
+            let k = keys(&[0.0, 0.7], &vals, 4, Interpolation::CubicSpline);
+            let q = sample_vec(&k, Kind::Rotation, u * 0.7);
+            let v = sample_vec(&k, Kind::Vector, u * 0.7);
+            let len: f64 = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let raw_len: f64 = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            if raw_len > 1e-9 {
+                prop_assert!((len - 1.0).abs() < 1e-12);
+                for c in 0..4 { prop_assert!((q[c] - v[c] / raw_len).abs() < 1e-9); }
+            }
+            prop_assert_eq!(&sample_vec(&k, Kind::Vector, 0.0)[..], &vals[4..8]);
+            prop_assert_eq!(&sample_vec(&k, Kind::Vector, 0.7)[..], &vals[16..20]);
+        }
+
+        /// Through any monotone warp, each output sample carries the input at τ.
+        #[test]
+        fn resampled_channel_equals_input_at_tau(steps in prop::collection::vec(0.01f64..0.2, 2..40),
+                                                 vals in prop::collection::vec(-3.0f64..3.0, 8),
+                                                 step_interp in any::<bool>()) {
+            let mut tau = vec![0.1];
+            for s in &steps { tau.push(tau.last().unwrap() + s); }
+            let h: Vec<f64> = (0..tau.len()).map(|k| (k as f32 / 24.0) as f64).collect();
+            let warp = Warp::new(h.clone(), tau.clone());
+            let interp = if step_interp { Interpolation::Step } else { Interpolation::Linear };
+            let k = keys(&[0.0, 0.5, 1.0, 2.5], &vals, 2, interp);
+            let r = resample(&k, Kind::Vector, &warp, false);
+            let out = Keys { times: r.times.iter().map(|&t| t as f64).collect(),
+                             values: r.values.iter().map(|&v| v as f64).collect(), width: 2, interpolation: r.interpolation };
+            prop_assert!(r.times.windows(2).all(|p| p[1] > p[0]));
+            for (j, &hj) in h.iter().enumerate() {
+                let got = sample_vec(&out, Kind::Vector, hj);
+                let want = sample_vec(&k, Kind::Vector, tau[j]);
+                for c in 0..2 { prop_assert!((got[c] - want[c]).abs() < 1e-6, "h {} τ {}: {:?} vs {:?}", hj, tau[j], got, want); }
+            }
+        }
+    }
+}
