@@ -4,10 +4,12 @@
 //!   (CUBICSPLINE), with the [`ParamCurveArclen`] trait (explicit `accuracy`, as in kurbo).
 //! - [`gauss_legendre`]: the quadrature rule used for Hermite lengths.
 //! - [`path`]: a whole channel: segments, a cumulative arc-length table, time ↔ arc length.
+//! - [`world`]: the node hierarchy; world transforms under an animation; world-space paths.
 
 pub mod gauss_legendre;
 pub mod path;
 pub mod segment;
+pub mod world;
 
 pub use path::Path;
 pub use segment::{Hermite, Line, ParamCurve, ParamCurveArclen, Segment};

@@ -226,3 +226,26 @@ pub fn read_keys(doc: &Document, a: usize, s: usize) -> Result<Keys, String> {
     }
     Ok(Keys { width: values.len() / slots, times, values, interpolation })
 }
+
+/// What channel `c` of animation `a` animates: `target.path` (`translation`, `rotation`,
+/// `scale`, `weights`), or for a KHR_animation_pointer channel its JSON pointer (e.g.
+/// `/nodes/3/rotation`, `/materials/0/pbrMetallicRoughness/baseColorFactor`).
+pub fn target_of(doc: &Document, a: usize, c: usize) -> String {
+    let target = &doc.array("animations")[a]["channels"][c]["target"];
+    let path = target.get("path").and_then(Value::as_str).unwrap_or("");
+    if path == "pointer" {
+        if let Some(p) = target.pointer("/extensions/KHR_animation_pointer/pointer").and_then(Value::as_str) {
+            return p.to_string();
+        }
+    }
+    path.to_string()
+}
+
+/// The node and TRS property a KHR_animation_pointer pointer animates (`/nodes/3/rotation` →
+/// (3, "rotation")), if it is one.
+pub fn pointer_node_trs(pointer: &str) -> Option<(usize, &str)> {
+    let rest = pointer.strip_prefix("/nodes/")?;
+    let (n, prop) = rest.split_once('/')?;
+    let n = n.parse().ok()?;
+    matches!(prop, "translation" | "rotation" | "scale").then_some((n, prop))
+}
