@@ -5,6 +5,7 @@
 //! backwards (arc lengths are non-decreasing and the path walk is monotone).
 
 use super::samples::sample_times;
+use super::warp::{subsequence_source_times, Warp};
 use crate::geometry::path::TimeCursor;
 use crate::geometry::Path;
 use crate::model::normalize::accel_from_steps;
@@ -43,8 +44,18 @@ pub struct Baked {
     pub times: Vec<f32>,
     /// Output positions, x y z per time.
     pub values: Vec<f32>,
+    /// τ: for each output time, the source time at which the input had travelled as far along
+    /// its path (the key-frames' source times exactly; linear where the part stands still).
+    pub source_times: Vec<f64>,
     /// One entry per subsequence.
     pub subsequences: Vec<Subsequence>,
+}
+
+impl Baked {
+    /// The time warp τ of this bake (output time → source time).
+    pub fn warp(&self) -> Warp {
+        Warp::new(self.times.iter().map(|&t| t as f64).collect(), self.source_times.clone())
+    }
 }
 
 /// Key-frames of a bake: where they are on the input's clock, and when they happen in the output.
@@ -69,11 +80,18 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
     let (times, key_index) = sample_times(&keys.output, fps, on);
     let mut points = vec![DVec3::ZERO; times.len()];
+    let mut source_times = vec![0.0; times.len()];
     let mut scratch = Scratch::default();
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let source = (keys.source[j], keys.source[j + 1]);
+        scratch.arclens.clear();
         ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
+        // The eased arc lengths of the interior samples, when the part moves (left empty when
+        // it stands still: τ is linear there).
+        let w = (scratch.arclens.len() + 2 == b - a + 1).then_some(&scratch.arclens[..]);
+        let tau = subsequence_source_times(path, source, &times[a..=b], w);
+        source_times[a..=b].copy_from_slice(&tau);
     }
     // exact capacity: these values are kept until the file is written
     let mut values: Vec<f32> = Vec::with_capacity(3 * points.len());
@@ -89,7 +107,7 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
             report(path, &mut cursor, &times, &values, sub, fps, model, &mut scratch)
         })
         .collect();
-    Baked { times: times.iter().map(|&t| t as f32).collect(), values, subsequences }
+    Baked { times: times.iter().map(|&t| t as f32).collect(), values, source_times, subsequences }
 }
 
 /// Buffers reused from one subsequence to the next.
@@ -251,12 +269,36 @@ mod tests {
     }
 
     #[test]
+    fn tau_puts_the_input_where_the_output_is() {
+        let p = bent_path();
+        // Output key-frames moved (a chart changed durations); the middle part eases out.
+        let keys = KeyTiming { source: vec![0.0, 0.5, 1.3, 2.0], output: vec![0.0, 0.75, 1.5, 2.5] };
+        let baked = bake(&p, &keys, &[0.0, 0.4, -0.3], 24.0, 1, &SpeedModel::default());
+        assert_eq!(baked.source_times.len(), baked.times.len());
+        for (k, &out) in keys.output.iter().enumerate() {
+            let i = baked.times.iter().position(|&t| t as f64 == out).unwrap();
+            assert_eq!(baked.source_times[i], keys.source[k], "τ is the key-frame's source time");
+        }
+        let w = baked.warp();
+        assert!(w.source_times().windows(2).all(|q| q[1] >= q[0]));
+        for (i, &tau) in baked.source_times.iter().enumerate() {
+            let got =
+                DVec3::new(baked.values[3 * i] as f64, baked.values[3 * i + 1] as f64, baked.values[3 * i + 2] as f64);
+            assert!((p.point_at_time(tau) - got).length() < 1e-6, "sample {i}");
+        }
+    }
+
+    #[test]
     fn still_subsequence_stays_still() {
         let p = Path::linear(vec![0.0, 1.0], &[DVec3::ONE, DVec3::ONE]);
         let baked = bake(&p, &KeyTiming::same(vec![0.0, 1.0]), &[0.2], 24.0, 1, &SpeedModel::default());
         assert!(baked.values.iter().all(|&v| v == 1.0));
         assert_eq!(baked.subsequences[0].category, Category::Still);
         assert_eq!(baked.subsequences[0].measured_accel, None);
+        let n = baked.times.len();
+        for i in 0..n {
+            assert!((baked.source_times[i] - baked.times[i] as f64).abs() < 1e-12, "τ is linear when still");
+        }
     }
 
     proptest! {
