@@ -28,16 +28,19 @@ pub use model::SpeedModel;
 pub use report::Report;
 pub use retime::{KeySpec, KeyTiming};
 
+use geometry::world::World;
 use geometry::Path as Trajectory;
 use glam::DVec3;
-use gltf::accessor::add_f32_accessor;
-use gltf::animation::read_track;
+use gltf::accessor::{add_f32_accessor, layout};
 use gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
+use gltf::animation::{read_keys, read_track};
 use gltf::write::{planned_paths, Container};
 use gltf::Document;
-use plan::{Plan, Selection, TrackPlan};
+pub use plan::Coherence;
+use plan::{Follower, Plan, Selection, TrackPlan};
 use rayon::prelude::*;
-use report::{ChannelReport, ChannelSummary};
+use report::{ChannelReport, ChannelSummary, FollowerReport, WarpReport};
+use retime::resample::{resample, Resampled};
 use retime::{bake, Baked};
 use serde_json::Value;
 use std::collections::HashMap;
@@ -62,6 +65,9 @@ pub struct EaseOptions {
     pub on: u32,
     /// Which nodes and animations.
     pub selection: Selection,
+    /// How the other channels keep in step: `--warp node` (default), `--warp none`,
+    /// `--driver NODE [--space world]`.
+    pub coherence: Coherence,
     /// The coefficient table.
     pub model: SpeedModel,
     /// `.gltf` output: embed buffers and images as data URIs.
@@ -101,6 +107,7 @@ impl Default for EaseOptions {
             fps: 24.0,
             on: 1,
             selection: Selection::default(),
+            coherence: Coherence::default(),
             model: SpeedModel::default(),
             embed: false,
             in_place: false,
@@ -126,6 +133,9 @@ impl EaseOptions {
         if !(1..=3).contains(&self.on) {
             return usage(format!("--on {} must be 1, 2 or 3", self.on));
         }
+        if matches!(self.coherence, Coherence::Driver { .. }) && self.selection.nodes.is_some() {
+            return usage("--driver retimes every node of the animation: it cannot be combined with --nodes".into());
+        }
         Ok(())
     }
 }
@@ -138,8 +148,9 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
         .ok_or_else(|| Error::Usage(format!("{}: output must end in .glb or .gltf", output.display())))?;
     let mut doc = gltf::read::read(input).map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
-    let plan = plan::plan(&doc, &opts.selection, input)?;
+    let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let mut report = new_report(input, output, opts);
+    report.warnings.extend(plan.warnings.iter().cloned());
     let dropped = retime(&mut doc, &plan, opts, input, &mut report)?;
     if let Some(stamp) = &opts.stamp {
         stamp_asset(&mut doc, stamp.clone());
@@ -201,6 +212,7 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
             KeySpec::Times(t) => Value::from(t.clone()),
         },
         channels: Vec::new(),
+        warps: Vec::new(),
         detailed: true,
         untouched_channels: 0,
         accessors_removed: 0,
@@ -238,7 +250,7 @@ fn matches(name: &str, index: usize, names: &[Option<String>]) -> bool {
 
 fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Option<&'a NodeTiming> {
     timings.iter().find(|timing| {
-        t.channels.iter().any(|&(_, node)| matches(&timing.node, node, &names.nodes))
+        t.channels.iter().map(|&(_, node)| node).chain(t.world).any(|node| matches(&timing.node, node, &names.nodes))
             && timing.animation.as_ref().is_none_or(|a| matches(a, t.animation, &names.animations))
     })
 }
@@ -254,12 +266,20 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let mut writer = TrackWriter::new(opts.on);
     for batch in plan.tracks.chunks(TRACKS_PER_BATCH) {
-        let baked: Vec<Result<Baked>> = batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names)).collect();
-        for (t, b) in batch.iter().zip(baked) {
-            let b = b?;
+        let done: Vec<Result<Retimed>> = batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names)).collect();
+        for (t, r) in batch.iter().zip(done) {
+            let Retimed { baked: b, followers } = r?;
             warn_if_baked(&b, t, report);
             channel_reports(doc, t, &b, detailed, opts.report_times, report);
-            writer.write(doc, t, b);
+            if !t.followers.is_empty() {
+                warp_report(doc, t, &b, &followers, opts, detailed, report);
+            }
+            if t.world.is_none() {
+                writer.write(doc, t, b);
+            }
+            for (f, r) in t.followers.iter().zip(followers) {
+                writer.write_follower(doc, t.animation, f, r);
+            }
         }
     }
     kept_channel_reports(doc, plan, report);
@@ -267,14 +287,57 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
     Ok(writer.finish())
 }
 
+/// A baked track and its followers resampled through its τ.
+struct Retimed {
+    baked: Baked,
+    followers: Vec<Resampled>,
+}
+
+/// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
+fn retime_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Retimed> {
+    let baked = bake_track(doc, t, opts, file, names)?;
+    if t.followers.is_empty() {
+        return Ok(Retimed { baked, followers: Vec::new() });
+    }
+    let warp = baked.warp();
+    let followers = t
+        .followers
+        .iter()
+        .map(|f| {
+            let keys = read_keys(doc, t.animation, f.sampler).map_err(|m| Error::file(file, m))?;
+            Ok(resample(&keys, f.kind, &warp, opts.on > 1))
+        })
+        .collect::<Result<_>>()?;
+    Ok(Retimed { baked, followers })
+}
+
+/// Output samples per second of a world-space trajectory's polyline, per output frame per
+/// second (between keys a parent's rotation swings a child along an arc).
+const WORLD_SAMPLES_PER_FRAME: f64 = 4.0;
+
 /// Reads, eases and bakes one track.
-fn retime_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Baked> {
-    let track = read_track(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?;
-    let path = trajectory(&track);
+fn bake_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Baked> {
+    let (path, world_keys) = match t.world {
+        Some(node) => {
+            let world = World::new(doc, t.animation).map_err(|m| Error::file(file, m))?;
+            let path = world
+                .world_path(node, WORLD_SAMPLES_PER_FRAME * opts.fps)
+                .ok_or_else(|| Error::file(file, format!("animation {}: nothing moves node {node}", t.animation)))?;
+            (path, Some(world.key_times(node)))
+        }
+        None => {
+            let track = read_track(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?;
+            (trajectory(&track), None)
+        }
+    };
     if let Some(timing) = timing_for(names, t, &opts.timings) {
         return Ok(bake(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model));
     }
-    let keys = opts.keys.key_times(&path, opts.fps);
+    let keys = match (&opts.keys, world_keys) {
+        // The key times of the channels that move the node, not the polyline's samples.
+        (KeySpec::Input, Some(keys)) => keys,
+        _ => opts.keys.key_times(&path, opts.fps),
+    };
     let accels = match &opts.accels {
         Some(list) if list.len() != keys.len() - 1 => {
             return Err(Error::Usage(format!(
@@ -345,6 +408,44 @@ impl TrackWriter {
         }
     }
 
+    /// Writes a follower: its own copy of the sampler when channels that do not follow still
+    /// use it, else the sampler itself (its old accessors may become unused).
+    fn write_follower(&mut self, doc: &mut Document, a: usize, f: &Follower, r: Resampled) {
+        let old_output = doc.array("animations")[a]["samplers"][f.sampler].get("output").and_then(Value::as_u64);
+        // Keep the output's element type (SCALAR for weights, VEC3, VEC4, a pointer's type).
+        let components =
+            old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
+        let components = if r.width % components == 0 { components } else { 1 };
+        let key: Vec<u32> = r.times.iter().map(|x| x.to_bits()).collect();
+        let input = match self.time_accessors.get(&key) {
+            Some(&i) => i,
+            None => {
+                let i = add_f32_accessor(doc, r.times, 1);
+                self.time_accessors.insert(key, i);
+                i
+            }
+        };
+        let output = add_f32_accessor(doc, r.values, components);
+        let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
+        let others_use_it =
+            doc.array("animations")[a]["channels"].as_array().into_iter().flatten().enumerate().any(|(c, ch)| {
+                ch.get("sampler").and_then(Value::as_u64) == Some(f.sampler as u64) && !ours.contains(&c)
+            });
+        let sampler = if others_use_it {
+            let s = duplicate_sampler(doc, a, f.sampler);
+            for &c in &ours {
+                set_channel_sampler(doc, a, c, s);
+            }
+            s
+        } else {
+            f.sampler
+        };
+        let old = set_sampler(doc, a, sampler, input, output, r.interpolation);
+        if !others_use_it {
+            self.dropped.extend(old);
+        }
+    }
+
     fn finish(mut self) -> Vec<usize> {
         self.dropped.sort_unstable();
         self.dropped.dedup();
@@ -385,6 +486,74 @@ fn channel_reports(doc: &Document, t: &TrackPlan, b: &Baked, detailed: bool, tim
             subsequences: if detailed { b.subsequences.clone() } else { Vec::new() },
         });
     }
+}
+
+/// The most source time one output step covers (in output steps), from 2 samples on.
+fn largest_leap(b: &Baked) -> (f64, f64) {
+    if b.times.len() < 2 {
+        return (1.0, b.times.first().map_or(0.0, |&t| t as f64));
+    }
+    b.warp().largest_leap()
+}
+
+/// Above this leap (source time per output step, in steps) the report warns.
+const LEAP_WARNING: f64 = 8.0;
+
+fn warp_report(
+    doc: &Document,
+    t: &TrackPlan,
+    b: &Baked,
+    followers: &[Resampled],
+    opts: &EaseOptions,
+    detailed: bool,
+    report: &mut Report,
+) {
+    let node = t.world.or_else(|| t.channels.first().map(|c| c.1)).unwrap_or(0);
+    let (leap, at) = largest_leap(b);
+    let animation_name = name_of(doc, "animations", t.animation);
+    let node_name = name_of(doc, "nodes", node);
+    if leap > LEAP_WARNING {
+        report.warnings.push(format!(
+            "animation {} / {}: τ covers {leap:.1} steps of the input in the output step at {at:.3} s: the trajectory pauses or crawls there inside a subsequence and the eased motion does not, so the channels that follow it hurry through that part; a speed key-frame there (--keys) avoids it",
+            animation_name.as_deref().unwrap_or(&t.animation.to_string()),
+            node_name.as_deref().unwrap_or(&node.to_string()),
+        ));
+    }
+    let channel_nodes = doc.array("animations")[t.animation]["channels"].as_array().cloned().unwrap_or_default();
+    let mut list = Vec::new();
+    for (f, r) in t.followers.iter().zip(followers) {
+        for (c, target) in &f.channels {
+            list.push(FollowerReport {
+                channel: *c,
+                node: channel_nodes
+                    .get(*c)
+                    .and_then(|ch| ch.pointer("/target/node"))
+                    .and_then(Value::as_u64)
+                    .map(|n| n as usize),
+                target: target.clone(),
+                interpolation: f.interpolation.as_str().into(),
+                written: r.interpolation.as_str().into(),
+                samples: r.times.len(),
+            });
+        }
+    }
+    list.sort_by_key(|f| f.channel);
+    let mode = if matches!(opts.coherence, Coherence::Driver { .. }) { "driver" } else { "node" };
+    report.warps.push(WarpReport {
+        animation: t.animation,
+        animation_name,
+        node,
+        node_name,
+        mode,
+        space: if t.world.is_some() { "world" } else { "local" },
+        samples: b.times.len(),
+        largest_leap: leap,
+        largest_leap_at: at,
+        times: if opts.report_times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
+        source_times: if opts.report_times { b.source_times.clone() } else { Vec::new() },
+        subsequences: if t.world.is_some() && detailed { b.subsequences.clone() } else { Vec::new() },
+        followers: list,
+    });
 }
 
 fn kept_channel_reports(doc: &Document, plan: &Plan, report: &mut Report) {

@@ -1,8 +1,10 @@
 //! Planning: which channels to retime, grouped by the sampler they share, and which to leave.
 
 use crate::error::Error;
-use crate::gltf::animation::{channels, interpolation, key_count, Interpolation};
+use crate::geometry::world::World;
+use crate::gltf::animation::{channels, interpolation, key_count, target_of, Channel, Interpolation};
 use crate::gltf::Document;
+use crate::retime::resample::Kind;
 use serde_json::Value;
 
 /// A sampler whose translation track will be retimed, with the channels that use it.
@@ -15,6 +17,38 @@ pub struct TrackPlan {
     /// The sampler is also used by channels that are not retimed: give ours a copy.
     pub shared: bool,
     pub interpolation: Interpolation,
+    /// Samplers whose channels follow this track's time warp τ (`--warp node`: the other
+    /// channels of the same nodes; `--driver`: every other channel of the animation).
+    pub followers: Vec<Follower>,
+    /// `Some(node)`: the trajectory is this node's path in world space (`--space world`);
+    /// `channels` is then empty (`sampler`, `shared` and `interpolation` mean nothing) and the
+    /// node's own channels are followers.
+    pub world: Option<usize>,
+}
+
+/// A sampler whose channels are resampled through a track's τ.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Follower {
+    pub sampler: usize,
+    /// (channel index, what it animates: `rotation`, `scale`, `weights`, `translation`, or a
+    /// KHR_animation_pointer pointer) of every channel of the animation using the sampler.
+    pub channels: Vec<(usize, String)>,
+    pub kind: Kind,
+    pub interpolation: Interpolation,
+}
+
+/// How the other channels keep in step with an eased translation.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub enum Coherence {
+    /// Translation only: every other channel is left as it is.
+    None,
+    /// `--warp node`: a retimed node's rotation, scale, weights (and pointer channels under
+    /// `/nodes/N/`) follow its translation's τ.
+    #[default]
+    Node,
+    /// `--driver NODE`: τ from one node's trajectory (its translation, or with `world` its
+    /// path in world space) retimes every channel of each selected animation.
+    Driver { node: String, world: bool },
 }
 
 /// A translation channel left as it is, and why.
@@ -41,8 +75,11 @@ pub struct Selection {
 pub struct Plan {
     pub tracks: Vec<TrackPlan>,
     pub kept: Vec<KeptChannel>,
-    /// Channels of other paths (rotation, scale, weights, pointer) in the selected animations.
+    /// Channels of other paths (rotation, scale, weights, pointer) in the selected animations
+    /// that nothing retimes.
     pub untouched: usize,
+    /// Animations left as they are, and why (driver mode).
+    pub warnings: Vec<String>,
 }
 
 fn find_by_name_or_index(list: &[Value], what: &str, key: &str) -> Option<usize> {
@@ -70,7 +107,10 @@ fn names(list: &[Value]) -> String {
 }
 
 /// Plans the retiming of `doc` (file errors name `file`).
-pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<Plan, Error> {
+pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::path::Path) -> Result<Plan, Error> {
+    if let Coherence::Driver { node, world } = coherence {
+        return plan_driver(doc, sel, node, *world, file);
+    }
     let anims = doc.array("animations");
     let selected_anims: Vec<usize> = match &sel.animation {
         None => (0..anims.len()).collect(),
@@ -137,14 +177,156 @@ pub fn plan(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<P
                 continue;
             }
             let users = chans.iter().filter(|c| c.sampler == s).count();
+            let followers = if *coherence == Coherence::Node {
+                let nodes: Vec<usize> = list.iter().map(|&(_, n)| n).collect();
+                let follows = |ch: &Channel| follows_node(doc, ch).is_some_and(|n| nodes.contains(&n));
+                followers(doc, a, &chans, follows).map_err(file_err)?
+            } else {
+                Vec::new()
+            };
+            out.untouched -= followers.iter().map(|f| f.channels.len()).sum::<usize>();
             out.tracks.push(TrackPlan {
                 animation: a,
                 sampler: s,
                 shared: users > list.len(),
                 channels: list,
                 interpolation: interp,
+                followers,
+                world: None,
             });
         }
+    }
+    Ok(out)
+}
+
+/// The node whose translation channel `ch` follows in node mode: its target node for rotation,
+/// scale and weights, the node of a KHR_animation_pointer pointer `/nodes/N/...` (except
+/// `/nodes/N/translation`).
+fn follows_node(doc: &Document, ch: &Channel) -> Option<usize> {
+    match ch.node {
+        Some(n) => (ch.path != "translation").then_some(n),
+        None => {
+            let target = target_of(doc, ch.animation, ch.index);
+            let rest = target.strip_prefix("/nodes/")?;
+            let (n, prop) = rest.split_once('/')?;
+            (prop != "translation").then(|| n.parse().ok()).flatten()
+        }
+    }
+}
+
+/// The channels of animation `a` for which `pick` holds, grouped by sampler (only the picked
+/// channels: when others still use the sampler the writer gives the picked ones a copy).
+fn followers(
+    doc: &Document,
+    a: usize,
+    chans: &[Channel],
+    pick: impl Fn(&Channel) -> bool,
+) -> Result<Vec<Follower>, String> {
+    let mut out: Vec<Follower> = Vec::new();
+    for ch in chans.iter().filter(|c| pick(c)) {
+        // A channel without a node and without a pointer animates nothing this tool can see.
+        let target = target_of(doc, a, ch.index);
+        if ch.node.is_none() && !target.starts_with('/') {
+            continue;
+        }
+        let kind = Kind::of_path(&target);
+        match out.iter_mut().find(|f| f.sampler == ch.sampler) {
+            Some(f) => {
+                if kind == Kind::Rotation {
+                    f.kind = Kind::Rotation;
+                }
+                f.channels.push((ch.index, target));
+            }
+            None => out.push(Follower {
+                sampler: ch.sampler,
+                channels: vec![(ch.index, target)],
+                kind,
+                interpolation: interpolation(doc, a, ch.sampler)?,
+            }),
+        }
+    }
+    Ok(out)
+}
+
+/// Driver mode: per selected animation one track, the driver's (its translation channel, or
+/// its world-space path), and every other channel of the animation following its τ.
+fn plan_driver(
+    doc: &Document,
+    sel: &Selection,
+    driver: &str,
+    world: bool,
+    file: &std::path::Path,
+) -> Result<Plan, Error> {
+    let anims = doc.array("animations");
+    let selected_anims: Vec<usize> = match &sel.animation {
+        None => (0..anims.len()).collect(),
+        Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
+            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
+        })?],
+    };
+    let nodes = doc.array("nodes");
+    let node = find_by_name_or_index(nodes, "node", driver).ok_or_else(|| {
+        Error::Usage(format!("{}: --driver: no node '{driver}' (nodes: {})", file.display(), names(nodes)))
+    })?;
+    let file_err = |m: String| Error::file(file, m);
+    let name_of = |a: usize| {
+        anims[a]
+            .get("name")
+            .and_then(Value::as_str)
+            .map_or_else(|| format!("animation {a}"), |n| format!("animation '{n}'"))
+    };
+    let mut out = Plan::default();
+    for a in selected_anims {
+        let chans = channels(doc, a).map_err(file_err)?;
+        let own = chans.iter().find(|c| c.node == Some(node) && c.path == "translation");
+        let leave = |out: &mut Plan, why: String| {
+            out.untouched += chans.len();
+            out.warnings.push(format!("{}: {why}: left as it is", name_of(a)));
+        };
+        let track = if world {
+            let w = World::new(doc, a).map_err(file_err)?;
+            if w.key_times(node).len() < 2 {
+                leave(&mut out, "nothing moves the driver".into());
+                continue;
+            }
+            TrackPlan {
+                animation: a,
+                sampler: own.map_or(0, |c| c.sampler),
+                channels: Vec::new(),
+                shared: false,
+                interpolation: Interpolation::Linear,
+                followers: followers(doc, a, &chans, |_| true).map_err(file_err)?,
+                world: Some(node),
+            }
+        } else {
+            let Some(own) = own else {
+                leave(&mut out, "the driver has no translation channel (try --space world)".into());
+                continue;
+            };
+            let interp = interpolation(doc, a, own.sampler).map_err(file_err)?;
+            if interp == Interpolation::Step {
+                leave(&mut out, "the driver's translation is STEP, which easing does not change".into());
+                continue;
+            }
+            if key_count(doc, a, own.sampler).map_err(file_err)? < 2 {
+                leave(&mut out, "the driver's translation has fewer than 2 keys".into());
+                continue;
+            }
+            let users = chans.iter().filter(|c| c.sampler == own.sampler).count();
+            let own_index = own.index;
+            TrackPlan {
+                animation: a,
+                sampler: own.sampler,
+                channels: vec![(own_index, node)],
+                shared: users > 1,
+                interpolation: interp,
+                followers: followers(doc, a, &chans, |c| c.index != own_index).map_err(file_err)?,
+                world: None,
+            }
+        };
+        let following: usize = track.followers.iter().map(|f| f.channels.len()).sum();
+        out.untouched += chans.len() - following - track.channels.len();
+        out.tracks.push(track);
     }
     Ok(out)
 }

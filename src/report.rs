@@ -64,6 +64,49 @@ impl ChannelSummary {
     }
 }
 
+/// A time warp τ and the channels that follow it (`--warp node`, `--driver`).
+#[derive(Clone, Debug, Serialize)]
+pub struct WarpReport {
+    pub animation: usize,
+    pub animation_name: Option<String>,
+    /// The node whose trajectory defines τ.
+    pub node: usize,
+    pub node_name: Option<String>,
+    /// "node": the node's own channels follow; "driver": every channel of the animation.
+    pub mode: &'static str,
+    /// "local": the node's translation channel; "world": its path in world space.
+    pub space: &'static str,
+    /// Output samples of τ.
+    pub samples: usize,
+    /// The most source time one output step covers, in output steps (1: the input's pace);
+    /// large where the trajectory pauses inside a subsequence (the eased motion does not, so
+    /// the followers skip the pause).
+    pub largest_leap: f64,
+    /// Output time at which that step starts.
+    pub largest_leap_at: f64,
+    /// Output times of τ's samples (f32 values widened) and τ there, when the report lists
+    /// times (`--json`).
+    pub times: Vec<f64>,
+    pub source_times: Vec<f64>,
+    /// World space: the subsequences of the world-space trajectory (local: see `channels`).
+    pub subsequences: Vec<Subsequence>,
+    pub followers: Vec<FollowerReport>,
+}
+
+/// A channel resampled through τ.
+#[derive(Clone, Debug, Serialize)]
+pub struct FollowerReport {
+    pub channel: usize,
+    /// `target.node`; `None` for KHR_animation_pointer channels.
+    pub node: Option<usize>,
+    /// `rotation`, `scale`, `weights`, `translation`, or the pointer.
+    pub target: String,
+    /// Interpolation of the input and of the output.
+    pub interpolation: String,
+    pub written: String,
+    pub samples: usize,
+}
+
 /// The whole run.
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
@@ -76,6 +119,8 @@ pub struct Report {
     pub accel: f64,
     pub keys: serde_json::Value,
     pub channels: Vec<ChannelReport>,
+    /// Time warps and the channels resampled through them.
+    pub warps: Vec<WarpReport>,
     /// Whether `channels[].subsequences` are filled (else only the summaries).
     pub detailed: bool,
     /// Channels of other paths, left as they are.
@@ -151,6 +196,9 @@ impl Report {
                 );
             }
         }
+        for w in &self.warps {
+            self.warp_text(w, &mut s);
+        }
         if self.untouched_channels > 0 {
             let _ = writeln!(s, "  {} channel(s) of other paths left as they are", self.untouched_channels);
         }
@@ -158,6 +206,48 @@ impl Report {
             let _ = writeln!(s, "warning: {w}");
         }
         s
+    }
+
+    fn warp_text(&self, w: &WarpReport, s: &mut String) {
+        let anim = w.animation_name.clone().unwrap_or_else(|| format!("animation {}", w.animation));
+        let node = w.node_name.clone().unwrap_or_else(|| format!("node {}", w.node));
+        let mut by_target: Vec<(String, usize)> = Vec::new();
+        for f in &w.followers {
+            let key = if f.target.starts_with('/') { "pointer".to_string() } else { f.target.clone() };
+            match by_target.iter_mut().find(|(k, _)| *k == key) {
+                Some((_, n)) => *n += 1,
+                None => by_target.push((key, 1)),
+            }
+        }
+        let list: Vec<String> = by_target.iter().map(|(k, n)| format!("{n} {k}")).collect();
+        let _ = writeln!(
+            s,
+            "  {anim} / {node}: τ ({} {}, {} samples) carries {} channel(s): {}; largest leap {:.2} steps at {:.3} s",
+            w.mode,
+            w.space,
+            w.samples,
+            w.followers.len(),
+            list.join(", "),
+            w.largest_leap,
+            w.largest_leap_at
+        );
+        if self.detailed && !w.subsequences.is_empty() {
+            let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
+            for q in &w.subsequences {
+                let _ = writeln!(
+                    s,
+                    "    {:>6.3}  {:>6.3}  {:>6.2}  {:>8.4}  {:>+7.3}  {:>8}  {:>9}  {}",
+                    q.start,
+                    q.end,
+                    q.frames,
+                    q.length,
+                    q.accel,
+                    opt(q.measured_accel_before),
+                    opt(q.measured_accel),
+                    q.category.as_str()
+                );
+            }
+        }
     }
 
     fn keys_text(&self) -> String {

@@ -259,7 +259,7 @@ fn parent_rotation_sharing_the_time_accessor_is_untouched() {
     let dir = tmp();
     let input = fixture("hierarchy.glb");
     let out = dir.path().join("h.glb");
-    ease(&input, &out, &["--accel", "0.2"]);
+    ease(&input, &out, &["--accel", "0.2", "--warp", "none"]);
     let read_rot = |p: &Path| {
         let (doc, buffers, _) = gltf::import(p).unwrap();
         let a = doc.animations().next().unwrap();

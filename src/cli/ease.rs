@@ -2,7 +2,7 @@
 
 use clap::Parser;
 use ease_gltf::plan::Selection;
-use ease_gltf::{ease_file, EaseOptions, Error, KeySpec, SpeedModel};
+use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec, SpeedModel};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -57,9 +57,28 @@ struct Cli {
     #[arg(long, value_delimiter = ',')]
     nodes: Option<Vec<String>>,
 
-    /// Only this animation (name or index).
+    /// Only this animation (name or index). Every animation is handled on its own.
     #[arg(long)]
     animation: Option<String>,
+
+    /// What follows an eased translation: `node` (its node's rotation, scale and morph weights
+    /// are resampled through the time warp τ, so they stay in step with the position) or `none`
+    /// (the translation alone).
+    #[arg(long, value_enum, default_value_t = WarpArg::Node)]
+    warp: WarpArg,
+
+    /// Retime the whole animation from one node's trajectory (a character's root or hips,
+    /// name or index): its translation is eased and every channel of the animation (all
+    /// nodes, all paths, morph weights, KHR_animation_pointer) follows its τ. STEP channels
+    /// stay STEP, their keys moved through τ.
+    #[arg(long, value_name = "NODE")]
+    driver: Option<String>,
+
+    /// Where the driver's trajectory is measured: `local` (its translation channel) or
+    /// `world` (its world position, with every ancestor's animation composed: for hands,
+    /// feet, a head). Needs --driver.
+    #[arg(long, value_enum, default_value_t = SpaceArg::Local)]
+    space: SpaceArg,
 
     /// Coefficient table (JSON, in the form of the built-in one: 4 rows of polynomial
     /// coefficients d1..d4, optional thresholds).
@@ -83,6 +102,33 @@ struct Cli {
     quiet: bool,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum WarpArg {
+    Node,
+    None,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum SpaceArg {
+    Local,
+    World,
+}
+
+fn coherence(cli: &Cli) -> Result<Coherence, Error> {
+    let world = cli.space == SpaceArg::World;
+    match (&cli.driver, cli.warp) {
+        (Some(_), WarpArg::None) => {
+            Err(Error::Usage("--driver retimes every channel through τ: it cannot be combined with --warp none".into()))
+        }
+        (Some(node), WarpArg::Node) => Ok(Coherence::Driver { node: node.clone(), world }),
+        (None, _) if world => {
+            Err(Error::Usage("--space world measures the driver's trajectory: give --driver NODE".into()))
+        }
+        (None, WarpArg::Node) => Ok(Coherence::Node),
+        (None, WarpArg::None) => Ok(Coherence::None),
+    }
+}
+
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
     let model = match &cli.model {
         None => SpeedModel::default(),
@@ -100,6 +146,7 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         fps: cli.fps,
         on: cli.on,
         selection: Selection { nodes: cli.nodes.clone(), animation: cli.animation.clone() },
+        coherence: coherence(cli)?,
         model,
         embed: cli.embed,
         in_place: cli.in_place,
