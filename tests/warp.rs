@@ -449,3 +449,67 @@ fn corpus_characters_ease_coherently() {
     std::fs::write(&path, &table).unwrap();
     println!("{table}");
 }
+
+/// CUBICSPLINE rotations (camera), morph weights (RobotExpressive's face), samplers sharing a
+/// time track (magnum), `--animation` selection, names kept, `--on 2`.
+#[test]
+fn cubic_weights_sharing_selection_and_twos() {
+    let corpus = corpus_dir();
+    let dir = tempfile::tempdir().unwrap();
+    // (The gltf crate refuses the camera file's required KHR_lights_punctual: JSON reader.)
+    let cases: &[(&str, &[&str], &str)] = &[
+        ("animated_camera_and_light.glb", &["--accel", "0.3"], "rotation"),
+        ("animated_camera_and_light.glb", &["--accel", "0.3", "--driver", "CameraNode"], "rotation"),
+        ("RobotExpressive.glb", &["--accel", "0.3", "--keys", KEYS, "--driver", "Body"], "weights"),
+        ("magnum-animation-splines-sharing.gltf", &["--accel", "0.3"], "scale"),
+        ("Fox.glb", &["--accel", "0.3", "--keys", KEYS, "--driver", "b_Hip_01", "--animation", "Walk"], "rotation"),
+        (
+            "CesiumMan.glb",
+            &["--accel", "0.3", "--keys", KEYS, "--driver", "Skeleton_torso_joint_1", "--on", "2"],
+            "rotation",
+        ),
+    ];
+    let mut table = String::new();
+    for (k, &(file, args, follower)) in cases.iter().enumerate() {
+        let input = corpus.join(file);
+        let out = dir.path().join(format!("{k}-{file}"));
+        let json = file.starts_with("animated_camera");
+        let (report, e) = run_and_check(&input, &out, args, json);
+        assert!(e.max() < TOLERANCE, "{file} {args:?}: {e:?}");
+        let warps = report["warps"].as_array().unwrap();
+        assert!(
+            warps.iter().any(|w| w["followers"].as_array().unwrap().iter().any(|f| f["target"] == follower)),
+            "{file}: a {follower} channel follows"
+        );
+        table.push_str(&format!(
+            "{file} {args:?}: {} warps, {} values, max error {:.2e}\n",
+            warps.len(),
+            e.values,
+            e.max()
+        ));
+        let names = |p: &Path| -> Vec<Option<String>> {
+            let bytes = std::fs::read(p).unwrap();
+            let j: Value = if bytes.starts_with(b"glTF") {
+                let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+                serde_json::from_slice(&bytes[20..20 + len]).unwrap()
+            } else {
+                serde_json::from_slice(&bytes).unwrap()
+            };
+            j["animations"].as_array().unwrap().iter().map(|a| a["name"].as_str().map(String::from)).collect()
+        };
+        assert_eq!(names(&input), names(&out), "animations keep their names");
+        if args.contains(&"--animation") {
+            assert!(warps.iter().all(|w| w["animation_name"] == "Walk"), "only the selected animation");
+            let (a, b) = (read_with_gltf_crate(&input), read_with_gltf_crate(&out));
+            let other = names(&input).iter().position(|n| n.as_deref() == Some("Run")).unwrap();
+            for (t, c) in &a[other] {
+                assert_eq!((&c.times, &c.values), (&b[other][t].times, &b[other][t].values), "Run untouched");
+            }
+        }
+        if args.contains(&"--on") {
+            let b = read_with_gltf_crate(&out);
+            assert!(b[0].values().all(|c| c.interp == Interp::Step), "on twos: every part holds its drawing");
+        }
+    }
+    println!("{table}");
+}

@@ -92,11 +92,16 @@ impl Warp {
 
     /// The output time (as f32) at which a held (STEP) key at source time `t` must start so
     /// that, at every sample h_j, the key is showing exactly when t ≤ τ(h_j): inside
-    /// (h_{j-1}, h_j] for the first j with τ_j ≥ t, whatever the rounding.
+    /// (h_{j-1}, h_j] for the first j with τ_j ≥ t, whatever the rounding. A key within
+    /// rounding (1e-9 s) of a sample's τ starts exactly at that sample.
     pub fn inverse_f32(&self, t: f64) -> f32 {
-        let x = self.inverse(t) as f32;
         let n = self.tau.len();
-        let j = self.tau.partition_point(|&v| v < t);
+        let tol = 1e-9 * t.abs().max(1.0);
+        let j = self.tau.partition_point(|&v| v < t - tol);
+        if j < n && self.tau[j] <= t + tol {
+            return self.h[j] as f32;
+        }
+        let x = self.inverse(t) as f32;
         let upper = if j < n { Some(self.h[j] as f32) } else { None };
         let lower = if j > 0 { Some(next_up(self.h[j - 1] as f32)) } else { None };
         let x = upper.map_or(x, |u| x.min(u));
@@ -148,9 +153,12 @@ pub fn subsequence_source_times(path: &Path, source: (f64, f64), ts: &[f64], w: 
         }
         _ => {
             let (t0, t1) = (ts[0], ts[n - 1]);
+            // Same duration: a shift, exact (the identity when the key-frames keep their times).
+            let same = source.1 - source.0 == t1 - t0;
             let mut last = source.0;
             for &t in &ts[1..n - 1] {
-                let x = source.0 + (t - t0) / (t1 - t0) * (source.1 - source.0);
+                let x =
+                    if same { source.0 + (t - t0) } else { source.0 + (t - t0) / (t1 - t0) * (source.1 - source.0) };
                 last = x.clamp(last, source.1);
                 out.push(last);
             }
@@ -192,13 +200,14 @@ mod tests {
         // h: 0, 1/24, 2/24 as f32; τ jumps almost exactly onto a key.
         let h: Vec<f64> = (0..3).map(|k| (k as f32 / 24.0) as f64).collect();
         let w = Warp::new(h.clone(), vec![0.0, 0.5, 1.0]);
-        // A key just above τ_1 must start after h_1; one at τ_1 exactly starts at h_1.
-        let just_above = 0.5 + 1e-12;
+        // A key just above τ_1 must start after h_1; one at τ_1 (to rounding) starts at h_1.
+        assert_eq!(w.inverse_f32(0.5 + 1e-12) as f64, h[1]);
+        let just_above = 0.5 + 1e-6;
         assert!(w.inverse_f32(just_above) as f64 > h[1]);
         assert!(w.inverse_f32(just_above) as f64 <= h[2]);
         assert_eq!(w.inverse_f32(0.5) as f64, h[1]);
         assert!(w.inverse_f32(0.0) as f64 <= h[0]);
-        assert!(w.inverse_f32(1.0 + 1e-9) as f64 > h[2]);
+        assert!(w.inverse_f32(1.0 + 1e-6) as f64 > h[2]);
     }
 
     #[test]
@@ -209,6 +218,10 @@ mod tests {
         assert_eq!(tau[0], 0.2);
         assert!((tau[1] - 0.3).abs() < 1e-15 && (tau[2] - 0.4).abs() < 1e-15);
         assert_eq!(tau[3], 0.6);
+        // Key-frames that keep their times: exactly the identity.
+        let ts: Vec<f64> = (0..13).map(|k| (1.5 + k as f64 / 24.0) as f32 as f64).collect();
+        let (a, b) = (ts[0], ts[12]);
+        assert_eq!(subsequence_source_times(&p, (a, b), &ts, None), ts);
     }
 
     #[test]
