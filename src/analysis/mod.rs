@@ -257,7 +257,7 @@ pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Res
 
 /// Analyzes a document read from `path` (for messages).
 pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
-    let plan = crate::plan::plan(doc, &opts.selection, path)?;
+    let plan = crate::plan::plan(doc, &opts.selection, &crate::plan::Coherence::None, path)?;
     let recorded = recorded_keys(doc);
     let mut channels = Vec::new();
     for t in &plan.tracks {

@@ -306,6 +306,8 @@ class OutputChecker:
             self.err(f"animation count {len(Gi.animations)} -> {len(Go.animations)}")
             return
         retimed = {(c.get("animation"), c.get("channel")) for c in rep["channels"] if c.get("status") == "retimed"}
+        # channels resampled through a time warp τ (--warp node, --driver): checked in test_warp.py
+        retimed |= {(w.get("animation"), f.get("channel")) for w in rep.get("warps", []) for f in w.get("followers", [])}
         for a in range(len(Gi.animations)):
             ci_in = Gi.animations[a].get("channels", [])
             ci_out = Go.animations[a].get("channels", [])
