@@ -15,6 +15,7 @@
 //! for c in &report.channels { println!("{:?}: {} samples", c.node_name, c.times.len()); }
 //! ```
 
+pub mod batch;
 pub mod error;
 pub mod geometry;
 pub mod gltf;

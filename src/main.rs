@@ -8,8 +8,8 @@ use std::process::ExitCode;
 fn main() -> ExitCode {
     let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
     // one arm per subcommand; anything else is a file to ease
-    #[allow(clippy::match_single_binding)]
     match args.get(1).and_then(|a| a.to_str()) {
+        Some("batch") => cli::batch::main(args),
         _ => cli::ease::main(args),
     }
 }

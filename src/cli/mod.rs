@@ -1,4 +1,5 @@
 //! The command line: one module per subcommand, each defining (and documenting) its own flags.
 //! `ease-gltf INPUT -o OUTPUT` is the single-file command; the others start with their name.
 
+pub mod batch;
 pub mod ease;

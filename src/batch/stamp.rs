@@ -1,0 +1,195 @@
+//! The up-to-date check: every output carries `asset.extras["ease-gltf"]` =
+//! `{"version", "input_sha256", "options_sha256"}`; an output whose stamp matches the input's
+//! bytes (the file and every external file it refers to), the options and the tool version is
+//! skipped. Reading the stamp back parses only the JSON (the GLB's first chunk).
+
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// Lower-case hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
+}
+
+fn hex(d: &[u8]) -> String {
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The stamp written into an output.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stamp {
+    pub version: String,
+    pub input_sha256: String,
+    pub options_sha256: String,
+}
+
+impl Stamp {
+    pub fn to_json(&self) -> Value {
+        serde_json::json!({
+            "version": self.version,
+            "input_sha256": self.input_sha256,
+            "options_sha256": self.options_sha256,
+        })
+    }
+
+    fn from_json(v: &Value) -> Option<Stamp> {
+        let s = |k: &str| v.get(k).and_then(Value::as_str).map(String::from);
+        Some(Stamp { version: s("version")?, input_sha256: s("input_sha256")?, options_sha256: s("options_sha256")? })
+    }
+}
+
+/// The glTF JSON of a .glb (its first chunk) or .gltf file, from its bytes.
+pub fn json_of(bytes: &[u8]) -> Option<Value> {
+    let json = if bytes.starts_with(b"glTF") {
+        let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+        bytes.get(20..20 + len)?
+    } else {
+        bytes
+    };
+    let json = json.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json);
+    serde_json::from_slice(json).ok()
+}
+
+/// Reads only the JSON of a glTF file (for a .glb: the 20-byte header and the JSON chunk).
+pub fn read_json(path: &Path) -> Option<Value> {
+    let mut f = std::fs::File::open(path).ok()?;
+    let mut head = [0u8; 20];
+    let n = read_up_to(&mut f, &mut head).ok()?;
+    if n >= 20 && &head[..4] == b"glTF" {
+        let len = u32::from_le_bytes(head[12..16].try_into().ok()?) as usize;
+        let mut json = vec![0u8; len];
+        f.read_exact(&mut json).ok()?;
+        return serde_json::from_slice(&json).ok();
+    }
+    let mut rest = head[..n].to_vec();
+    f.read_to_end(&mut rest).ok()?;
+    json_of(&rest)
+}
+
+fn read_up_to(f: &mut std::fs::File, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match f.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+/// Percent-decodes a URI path (invalid escapes are kept as they are).
+pub fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let digit = |c: u8| (c as char).to_digit(16);
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(hi), Some(lo)) = (digit(b[i + 1]), digit(b[i + 2])) {
+                out.push((hi * 16 + lo) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(b[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// The external files (buffers and images, not data URIs) a glTF JSON refers to, as decoded
+/// relative paths, in order.
+pub fn external_uris(json: &Value) -> Vec<String> {
+    let mut out = Vec::new();
+    for key in ["buffers", "images"] {
+        for item in json.get(key).and_then(Value::as_array).into_iter().flatten() {
+            if let Some(uri) = item.get("uri").and_then(Value::as_str) {
+                if !uri.starts_with("data:") {
+                    out.push(percent_decode(uri));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// sha256 over the file's bytes and every external file it refers to (name and bytes), and the
+/// total size of those files.
+pub fn hash_input(bytes: &[u8], json: Option<&Value>, dir: &Path) -> (String, u64) {
+    let mut h = Sha256::new();
+    h.update(bytes);
+    let mut size = bytes.len() as u64;
+    for uri in json.map(external_uris).unwrap_or_default() {
+        h.update(b"\0");
+        h.update(uri.as_bytes());
+        h.update(b"\0");
+        match std::fs::File::open(dir.join(&uri)) {
+            Ok(mut f) => {
+                let mut buf = vec![0u8; 1 << 20];
+                loop {
+                    match f.read(&mut buf) {
+                        Ok(0) | Err(_) => break,
+                        Ok(k) => {
+                            h.update(&buf[..k]);
+                            size += k as u64;
+                        }
+                    }
+                }
+            }
+            Err(_) => h.update(b"missing"),
+        }
+    }
+    (hex(&h.finalize()), size)
+}
+
+/// The stamp of an existing output, when it exists with every external file it refers to.
+pub fn read_stamp(output: &Path) -> Option<Stamp> {
+    let json = read_json(output)?;
+    let dir = output.parent().unwrap_or(Path::new(""));
+    if !external_uris(&json).iter().all(|u| dir.join(u).is_file()) {
+        return None;
+    }
+    Stamp::from_json(json.get("asset")?.get("extras")?.get("ease-gltf")?)
+}
+
+/// The output file and the external files its JSON refers to, with their total size.
+pub fn output_files(output: &Path) -> (Vec<PathBuf>, u64) {
+    let mut files = vec![output.to_path_buf()];
+    let is_gltf = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    if is_gltf {
+        let dir = output.parent().unwrap_or(Path::new(""));
+        if let Some(json) = read_json(output) {
+            files.extend(external_uris(&json).into_iter().map(|u| dir.join(u)));
+        }
+    }
+    let size = files.iter().filter_map(|f| std::fs::metadata(f).ok()).map(|m| m.len()).sum();
+    (files, size)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percent_decoding() {
+        assert_eq!(percent_decode("my%20buffer.bin"), "my buffer.bin");
+        assert_eq!(percent_decode("100%"), "100%");
+        assert_eq!(percent_decode("a%zzb"), "a%zzb");
+        assert_eq!(percent_decode("%41"), "A");
+    }
+
+    #[test]
+    fn json_of_glb_reads_the_first_chunk() {
+        let json = br#"{"asset":{"version":"2.0"}}"#;
+        let mut glb = b"glTF".to_vec();
+        glb.extend(2u32.to_le_bytes());
+        glb.extend(((20 + json.len()) as u32).to_le_bytes());
+        glb.extend((json.len() as u32).to_le_bytes());
+        glb.extend(0x4E4F_534Au32.to_le_bytes());
+        glb.extend(json);
+        assert_eq!(json_of(&glb).unwrap()["asset"]["version"], "2.0");
+        assert!(json_of(&glb[..22]).is_none());
+    }
+}

@@ -1,0 +1,352 @@
+//! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
+//! progress bar, JSON Lines report, summary, exit code).
+
+use clap::Parser;
+use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
+use ease_gltf::{Error, KeySpec};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// Ease every .glb/.gltf of an asset library, in parallel, into a mirrored tree.
+///
+/// Inputs are folders (searched recursively), quoted globs ('lib/**/*.glb') or files; each file
+/// is written to OUT_DIR at its path below its folder (a file given by itself: at its name).
+/// The options are the single-file command's; --config adds rules that set them per path and
+/// node name (rules override the flags). A file that fails is reported and the batch goes on.
+/// An output that is up to date (same input bytes, options and version, as stamped in its
+/// asset.extras) is skipped unless --force. Ctrl-C starts no new file, lets running ones finish
+/// (writes are atomic) and prints the summary.
+///
+/// Exit codes: 0 every file done or up to date, 1 some file failed, 2 usage error, 130
+/// interrupted.
+#[derive(Parser, Debug)]
+#[command(name = "ease-gltf batch", version, about, long_about, max_term_width = 100)]
+struct Cli {
+    /// Folders, globs (quote them) or .glb/.gltf files.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+
+    /// Output folder; the input tree is mirrored below it.
+    #[arg(short, long, value_name = "OUT_DIR")]
+    output: PathBuf,
+
+    /// Δ of every subsequence (see `ease-gltf --help`); default 0.
+    #[arg(long, allow_negative_numbers = true)]
+    accel: Option<f64>,
+
+    /// One Δ per subsequence, comma-separated; the count must match every retimed channel.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    accels: Option<Vec<f64>>,
+
+    /// Speed key-frames: `input`, times in seconds (comma-separated), or @FILE holding the times
+    /// (separated by commas, spaces or new lines).
+    #[arg(long)]
+    keys: Option<String>,
+
+    /// Output frame rate (default 24).
+    #[arg(long)]
+    fps: Option<f64>,
+
+    /// 1: every frame (LINEAR); 2 or 3: on twos/threes (STEP). Default 1.
+    #[arg(long)]
+    on: Option<u32>,
+
+    /// Only nodes matching these names or globs (comma-separated; digits match an index too);
+    /// other nodes are left as they are.
+    #[arg(long, value_delimiter = ',')]
+    nodes: Option<Vec<String>>,
+
+    /// Only this animation (name or index).
+    #[arg(long)]
+    animation: Option<String>,
+
+    /// Coefficient table (JSON, as for the single-file command).
+    #[arg(long)]
+    model: Option<PathBuf>,
+
+    /// .gltf outputs: buffers and images as data URIs.
+    #[arg(long)]
+    embed: bool,
+
+    /// Rules (TOML) from path and node-name patterns to options; see docs/BATCH.md.
+    #[arg(long, value_name = "FILE")]
+    config: Option<PathBuf>,
+
+    /// Write a JSON Lines report: one line per file (status, error, counts, Δ statistics,
+    /// sizes, time).
+    #[arg(long, value_name = "FILE")]
+    report: Option<PathBuf>,
+
+    /// Files eased at once (default: all cores).
+    #[arg(short, long)]
+    jobs: Option<usize>,
+
+    /// Ease every file, even outputs that are up to date.
+    #[arg(long)]
+    force: bool,
+
+    /// Take only shard I of N (0 <= I < N), a deterministic split by path, to spread a library
+    /// over processes or machines (their --report files concatenate).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<Shard>,
+
+    /// List the files (input → output) this run would take, and exit.
+    #[arg(long)]
+    dry_run: bool,
+
+    /// No progress bar and no summary; failures are still printed.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+fn keys(text: &str) -> Result<KeySpec, Error> {
+    let text = match text.strip_prefix('@') {
+        Some(file) => std::fs::read_to_string(file)
+            .map_err(|e| Error::Usage(format!("--keys @{file}: cannot read: {e}")))?
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .collect::<Vec<_>>()
+            .join(","),
+        None => text.to_string(),
+    };
+    KeySpec::parse(&text).map_err(Error::Usage)
+}
+
+fn batch(cli: &Cli) -> Result<Batch, Error> {
+    let mut models = Models::default();
+    if let Some(m) = &cli.model {
+        models.load(m)?;
+    }
+    let base = Settings {
+        accel: cli.accel,
+        accels: cli.accels.clone(),
+        keys: cli.keys.as_deref().map(keys).transpose()?,
+        fps: cli.fps,
+        on: cli.on,
+        animation: cli.animation.clone(),
+        model: cli.model.clone(),
+        embed: cli.embed.then_some(true),
+        skip: None,
+    };
+    let nodes =
+        cli.nodes.as_deref().map(NodePatterns::new).transpose().map_err(|e| Error::Usage(format!("--nodes: {e}")))?;
+    let config = match &cli.config {
+        Some(p) => Config::load(p, &mut models)?,
+        None => Config::default(),
+    };
+    let b = Batch::new(base, nodes, config, models, cli.force);
+    b.validate().map_err(|e| match (&cli.config, e) {
+        (Some(p), Error::Usage(m)) if m.starts_with("config rule") => Error::Usage(format!("{}: {m}", p.display())),
+        (_, e) => e,
+    })?;
+    Ok(b)
+}
+
+/// Stop requests: Ctrl-C / SIGTERM (and, for tests, EASE_GLTF_BATCH_STOP_AFTER=N files).
+static STOP: AtomicBool = AtomicBool::new(false);
+
+fn progress_bar(total: usize, quiet: bool) -> ProgressBar {
+    let target = if quiet { ProgressDrawTarget::hidden() } else { ProgressDrawTarget::stderr() };
+    let pb = ProgressBar::with_draw_target(Some(total as u64), target);
+    let style = ProgressStyle::with_template(
+        "{spinner} {elapsed_precise} [{bar:30}] {pos}/{len} files  {rate}  ETA {eta}  {msg}",
+    )
+    .expect("template")
+    .with_key("rate", |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+        let _ = write!(w, "{:.1} files/s", s.per_sec());
+    })
+    .progress_chars("=> ");
+    pb.set_style(style);
+    pb.enable_steady_tick(Duration::from_millis(200));
+    pb
+}
+
+fn report_line(o: &FileOutcome) -> String {
+    serde_json::to_string(o).expect("outcome serializes")
+}
+
+fn summary(outcomes: &[FileOutcome], total: usize, elapsed: f64, jobs: usize, stopped: bool) -> String {
+    let count = |s: &str| outcomes.iter().filter(|o| o.status == s).count();
+    let (eased, skipped, excluded, failed) = (count("eased"), count("skipped"), count("excluded"), count("failed"));
+    let rate = outcomes.len() as f64 / elapsed.max(1e-9);
+    let mut s = format!(
+        "ease-gltf batch: {} of {total} files: {eased} eased, {skipped} up to date, {failed} failed",
+        outcomes.len()
+    );
+    if excluded > 0 {
+        s += &format!(", {excluded} excluded by the config");
+    }
+    s += &format!(" in {elapsed:.1} s ({rate:.1} files/s, {jobs} jobs)\n");
+    if stopped {
+        s += &format!(
+            "interrupted: {} files not started; run the same command again to finish\n",
+            total - outcomes.len()
+        );
+    }
+    if failed > 0 {
+        s += &format!("failed ({failed}):\n");
+        let mut f: Vec<_> = outcomes.iter().filter(|o| o.status == "failed").collect();
+        f.sort_by(|a, b| a.input.cmp(&b.input));
+        for o in f {
+            s += &format!("  {}\n", o.error.as_deref().unwrap_or(&o.input));
+        }
+    }
+    s
+}
+
+/// Removes temporary files a killed run left beside this run's outputs (`.NAME.ease-gltf-PID.tmp`
+/// for an output NAME or its `.bin` files); only this run (this shard) writes those outputs.
+fn remove_leftovers(jobs: &[Job]) -> usize {
+    let mut by_dir: std::collections::HashMap<&Path, Vec<String>> = Default::default();
+    for j in jobs {
+        let dir = j.output.parent().unwrap_or(Path::new(""));
+        let name = j.output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let stem = j.output.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        by_dir.entry(dir).or_default().extend([name, format!("{stem}.bin"), format!("{stem}_")]);
+    }
+    let me = format!(".ease-gltf-{}.tmp", std::process::id());
+    let mut removed = 0;
+    for (dir, names) in by_dir {
+        let Ok(rd) = std::fs::read_dir(dir) else { continue };
+        let names: std::collections::HashSet<&str> = names.iter().map(String::as_str).collect();
+        for e in rd.flatten() {
+            let f = e.file_name().to_string_lossy().into_owned();
+            let Some(inner) = f.strip_prefix('.').filter(|_| f.ends_with(".tmp") && !f.ends_with(&me)) else {
+                continue;
+            };
+            let Some((name, pid)) = inner.strip_suffix(".tmp").and_then(|s| s.rsplit_once(".ease-gltf-")) else {
+                continue;
+            };
+            let extra_bin = name.rsplit_once('_').is_some_and(|(s, n)| {
+                names.contains(format!("{s}_").as_str()) && n.trim_end_matches(".bin").parse::<u32>().is_ok()
+            });
+            if pid.parse::<u32>().is_ok()
+                && (names.contains(name) || extra_bin)
+                && std::fs::remove_file(e.path()).is_ok()
+            {
+                removed += 1;
+            }
+        }
+    }
+    removed
+}
+
+/// Runs the batch command on the process arguments (`ease-gltf batch ...`).
+pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
+    let args = std::iter::once("ease-gltf batch".into()).chain(args.into_iter().skip(2));
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}
+
+fn run(cli: &Cli) -> Result<ExitCode, Error> {
+    let batch = batch(cli)?;
+    let mut jobs = discover(&cli.inputs, &cli.output)?;
+    let found = jobs.len();
+    if let Some(shard) = cli.shard {
+        jobs.retain(|j| shard.contains(&j.rel));
+    }
+    if cli.dry_run {
+        for j in &jobs {
+            println!("{}\t{}", j.input.display(), j.output.display());
+        }
+        return Ok(ExitCode::SUCCESS);
+    }
+    let threads = cli.jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if threads == 0 {
+        return Err(Error::Usage("--jobs must be at least 1".into()));
+    }
+    let mut report = match &cli.report {
+        Some(p) => {
+            if let Some(d) = p.parent().filter(|d| !d.as_os_str().is_empty()) {
+                let _ = std::fs::create_dir_all(d);
+            }
+            Some(
+                std::fs::File::create(p)
+                    .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", p.display())))?,
+            )
+        }
+        None => None,
+    };
+    let leftovers = remove_leftovers(&jobs);
+    let pb = progress_bar(jobs.len(), cli.quiet);
+    if !cli.quiet {
+        let shard = cli.shard.map(|s| format!(" (shard {s} of {found} files)")).unwrap_or_default();
+        let note = if leftovers > 0 {
+            format!("; removed {leftovers} temporary files of an interrupted run")
+        } else {
+            String::new()
+        };
+        pb.suspend(|| eprintln!("ease-gltf batch: {} files{shard}, {threads} jobs{note}", jobs.len()));
+    }
+    let pb_handler = pb.clone();
+    let _ = ctrlc::set_handler(move || {
+        if STOP.swap(true, Ordering::SeqCst) {
+            eprintln!("\nease-gltf batch: stopped at once");
+            std::process::exit(130);
+        }
+        pb_handler.suspend(|| {
+            eprintln!(
+                "\nease-gltf batch: stopping: no new file is started, running ones finish (Ctrl-C again: quit at once)"
+            )
+        });
+    });
+    let stop_after: Option<usize> = std::env::var("EASE_GLTF_BATCH_STOP_AFTER").ok().and_then(|v| v.parse().ok());
+    let done = AtomicUsize::new(0);
+    let failed = AtomicUsize::new(0);
+    let sink = Mutex::new(report.as_mut());
+    let t0 = Instant::now();
+    let pb_ref = Arc::new(pb.clone());
+    let outcomes = batch.run(&jobs, threads, &STOP, |o| {
+        if let Some(f) = sink.lock().unwrap().as_mut() {
+            let _ = writeln!(f, "{}", report_line(o)).and_then(|_| f.flush());
+        }
+        if o.status == "failed" {
+            let n = failed.fetch_add(1, Ordering::SeqCst) + 1;
+            pb_ref.set_message(format!("{n} failed"));
+            pb_ref.suspend(|| eprintln!("error: {}", o.error.as_deref().unwrap_or(&o.input)));
+        }
+        pb_ref.inc(1);
+        let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+        if stop_after.is_some_and(|k| n >= k) {
+            STOP.store(true, Ordering::SeqCst);
+        }
+    });
+    pb.finish_and_clear();
+    let stopped = STOP.load(Ordering::SeqCst) && outcomes.len() < jobs.len();
+    let any_failed = outcomes.iter().any(|o| o.status == "failed");
+    let text = summary(&outcomes, jobs.len(), t0.elapsed().as_secs_f64(), threads, stopped);
+    if !cli.quiet {
+        eprint!("{text}");
+    } else if stopped {
+        // an interruption is said even with --quiet (failures were printed as they happened)
+        eprint!(
+            "{}",
+            text.lines().filter(|l| l.starts_with("interrupted")).map(|l| format!("{l}\n")).collect::<String>()
+        );
+    }
+    Ok(if stopped {
+        ExitCode::from(130)
+    } else if any_failed {
+        ExitCode::from(1)
+    } else {
+        ExitCode::SUCCESS
+    })
+}
