@@ -1,0 +1,93 @@
+//! Criterion benchmarks of the single-file path's inner loops: arc-length table build and
+//! inverse (LINEAR and CUBICSPLINE paths), the speed model's evaluation (Eq. 3 and Eq. 4), and
+//! baking per output sample. `cargo bench` (or `cargo bench --bench core -- arclen`).
+
+use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use ease_gltf::geometry::Path;
+use ease_gltf::model::spacing::arc_fractions;
+use ease_gltf::retime::{bake, KeySpec, KeyTiming};
+use ease_gltf::SpeedModel;
+use glam::DVec3;
+
+/// A smooth non-linear motion sampled at 24 fps (as scripts/make-bench-file writes).
+fn motion(keys: usize) -> (Vec<f64>, Vec<DVec3>) {
+    let times: Vec<f64> = (0..keys).map(|k| k as f64 / 24.0).collect();
+    let points = times
+        .iter()
+        .map(|&t| {
+            DVec3::new(
+                t.mul_add(0.002, (0.21 * t).sin()),
+                0.5 * (0.17 * t).sin() * (0.05 * t).sin(),
+                0.3 * (0.1 * t).sin(),
+            )
+        })
+        .collect();
+    (times, points)
+}
+
+fn cubic(keys: usize) -> Path {
+    let (times, points) = motion(keys);
+    let tangents: Vec<DVec3> =
+        points.windows(2).map(|w| (w[1] - w[0]) * 24.0).chain(std::iter::once(DVec3::X)).collect();
+    Path::cubic(times, &tangents, &points, &tangents)
+}
+
+fn arclen(c: &mut Criterion) {
+    let mut g = c.benchmark_group("arclen");
+    for keys in [2_400usize, 24_000] {
+        let (times, points) = motion(keys);
+        g.throughput(Throughput::Elements(keys as u64));
+        g.bench_with_input(BenchmarkId::new("build linear", keys), &keys, |b, _| {
+            b.iter(|| Path::linear(black_box(times.clone()), black_box(&points)))
+        });
+        g.bench_with_input(BenchmarkId::new("build cubic", keys), &keys, |b, &k| b.iter(|| cubic(black_box(k))));
+        for (name, path) in [("linear", Path::linear(times.clone(), &points)), ("cubic", cubic(keys))] {
+            let l = path.length();
+            // one inverse per key, in increasing order (as baking asks)
+            let w: Vec<f64> = (0..keys).map(|i| l * (i as f64 + 0.5) / keys as f64).collect();
+            g.bench_with_input(BenchmarkId::new(format!("inverse {name}"), keys), &keys, |b, _| {
+                b.iter(|| path.points_at_arclens(black_box(&w)))
+            });
+        }
+    }
+    g.finish();
+}
+
+fn model(c: &mut Criterion) {
+    let m = SpeedModel::default();
+    let mut g = c.benchmark_group("model");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("speed (Eq. 3)", |b| b.iter(|| m.speed(black_box(0.37), black_box(0.2))));
+    for n in [13usize, 121] {
+        let ts: Vec<f64> = (0..n).map(|k| k as f64 / 24.0).collect();
+        g.throughput(Throughput::Elements(n as u64));
+        g.bench_with_input(BenchmarkId::new("arc fractions (Eq. 4)", n), &n, |b, _| {
+            b.iter(|| arc_fractions(&m, black_box(&ts), black_box(0.2)))
+        });
+    }
+    g.finish();
+}
+
+fn baking(c: &mut Criterion) {
+    let m = SpeedModel::default();
+    let mut g = c.benchmark_group("bake");
+    let (times, points) = motion(2_400);
+    let path = Path::linear(times, &points);
+    let keys = KeySpec::Times((0..=200).map(|i| i as f64 * 0.5).collect()).key_times(&path, 24.0);
+    let timing = KeyTiming::same(keys.clone());
+    let accels = vec![0.2; keys.len() - 1];
+    let samples = bake(&path, &timing, &accels, 24.0, 1, &m).times.len();
+    // throughput per output sample: 2,400 samples, 200 subsequences of 0.5 s
+    g.throughput(Throughput::Elements(samples as u64));
+    g.bench_function("linear 2400 keys, 0.5 s subsequences", |b| {
+        b.iter(|| bake(black_box(&path), &timing, &accels, 24.0, 1, &m))
+    });
+    let cpath = cubic(2_400);
+    g.bench_function("cubic 2400 keys, 0.5 s subsequences", |b| {
+        b.iter(|| bake(black_box(&cpath), &timing, &accels, 24.0, 1, &m))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, arclen, model, baking);
+criterion_main!(benches);
