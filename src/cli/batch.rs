@@ -181,7 +181,7 @@ fn summary(outcomes: &[FileOutcome], total: usize, elapsed: f64, jobs: usize, st
     if excluded > 0 {
         s += &format!(", {excluded} excluded by the config");
     }
-    s += &format!(" in {elapsed:.1} s ({rate:.1} files/s, {jobs} jobs)\n");
+    s += &format!(" in {elapsed:.1} s ({rate:.1} files/s, jobs: {jobs})\n");
     if stopped {
         s += &format!(
             "interrupted: {} files not started; run the same command again to finish\n",
@@ -294,7 +294,7 @@ fn run(cli: &Cli) -> Result<ExitCode, Error> {
         } else {
             String::new()
         };
-        pb.suspend(|| eprintln!("ease-gltf batch: {} files{shard}, {threads} jobs{note}", jobs.len()));
+        pb.suspend(|| eprintln!("ease-gltf batch: {} files{shard}, jobs: {threads}{note}", jobs.len()));
     }
     let pb_handler = pb.clone();
     let _ = ctrlc::set_handler(move || {
