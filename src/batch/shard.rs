@@ -68,7 +68,9 @@ mod tests {
             let expect = 1000 / n as i64;
             assert!(counts.iter().all(|&c| (c as i64 - expect).abs() < expect / 4 + 10), "balanced: {counts:?}");
         }
-        // stable across versions and machines: a fixed value
-        assert_eq!(Shard::of("characters/hero.glb", 1000), Shard::of("characters/hero.glb", 1000));
+        // stable across versions and machines: fixed values (the sha256 of the path, as documented;
+        // python3 -c "import hashlib; print(int.from_bytes(hashlib.sha256(b'props/box.gltf').digest()[:8], 'big') % 1000)")
+        assert_eq!(Shard::of("characters/hero.glb", 1000), 822);
+        assert_eq!(Shard::of("props/box.gltf", 1000), 955);
     }
 }
