@@ -16,6 +16,7 @@
 //! ```
 
 pub mod analysis;
+pub mod batch;
 pub mod error;
 pub mod geometry;
 pub mod gltf;
@@ -50,7 +51,7 @@ use std::path::Path;
 /// Above this many retimed tracks the report keeps per-channel summaries only (unless asked).
 const DETAIL_LIMIT: usize = 256;
 
-/// Options of one easing run. Defaults: Δ 0, every input keyframe a speed key-frame, 24 fps,
+/// Options of one easing run. Defaults: Δ 0, speed key-frames `auto` (the input keyframes, or detected ones where keys are one frame apart), 24 fps,
 /// every frame (on ones), all nodes, all animations, the built-in coefficient table.
 #[derive(Clone, Debug)]
 pub struct EaseOptions {
@@ -107,7 +108,7 @@ impl Default for EaseOptions {
         EaseOptions {
             accel: 0.0,
             accels: None,
-            keys: KeySpec::Input,
+            keys: KeySpec::default(),
             fps: 24.0,
             on: 1,
             selection: Selection::default(),

@@ -12,6 +12,7 @@ fn main() -> ExitCode {
         Some("analyze") => cli::analyze::main(args),
         Some("chart") => cli::chart::main(args),
         Some("plot") => cli::plot::main(args),
+        Some("batch") => cli::batch::main(args),
         _ => cli::ease::main(args),
     }
 }

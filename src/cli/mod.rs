@@ -2,6 +2,7 @@
 //! `ease-gltf INPUT -o OUTPUT` is the single-file command; the others start with their name.
 
 pub mod analyze;
+pub mod batch;
 pub mod chart;
 mod common;
 pub mod ease;
