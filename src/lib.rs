@@ -43,7 +43,7 @@ use plan::{Follower, Plan, Selection, TrackPlan};
 use rayon::prelude::*;
 use report::{ChannelReport, ChannelSummary, FollowerReport, WarpReport};
 use retime::resample::{resample, Resampled};
-use retime::{bake, Baked};
+use retime::{bake_with, Baked, Extras};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::Path;
@@ -273,7 +273,8 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let mut writer = TrackWriter::new(opts.on);
     for batch in plan.tracks.chunks(TRACKS_PER_BATCH) {
-        let done: Vec<Result<Retimed>> = batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names)).collect();
+        let done: Vec<Result<Retimed>> =
+            batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names, detailed)).collect();
         for (t, r) in batch.iter().zip(done) {
             let Retimed { baked: b, followers } = r?;
             warn_if_baked(&b, t, report);
@@ -301,8 +302,15 @@ struct Retimed {
 }
 
 /// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
-fn retime_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Retimed> {
-    let baked = bake_track(doc, t, opts, file, names)?;
+fn retime_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+) -> Result<Retimed> {
+    let baked = bake_track(doc, t, opts, file, names, detailed)?;
     if t.followers.is_empty() {
         return Ok(Retimed { baked, followers: Vec::new() });
     }
@@ -322,8 +330,15 @@ fn retime_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, 
 /// second (between keys a parent's rotation swings a child along an arc).
 const WORLD_SAMPLES_PER_FRAME: f64 = 4.0;
 
-/// Reads, eases and bakes one track.
-fn bake_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, names: &Names) -> Result<Baked> {
+/// Reads, eases and bakes one track; `detailed`: also measure the input for the report.
+fn bake_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+) -> Result<Baked> {
     let (path, world_keys) = match t.world {
         Some(node) => {
             let world = World::new(doc, t.animation).map_err(|m| Error::file(file, m))?;
@@ -337,8 +352,10 @@ fn bake_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, na
             (trajectory(&track), None)
         }
     };
+    // τ is needed where other channels follow this one; the input's Δ for detailed reports
+    let extras = Extras { tau: !t.followers.is_empty(), before: detailed };
     if let Some(timing) = timing_for(names, t, &opts.timings) {
-        return Ok(bake(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model));
+        return Ok(bake_with(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model, extras));
     }
     let keys = match (&opts.keys, world_keys) {
         // The key times of the channels that move the node, not the polyline's samples.
@@ -359,7 +376,7 @@ fn bake_track(doc: &Document, t: &TrackPlan, opts: &EaseOptions, file: &Path, na
         Some(list) => list.clone(),
         None => vec![opts.accel; keys.len() - 1],
     };
-    Ok(bake(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model))
+    Ok(bake_with(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model, extras))
 }
 
 fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {

@@ -76,11 +76,34 @@ impl KeyTiming {
 
 /// Bakes `path` between the key-frames `keys` with one Δ per subsequence (`accels`).
 pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, model: &SpeedModel) -> Baked {
+    bake_with(path, keys, accels, fps, on, model, Extras { tau: true, before: true })
+}
+
+/// What a bake computes besides positions and the measured Δ.
+#[derive(Clone, Copy, Debug)]
+pub struct Extras {
+    /// τ for every sample (`source_times`): needed only when other channels follow this one.
+    pub tau: bool,
+    /// The input's Δ at the same times (`measured_accel_before`): for detailed reports.
+    pub before: bool,
+}
+
+/// [`bake`], computing only the `extras` asked for (the others are left empty / `None`).
+pub fn bake_with(
+    path: &Path,
+    keys: &KeyTiming,
+    accels: &[f64],
+    fps: f64,
+    on: u32,
+    model: &SpeedModel,
+    extras: Extras,
+) -> Baked {
+    let with_tau = extras.tau;
     assert_eq!(accels.len() + 1, keys.output.len(), "one Δ per subsequence");
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
     let (times, key_index) = sample_times(&keys.output, fps, on);
     let mut points = vec![DVec3::ZERO; times.len()];
-    let mut source_times = vec![0.0; times.len()];
+    let mut source_times = if with_tau { vec![0.0; times.len()] } else { Vec::new() };
     let mut scratch = Scratch::default();
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
@@ -89,9 +112,11 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
         ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
         // The eased arc lengths of the interior samples, when the part moves (left empty when
         // it stands still: τ is linear there).
-        let w = (scratch.arclens.len() + 2 == b - a + 1).then_some(&scratch.arclens[..]);
-        let tau = subsequence_source_times(path, source, &times[a..=b], w);
-        source_times[a..=b].copy_from_slice(&tau);
+        if with_tau {
+            let w = (scratch.arclens.len() + 2 == b - a + 1).then_some(&scratch.arclens[..]);
+            let tau = subsequence_source_times(path, source, &times[a..=b], w);
+            source_times[a..=b].copy_from_slice(&tau);
+        }
     }
     // exact capacity: these values are kept until the file is written
     let mut values: Vec<f32> = Vec::with_capacity(3 * points.len());
@@ -103,7 +128,7 @@ pub fn bake(path: &Path, keys: &KeyTiming, accels: &[f64], fps: f64, on: u32, mo
         .enumerate()
         .map(|(j, pair)| {
             let source = (keys.source[j], keys.source[j + 1]);
-            let sub = Sub { source, range: (pair[0], pair[1]), delta: accels[j] };
+            let sub = Sub { source, range: (pair[0], pair[1]), delta: accels[j], before: extras.before };
             report(path, &mut cursor, &times, &values, sub, fps, model, &mut scratch)
         })
         .collect();
@@ -165,6 +190,8 @@ struct Sub {
     source: (f64, f64),
     range: (usize, usize),
     delta: f64,
+    /// Measure the input too.
+    before: bool,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -185,16 +212,19 @@ fn report(
     let at = |i: usize| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64);
     let still = is_still(length, at(a), at(b));
     let (measured, before) = if !still {
-        // The input motion at the same relative times of the subsequence.
-        let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
-        scratch.points.clear();
-        scratch.points.extend(ts.iter().map(|&t| cursor.point_at(to_source(t))));
         scratch.steps.clear();
         scratch.steps.extend((a..b).map(|i| at(i).distance(at(i + 1))));
         let measured = accel_from_steps(ts, &scratch.steps);
-        scratch.steps.clear();
-        scratch.steps.extend(scratch.points.windows(2).map(|p| p[0].distance(p[1])));
-        (measured, accel_from_steps(ts, &scratch.steps))
+        let before = sub.before.then(|| {
+            // The input motion at the same relative times of the subsequence.
+            let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
+            scratch.points.clear();
+            scratch.points.extend(ts.iter().map(|&t| cursor.point_at(to_source(t))));
+            scratch.steps.clear();
+            scratch.steps.extend(scratch.points.windows(2).map(|p| p[0].distance(p[1])));
+            accel_from_steps(ts, &scratch.steps)
+        });
+        (measured, before.flatten())
     } else {
         (None, None)
     };
