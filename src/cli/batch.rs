@@ -199,7 +199,7 @@ fn summary(outcomes: &[FileOutcome], total: usize, elapsed: f64, jobs: usize, st
     s
 }
 
-/// Removes temporary files a killed run left beside this run's outputs (`.NAME.ease-gltf-PID.tmp`
+/// Removes temporary files a killed run left beside this run's outputs (`.NAME.ease-gltf-PID-N.tmp`
 /// for an output NAME or its `.bin` files); only this run (this shard) writes those outputs.
 fn remove_leftovers(jobs: &[Job]) -> usize {
     let mut by_dir: std::collections::HashMap<&Path, Vec<String>> = Default::default();
@@ -209,19 +209,23 @@ fn remove_leftovers(jobs: &[Job]) -> usize {
         let stem = j.output.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         by_dir.entry(dir).or_default().extend([name, format!("{stem}.bin"), format!("{stem}_")]);
     }
-    let me = format!(".ease-gltf-{}.tmp", std::process::id());
+    let me = std::process::id().to_string();
     let mut removed = 0;
     for (dir, names) in by_dir {
         let Ok(rd) = std::fs::read_dir(dir) else { continue };
         let names: std::collections::HashSet<&str> = names.iter().map(String::as_str).collect();
         for e in rd.flatten() {
             let f = e.file_name().to_string_lossy().into_owned();
-            let Some(inner) = f.strip_prefix('.').filter(|_| f.ends_with(".tmp") && !f.ends_with(&me)) else {
+            let Some(inner) = f.strip_prefix('.').filter(|_| f.ends_with(".tmp")) else {
                 continue;
             };
-            let Some((name, pid)) = inner.strip_suffix(".tmp").and_then(|s| s.rsplit_once(".ease-gltf-")) else {
+            let Some((name, tag)) = inner.strip_suffix(".tmp").and_then(|s| s.rsplit_once(".ease-gltf-")) else {
                 continue;
             };
+            let pid = tag.split('-').next().unwrap_or("");
+            if pid == me {
+                continue;
+            }
             let extra_bin = name.rsplit_once('_').is_some_and(|(s, n)| {
                 names.contains(format!("{s}_").as_str()) && n.trim_end_matches(".bin").parse::<u32>().is_ok()
             });

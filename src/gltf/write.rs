@@ -262,9 +262,13 @@ fn commit(doc: &Document, laid: &LaidOut, files: Vec<Output>) -> Result<(), Stri
     Ok(())
 }
 
+/// `.NAME.ease-gltf-PID-N.tmp`: unique per process and call, so threads writing the same
+/// destination (a shared image in a batch) never share a temporary file.
 fn temp_path(path: &Path) -> PathBuf {
+    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.ease-gltf-{}.tmp", std::process::id()))
+    path.with_file_name(format!(".{name}.ease-gltf-{}-{n}.tmp", std::process::id()))
 }
 
 /// Writes a file through a buffer. Not fsync'ed: the rename makes the output appear whole or
