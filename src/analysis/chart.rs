@@ -1,6 +1,6 @@
 //! The spacing chart (the paper's interface): per node, its subsequences with a number of
 //! frames F and an acceleration A (the model Δ). `ease-gltf chart FILE` writes it;
-//! `ease-gltf FILE --chart CHART -o OUT` applies an edited one. Schema: docs/ANALYSIS.md.
+//! `ease-gltf FILE --chart CHART -o OUT` applies an edited one. Schema: the README, "The spacing chart".
 //!
 //! Applying: subsequence j keeps its key-frames on the input's clock (`start`, `end`), the
 //! motion between them is re-spaced with Δ = `accel`, and it lasts `frames` / fps in the output;

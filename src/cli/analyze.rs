@@ -15,7 +15,7 @@ use std::process::ExitCode;
 /// the measured Δ (Eq. 1-2), the best-fitting model Δ (least squares of the model curve to the
 /// normalized speeds, inside the positive-speed range), the model error (mean absolute
 /// difference of normalized speeds) and the category (ease-in Δ < -0.10, ease-out Δ > 0.11,
-/// even). Schema of `--json`: docs/ANALYSIS.md.
+/// even). Schema of `--json`: the README, "analyze".
 #[derive(Parser, Debug)]
 #[command(name = "ease-gltf analyze", version, long_about, max_term_width = 100)]
 struct Cli {

@@ -73,7 +73,7 @@ struct Cli {
     #[arg(long)]
     embed: bool,
 
-    /// Rules (TOML) from path and node-name patterns to options; see docs/BATCH.md.
+    /// Rules (TOML) from path and node-name patterns to options; see the README, "Config rules".
     #[arg(long, value_name = "FILE")]
     config: Option<PathBuf>,
 

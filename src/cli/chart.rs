@@ -16,7 +16,7 @@ use std::process::ExitCode;
 /// best-fitting model Δ), plus informative fields. Edit F and A, split a subsequence by writing
 /// it as two that meet at a new key-frame time, then apply it with
 /// `ease-gltf FILE --chart CHART -o OUT`: a changed F changes that subsequence's duration and
-/// moves every later key-frame. Schema: docs/ANALYSIS.md.
+/// moves every later key-frame. Schema: the README, "The spacing chart".
 #[derive(Parser, Debug)]
 #[command(name = "ease-gltf chart", version, long_about, max_term_width = 100)]
 struct Cli {
