@@ -33,7 +33,7 @@ pub use retime::{KeySpec, KeyTiming};
 use geometry::world::World;
 use geometry::Path as Trajectory;
 use glam::DVec3;
-use gltf::accessor::{add_f32_accessor, layout};
+use gltf::accessor::{add_f32_accessor, add_f32_data, layout, F32Data};
 use gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
 use gltf::animation::{read_keys, read_track};
 use gltf::write::{planned_paths, Container};
@@ -276,14 +276,14 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
         let done: Vec<Result<Retimed>> =
             batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names, detailed)).collect();
         for (t, r) in batch.iter().zip(done) {
-            let Retimed { baked: b, followers } = r?;
+            let Retimed { baked: b, followers, values, times_hash } = r?;
             warn_if_baked(&b, t, report);
             channel_reports(doc, t, &b, detailed, opts.report_times, report);
             if !t.followers.is_empty() {
                 warp_report(doc, t, &b, &followers, opts, detailed, report);
             }
             if t.world.is_none() {
-                writer.write(doc, t, b);
+                writer.write(doc, t, b.times, times_hash, values);
             }
             for (f, r) in t.followers.iter().zip(followers) {
                 writer.write_follower(doc, t.animation, f, r);
@@ -299,6 +299,10 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
 struct Retimed {
     baked: Baked,
     followers: Vec<Resampled>,
+    /// The baked positions with their bounds (moved out of `baked`), and a hash of the times:
+    /// prepared on the worker so that the sequential writer only edits the document.
+    values: F32Data,
+    times_hash: u64,
 }
 
 /// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
@@ -310,9 +314,11 @@ fn retime_track(
     names: &Names,
     detailed: bool,
 ) -> Result<Retimed> {
-    let baked = bake_track(doc, t, opts, file, names, detailed)?;
+    let mut baked = bake_track(doc, t, opts, file, names, detailed)?;
+    let values = F32Data::new(std::mem::take(&mut baked.values), 3);
+    let times_hash = hash_times(&baked.times);
     if t.followers.is_empty() {
-        return Ok(Retimed { baked, followers: Vec::new() });
+        return Ok(Retimed { baked, followers: Vec::new(), values, times_hash });
     }
     let warp = baked.warp();
     let followers = t
@@ -323,7 +329,7 @@ fn retime_track(
             Ok(resample(&keys, f.kind, &warp, opts.on > 1))
         })
         .collect::<Result<_>>()?;
-    Ok(Retimed { baked, followers })
+    Ok(Retimed { baked, followers, values, times_hash })
 }
 
 /// Output samples per second of a world-space trajectory's polyline, per output frame per
@@ -396,8 +402,20 @@ fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
 /// samplers pointed at them.
 struct TrackWriter {
     interpolation: Interpolation,
-    time_accessors: HashMap<Vec<u32>, usize>,
+    /// Time accessors written so far, by the hash of their times (with the times, to compare).
+    time_accessors: HashMap<u64, Vec<(Vec<f32>, usize)>>,
     dropped: Vec<usize>,
+}
+
+/// A hash of f32 times (by their bits).
+fn hash_times(times: &[f32]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    times.len().hash(&mut h);
+    for t in times {
+        t.to_bits().hash(&mut h);
+    }
+    h.finish()
 }
 
 impl TrackWriter {
@@ -406,17 +424,21 @@ impl TrackWriter {
         TrackWriter { interpolation, time_accessors: HashMap::new(), dropped: Vec::new() }
     }
 
-    fn write(&mut self, doc: &mut Document, t: &TrackPlan, b: Baked) {
-        let key: Vec<u32> = b.times.iter().map(|x| x.to_bits()).collect();
-        let input = match self.time_accessors.get(&key) {
-            Some(&i) => i,
-            None => {
-                let i = add_f32_accessor(doc, b.times, 1);
-                self.time_accessors.insert(key, i);
-                i
-            }
-        };
-        let output = add_f32_accessor(doc, b.values, 3);
+    /// The accessor of these times: one already written with the same times, or a new one.
+    fn times_accessor(&mut self, doc: &mut Document, times: Vec<f32>, hash: u64) -> usize {
+        let same = |a: &[f32]| a.len() == times.len() && a.iter().zip(&times).all(|(x, y)| x.to_bits() == y.to_bits());
+        let list = self.time_accessors.entry(hash).or_default();
+        if let Some(&(_, i)) = list.iter().find(|(t, _)| same(t)) {
+            return i;
+        }
+        let i = add_f32_accessor(doc, times.clone(), 1);
+        list.push((times, i));
+        i
+    }
+
+    fn write(&mut self, doc: &mut Document, t: &TrackPlan, times: Vec<f32>, times_hash: u64, values: F32Data) {
+        let input = self.times_accessor(doc, times, times_hash);
+        let output = add_f32_data(doc, values);
         let sampler = if t.shared {
             let s = duplicate_sampler(doc, t.animation, t.sampler);
             for &(c, _) in &t.channels {
@@ -440,15 +462,8 @@ impl TrackWriter {
         let components =
             old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
         let components = if r.width % components == 0 { components } else { 1 };
-        let key: Vec<u32> = r.times.iter().map(|x| x.to_bits()).collect();
-        let input = match self.time_accessors.get(&key) {
-            Some(&i) => i,
-            None => {
-                let i = add_f32_accessor(doc, r.times, 1);
-                self.time_accessors.insert(key, i);
-                i
-            }
-        };
+        let hash = hash_times(&r.times);
+        let input = self.times_accessor(doc, r.times, hash);
         let output = add_f32_accessor(doc, r.values, components);
         let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
         let others_use_it =

@@ -200,38 +200,60 @@ fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &
     Ok(())
 }
 
+/// f32 values with their per-component bounds, ready to become an accessor (the bounds can be
+/// computed on a worker thread, away from the document).
+#[derive(Clone, Debug)]
+pub struct F32Data {
+    pub values: Vec<f32>,
+    pub components: usize,
+    pub min: Vec<f32>,
+    pub max: Vec<f32>,
+}
+
+impl F32Data {
+    /// `values` (flattened, `components` per element) and their bounds.
+    pub fn new(values: Vec<f32>, components: usize) -> Self {
+        let mut min = vec![f32::INFINITY; components];
+        let mut max = vec![f32::NEG_INFINITY; components];
+        for e in values.chunks_exact(components) {
+            for c in 0..components {
+                // plain comparisons: the values are finite (NaN-aware f32::min is slower)
+                if e[c] < min[c] {
+                    min[c] = e[c];
+                }
+                if e[c] > max[c] {
+                    max[c] = e[c];
+                }
+            }
+        }
+        F32Data { values, components, min, max }
+    }
+}
+
 /// Appends a FLOAT accessor with `min`/`max`, in a bufferView of its own; returns its index.
 pub fn add_f32_accessor(doc: &mut Document, values: Vec<f32>, components: usize) -> usize {
-    let kind = match components {
+    add_f32_data(doc, F32Data::new(values, components))
+}
+
+/// [`add_f32_accessor`] for values whose bounds are known.
+pub fn add_f32_data(doc: &mut Document, data: F32Data) -> usize {
+    let kind = match data.components {
         1 => "SCALAR",
         2 => "VEC2",
         3 => "VEC3",
         4 => "VEC4",
-        _ => panic!("unsupported component count {components}"),
+        c => panic!("unsupported component count {c}"),
     };
-    let count = values.len() / components;
-    let mut min = vec![f32::INFINITY; components];
-    let mut max = vec![f32::NEG_INFINITY; components];
-    for e in values.chunks_exact(components) {
-        for c in 0..components {
-            // plain comparisons: the values are finite (NaN-aware f32::min is slower)
-            if e[c] < min[c] {
-                min[c] = e[c];
-            }
-            if e[c] > max[c] {
-                max[c] = e[c];
-            }
-        }
-    }
-    let view = doc.add_view(ViewBytes::F32(values));
+    let count = data.values.len() / data.components;
+    let view = doc.add_view(ViewBytes::F32(data.values));
     let mut acc = Map::new();
     acc.insert("bufferView".into(), Value::from(view));
     acc.insert("componentType".into(), Value::from(FLOAT));
     acc.insert("count".into(), Value::from(count));
     acc.insert("type".into(), Value::from(kind));
     // The exact f32 value widened to f64 reads back identically in any parser.
-    acc.insert("min".into(), Value::Array(min.iter().map(|&x| number(x as f64)).collect()));
-    acc.insert("max".into(), Value::Array(max.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("min".into(), Value::Array(data.min.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("max".into(), Value::Array(data.max.iter().map(|&x| number(x as f64)).collect()));
     let accessors = doc.array_mut("accessors");
     accessors.push(Value::Object(acc));
     accessors.len() - 1
