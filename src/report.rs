@@ -129,6 +129,25 @@ pub struct Report {
     pub warnings: Vec<String>,
 }
 
+/// One row per subsequence: times, frames, length, Δ asked / before / written, category.
+fn subsequence_table(s: &mut String, subs: &[Subsequence]) {
+    let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
+    for q in subs {
+        let _ = writeln!(
+            s,
+            "    {:>6.3}  {:>6.3}  {:>6.2}  {:>8.4}  {:>+7.3}  {:>8}  {:>9}  {}",
+            q.start,
+            q.end,
+            q.frames,
+            q.length,
+            q.accel,
+            opt(q.measured_accel_before),
+            opt(q.measured_accel),
+            q.category.as_str()
+        );
+    }
+}
+
 fn opt(v: Option<f64>) -> String {
     // Round first so that -0.0004 prints as +0.000, not -0.000.
     v.map_or("-".into(), |x| format!("{:+.3}", (x * 1000.0).round() / 1000.0 + 0.0))
@@ -180,21 +199,7 @@ impl Report {
                 );
                 continue;
             }
-            let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
-            for q in &c.subsequences {
-                let _ = writeln!(
-                    s,
-                    "    {:>6.3}  {:>6.3}  {:>6.2}  {:>8.4}  {:>+7.3}  {:>8}  {:>9}  {}",
-                    q.start,
-                    q.end,
-                    q.frames,
-                    q.length,
-                    q.accel,
-                    opt(q.measured_accel_before),
-                    opt(q.measured_accel),
-                    q.category.as_str()
-                );
-            }
+            subsequence_table(&mut s, &c.subsequences);
         }
         for w in &self.warps {
             self.warp_text(w, &mut s);
@@ -232,21 +237,7 @@ impl Report {
             w.largest_leap_at
         );
         if self.detailed && !w.subsequences.is_empty() {
-            let _ = writeln!(s, "      start     end  frames    length  Δ asked  Δ before  Δ written  category");
-            for q in &w.subsequences {
-                let _ = writeln!(
-                    s,
-                    "    {:>6.3}  {:>6.3}  {:>6.2}  {:>8.4}  {:>+7.3}  {:>8}  {:>9}  {}",
-                    q.start,
-                    q.end,
-                    q.frames,
-                    q.length,
-                    q.accel,
-                    opt(q.measured_accel_before),
-                    opt(q.measured_accel),
-                    q.category.as_str()
-                );
-            }
+            subsequence_table(s, &w.subsequences);
         }
     }
 

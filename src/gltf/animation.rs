@@ -79,6 +79,28 @@ pub fn key_count(doc: &Document, a: usize, s: usize) -> Result<usize, String> {
     Ok(super::accessor::layout(doc, input).map_err(|e| format!("animation {a} sampler {s} input: {e}"))?.count)
 }
 
+/// The key times of a sampler's input accessor, checked to be finite and strictly increasing
+/// (and FLOAT when `float_only`: the tracks the tool rewrites).
+fn read_times(doc: &Document, what: &str, input: usize, float_only: bool) -> Result<Vec<f64>, String> {
+    let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
+    if tl.components != 1 || (float_only && tl.component_type != FLOAT) {
+        let kind = if float_only { "SCALAR FLOAT" } else { "SCALAR" };
+        return Err(format!("{what}: input accessor {input} must be {kind}"));
+    }
+    for (k, t) in times.iter().enumerate() {
+        if !t.is_finite() {
+            return Err(format!("{what}: input time {k} is {t} (times must be finite)"));
+        }
+        if k > 0 && *t <= times[k - 1] {
+            return Err(format!(
+                "{what}: input times are not strictly increasing (key {k} at {t} s follows {} s)",
+                times[k - 1]
+            ));
+        }
+    }
+    Ok(times)
+}
+
 /// A translation track as stored: key times and values (with tangents for CUBICSPLINE).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
@@ -97,21 +119,7 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
     let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
     let output = get_usize(sampler, "output").ok_or_else(|| format!("{what} has no output"))?;
     let interpolation = interpolation(doc, a, s)?;
-    let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
-    if tl.components != 1 || tl.component_type != FLOAT {
-        return Err(format!("{what}: input accessor {input} must be SCALAR FLOAT"));
-    }
-    for (k, t) in times.iter().enumerate() {
-        if !t.is_finite() {
-            return Err(format!("{what}: input time {k} is {t} (times must be finite)"));
-        }
-        if k > 0 && *t <= times[k - 1] {
-            return Err(format!(
-                "{what}: input times are not strictly increasing (key {k} at {t} s follows {} s)",
-                times[k - 1]
-            ));
-        }
-    }
+    let times = read_times(doc, &what, input, true)?;
     let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
     if ol.components != 3 {
         return Err(format!("{what}: translation output accessor {output} must be VEC3"));
@@ -195,21 +203,7 @@ pub fn read_keys(doc: &Document, a: usize, s: usize) -> Result<Keys, String> {
     let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
     let output = get_usize(sampler, "output").ok_or_else(|| format!("{what} has no output"))?;
     let interpolation = interpolation(doc, a, s)?;
-    let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
-    if tl.components != 1 {
-        return Err(format!("{what}: input accessor {input} must be SCALAR"));
-    }
-    for (k, t) in times.iter().enumerate() {
-        if !t.is_finite() {
-            return Err(format!("{what}: input time {k} is {t} (times must be finite)"));
-        }
-        if k > 0 && *t <= times[k - 1] {
-            return Err(format!(
-                "{what}: input times are not strictly increasing (key {k} at {t} s follows {} s)",
-                times[k - 1]
-            ));
-        }
-    }
+    let times = read_times(doc, &what, input, false)?;
     let (values, _) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
     let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
     let slots = times.len() * per_key;
