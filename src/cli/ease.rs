@@ -15,6 +15,12 @@ use std::process::ExitCode;
 /// (Δ > 0.11 eases out of a key-frame, Δ < -0.10 eases into one). The result is baked: one key
 /// per frame (plus every key-frame time exactly), LINEAR. Everything else in the file is kept.
 ///
+/// Other commands (each has its own --help):
+///   ease-gltf batch IN... -o OUT_DIR    ease a whole library (parallel, resumable, sharded)
+///   ease-gltf analyze FILE              key-frames, measured and model Δ, category per subsequence
+///   ease-gltf chart FILE > chart.json   the spacing chart (F, A) to edit and apply with --chart
+///   ease-gltf plot FILE [OTHER] --node NAME -o plot.svg
+///
 /// Exit codes: 0 done, 1 a file could not be processed, 2 usage error.
 #[derive(Parser, Debug)]
 #[command(name = "ease-gltf", version, about, long_about, max_term_width = 100)]
