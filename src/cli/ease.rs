@@ -7,6 +7,12 @@ use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec, SpeedModel};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+const OTHER_COMMANDS: &str = "Other commands (each has its own --help):
+  ease-gltf batch IN... -o OUT_DIR    ease a whole library (parallel, resumable, sharded)
+  ease-gltf analyze FILE              key-frames, measured and model Δ, category per subsequence
+  ease-gltf chart FILE > chart.json   the spacing chart (F, A), to edit and apply with --chart
+  ease-gltf plot FILE [OTHER] --node NAME -o plot.svg";
+
 /// Write hand-animation easing into glTF 2.0 animations.
 ///
 /// Between two speed key-frames, each node's translation is re-spaced along its own path so
@@ -15,15 +21,9 @@ use std::process::ExitCode;
 /// (Δ > 0.11 eases out of a key-frame, Δ < -0.10 eases into one). The result is baked: one key
 /// per frame (plus every key-frame time exactly), LINEAR. Everything else in the file is kept.
 ///
-/// Other commands (each has its own --help):
-///   ease-gltf batch IN... -o OUT_DIR    ease a whole library (parallel, resumable, sharded)
-///   ease-gltf analyze FILE              key-frames, measured and model Δ, category per subsequence
-///   ease-gltf chart FILE > chart.json   the spacing chart (F, A) to edit and apply with --chart
-///   ease-gltf plot FILE [OTHER] --node NAME -o plot.svg
-///
 /// Exit codes: 0 done, 1 a file could not be processed, 2 usage error.
 #[derive(Parser, Debug)]
-#[command(name = "ease-gltf", version, about, long_about, max_term_width = 100)]
+#[command(name = "ease-gltf", version, about, long_about, max_term_width = 100, after_help = OTHER_COMMANDS)]
 struct Cli {
     /// Input .glb or .gltf file.
     input: PathBuf,
