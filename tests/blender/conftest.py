@@ -255,8 +255,12 @@ def run_tool(binary: Path, input_path, output_path, *extra, want_json: bool = Tr
 
 @pytest.fixture(scope="session")
 def ease(ease_bin):
-    """ease(input, output, *flags) -> ToolRun; `--json` is added, the report parsed when exit 0."""
+    """ease(input, output, *flags) -> ToolRun; `--json` is added, the report parsed when exit 0.
+    Without `--keys` in the flags, `--keys input` is passed: the checks compare the subsequence
+    boundaries with the input's keys (the default, `auto`, is tested in test_auto_keys_in_blender)."""
     def _run(input_path, output_path, *extra, **kw):
+        if not any(str(a).startswith("--keys") for a in extra):
+            extra = (*extra, "--keys", "input")
         return run_tool(ease_bin, input_path, output_path, *extra, **kw)
     return _run
 

@@ -746,6 +746,20 @@ def test_fixture_expectations(fixtures_dir, ease, out_dir):
                 assert s["measured_accel"] < 0, (c["node_name"], s)
 
 
+def test_auto_keys_in_blender(fixtures_dir, corpus_dir, ease, out_dir):
+    """--keys auto (the default): detected key-frames on baked channels; output checked as usual."""
+    for inp in (fixtures_dir / "baked.glb", corpus_dir / "CesiumMan.glb"):
+        out = out_dir / f"auto_{inp.name}"
+        run = ease(inp, out, "--accel", "0.2", "--keys", "auto")
+        assert run.returncode == 0, run.describe()
+        assert run.report.get("keys") == "auto", run.report.get("keys")
+        rep = OutputChecker(run, inp, accel=0.2, keys="auto", work_dir=out_dir).check()
+        retimed = [c for c in rep["channels"] if c["status"] == "retimed"]
+        assert retimed, inp.name
+        # the detected key-frames leave room for easing: subsequences of more than one frame
+        assert any(s["samples"] > 2 for c in retimed for s in c["subsequences"]), inp.name
+
+
 def test_keys_option_in_blender(fixtures_dir, ease, out_dir):
     """--keys T1,T2: key-frames at given times (plus channel start/end)."""
     inp = fixtures_dir / "bent_linear.gltf"
