@@ -207,7 +207,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn built_in_table_is_mod_el_md() {
+    fn built_in_table_is_model_md() {
         let m = SpeedModel::default();
         assert_eq!(m.coefficients[3], vec![0.01, -0.69, -0.13, 11.23]);
         assert_eq!(m.thresholds.ease_in_below, -0.10);
@@ -218,7 +218,6 @@ mod tests {
     fn positive_range_matches_model_md() {
         let m = SpeedModel::default();
         let (lo, hi) = m.positive_range;
-        eprintln!("positive range {lo:.6} {hi:.6}");
         assert!((lo - -0.682).abs() < 1e-3, "lo {lo}");
         assert!((hi - 0.694).abs() < 1e-3, "hi {hi}");
         assert!(m.min_speed(lo + 1e-6) > 0.0 && m.min_speed(lo - 1e-3) <= 0.0);
