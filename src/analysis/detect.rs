@@ -30,7 +30,7 @@
 //! half-window (the largest F). Each half-window has at least 3 steps, so that the test has
 //! residual degrees of freedom at 12 samples/s.
 
-use super::fit::{eval_poly, minimize_poly, model_fraction_polys, rss_poly};
+use super::fit::{eval_poly, minimize_poly, model_fraction_polys, rss_poly, Poly};
 use crate::model::SpeedModel;
 use glam::{DMat4, DVec3, DVec4};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
@@ -96,17 +96,25 @@ pub fn segment_cost(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: u
 /// the key-frames' own arc lengths fitted rather than taken as measured, noise at a key-frame
 /// sample does not tilt the whole fit.
 pub fn segment_cost_free(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
-    let n = (b - a + 1) as f64;
-    let ws = &w[a..=b];
-    let mean_w = ws.iter().sum::<f64>() / n;
-    let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
-    if b <= a + 1 || sww <= 0.0 {
+    if b <= a + 1 {
         return 0.0;
     }
     let polys = model_fraction_polys(model, &times[a..=b]);
+    cost_with_polys(&w[a..=b], &polys, model.positive_range)
+}
+
+/// [`segment_cost_free`] for the arc lengths `ws` of a segment whose model fractions (as
+/// polynomials in Δ) are `polys`.
+fn cost_with_polys(ws: &[f64], polys: &[Poly], (lo, hi): (f64, f64)) -> f64 {
+    let n = ws.len() as f64;
+    let mean_w = ws.iter().sum::<f64>() / n;
+    let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
+    if ws.len() <= 2 || sww <= 0.0 {
+        return 0.0;
+    }
     let deg = polys.iter().map(Vec::len).max().unwrap();
     let mut mean_f = vec![0.0; deg];
-    for p in &polys {
+    for p in polys {
         for (m, c) in mean_f.iter_mut().zip(p) {
             *m += c / n;
         }
@@ -115,7 +123,7 @@ pub fn segment_cost_free(model: &SpeedModel, times: &[f64], w: &[f64], a: usize,
     let mut pp = vec![0.0; deg];
     let mut qq = vec![0.0; 2 * deg - 1];
     let mut g = vec![0.0; deg];
-    for (x, p) in ws.iter().zip(&polys) {
+    for (x, p) in ws.iter().zip(polys) {
         for k in 0..deg {
             g[k] = p.get(k).copied().unwrap_or(0.0) - mean_f[k];
             pp[k] += (x - mean_w) * g[k];
@@ -134,8 +142,7 @@ pub fn segment_cost_free(model: &SpeedModel, times: &[f64], w: &[f64], a: usize,
             (sww - p * p / q).max(0.0)
         }
     };
-    let (lo, hi) = model.positive_range;
-    const STEPS: usize = 120;
+    const STEPS: usize = 24;
     let h = (hi - lo) / STEPS as f64;
     let (mut bi, mut bv) = (0, f64::INFINITY);
     for i in 0..=STEPS {
@@ -324,6 +331,7 @@ pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOp
     let sigma = noise_sigma(times, w);
     let floor = opts.floor * total / last as f64;
     let beta = opts.penalty * (sigma * sigma + floor * floor) * (n as f64).ln();
+    let mut fractions = FractionCache::new(times);
     // best[b]: the least penalized cost of samples 0..=b ending with a key-frame at b
     let mut best = vec![f64::INFINITY; n];
     let mut from = vec![usize::MAX; n];
@@ -333,7 +341,7 @@ pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOp
         loop {
             let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
             if best[a].is_finite() && long_enough {
-                let c = best[a] + segment_cost_free(model, times, w, a, b) + beta;
+                let c = best[a] + fractions.cost(model, times, w, a, b) + beta;
                 if c < best[b] {
                     best[b] = c;
                     from[b] = a;
@@ -356,6 +364,32 @@ pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOp
     }
     keys.reverse();
     keys
+}
+
+/// The model's fractions depend only on the normalized times of a segment; on a uniform grid
+/// (a baked channel) that is the number of samples alone, so they are computed once per length.
+struct FractionCache {
+    uniform: bool,
+    by_len: std::collections::HashMap<usize, Vec<Poly>>,
+}
+
+impl FractionCache {
+    fn new(times: &[f64]) -> Self {
+        let n = times.len();
+        let step = if n > 1 { (times[n - 1] - times[0]) / (n - 1) as f64 } else { 0.0 };
+        // uniform to 1/1000 of a step (f32 key times of a baked clip are): the fractions then
+        // differ by far less than the noise the cost is compared against
+        let uniform = n > 1 && step > 0.0 && times.windows(2).all(|p| ((p[1] - p[0]) - step).abs() <= 1e-3 * step);
+        FractionCache { uniform, by_len: Default::default() }
+    }
+
+    fn cost(&mut self, model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
+        if !self.uniform || b <= a + 1 {
+            return segment_cost_free(model, times, w, a, b);
+        }
+        let polys = self.by_len.entry(b - a + 1).or_insert_with(|| model_fraction_polys(model, &times[a..=b]));
+        cost_with_polys(&w[a..=b], polys, model.positive_range)
+    }
 }
 
 /// One F-test of the baseline scan: (F, p-value) for a key-frame at sample `c` against one
@@ -426,6 +460,22 @@ mod tests {
         let mut w: Vec<f64> = first.iter().map(|f| f * 1.0).collect();
         w.extend(second[1..].iter().map(|f| 1.0 + 2.0 * f));
         (t, w)
+    }
+
+    #[test]
+    fn cached_fractions_cost_what_direct_fractions_cost() {
+        // f32 key times of a baked clip: uniform to rounding, so the cache is used
+        let times: Vec<f64> = (0..200).map(|k| (k as f32 / 24.0) as f64).collect();
+        let w: Vec<f64> = times.iter().map(|t| t * t + (5.0 * t).sin()).collect();
+        let model = SpeedModel::default();
+        let mut cache = FractionCache::new(&times);
+        assert!(cache.uniform);
+        for (a, b) in [(0, 12), (100, 130), (150, 199), (3, 5)] {
+            let direct = segment_cost_free(&model, &times, &w, a, b);
+            let cached = cache.cost(&model, &times, &w, a, b);
+            assert!((direct - cached).abs() <= 1e-6 * direct.abs().max(1e-12), "{a}..{b}: {direct} vs {cached}");
+        }
+        assert!(!FractionCache::new(&[0.0, 0.1, 0.3]).uniform);
     }
 
     #[test]
