@@ -106,18 +106,23 @@ fn names(list: &[Value]) -> String {
     }
 }
 
+/// The animations `sel` names (all when it names none).
+fn selected_animations(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<Vec<usize>, Error> {
+    let anims = doc.array("animations");
+    Ok(match &sel.animation {
+        None => (0..anims.len()).collect(),
+        Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
+            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
+        })?],
+    })
+}
+
 /// Plans the retiming of `doc` (file errors name `file`).
 pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::path::Path) -> Result<Plan, Error> {
     if let Coherence::Driver { node, world } = coherence {
         return plan_driver(doc, sel, node, *world, file);
     }
-    let anims = doc.array("animations");
-    let selected_anims: Vec<usize> = match &sel.animation {
-        None => (0..anims.len()).collect(),
-        Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
-            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
-        })?],
-    };
+    let selected_anims = selected_animations(doc, sel, file)?;
     let nodes = doc.array("nodes");
     let selected_nodes: Option<Vec<usize>> = match &sel.nodes {
         None => None,
@@ -257,20 +262,14 @@ fn plan_driver(
     world: bool,
     file: &std::path::Path,
 ) -> Result<Plan, Error> {
-    let anims = doc.array("animations");
-    let selected_anims: Vec<usize> = match &sel.animation {
-        None => (0..anims.len()).collect(),
-        Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
-            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
-        })?],
-    };
+    let selected_anims = selected_animations(doc, sel, file)?;
     let nodes = doc.array("nodes");
     let node = find_by_name_or_index(nodes, "node", driver).ok_or_else(|| {
         Error::Usage(format!("{}: --driver: no node '{driver}' (nodes: {})", file.display(), names(nodes)))
     })?;
     let file_err = |m: String| Error::file(file, m);
     let name_of = |a: usize| {
-        anims[a]
+        doc.array("animations")[a]
             .get("name")
             .and_then(Value::as_str)
             .map_or_else(|| format!("animation {a}"), |n| format!("animation '{n}'"))

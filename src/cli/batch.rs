@@ -242,14 +242,9 @@ fn remove_leftovers(jobs: &[Job]) -> usize {
 
 /// Runs the batch command on the process arguments (`ease-gltf batch ...`).
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
-    let args = std::iter::once("ease-gltf batch".into()).chain(args.into_iter().skip(2));
-    let cli = match Cli::try_parse_from(args) {
+    let cli: Cli = match super::common::parse_or_exit(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
-        }
+        Err(code) => return code,
     };
     match run(&cli) {
         Ok(code) => code,

@@ -60,10 +60,20 @@ pub fn load_model(path: &Option<PathBuf>) -> Result<SpeedModel, Error> {
     }
 }
 
-/// Parses the arguments; on error (or --help) prints clap's message and gives the exit code.
+/// Parses a subcommand's arguments: the program and the subcommand's name (the first two
+/// arguments) become the binary name clap shows in usage lines ("ease-gltf batch"); see
+/// [`parse_args`].
 pub fn parse_or_exit<T: Parser>(args: Vec<std::ffi::OsString>) -> Result<T, ExitCode> {
-    // the subcommand's name is the first argument after the program
-    let args: Vec<_> = args.into_iter().enumerate().filter(|(i, _)| *i != 1).map(|(_, a)| a).collect();
+    let mut args = args.into_iter();
+    let program = std::path::PathBuf::from(args.next().unwrap_or_else(|| "ease-gltf".into()));
+    let name = program.file_name().map_or("ease-gltf".into(), |n| n.to_string_lossy().into_owned());
+    let sub = args.next().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    parse_args(std::iter::once(format!("{name} {sub}").into()).chain(args).collect())
+}
+
+/// Parses the arguments; on error (or --help) prints clap's message and gives the exit code
+/// (2 for a usage error, 0 for --help / --version).
+pub fn parse_args<T: Parser>(args: Vec<std::ffi::OsString>) -> Result<T, ExitCode> {
     T::try_parse_from(args).map_err(|e| {
         let code = if e.use_stderr() { 2 } else { 0 };
         let _ = e.print();

@@ -190,13 +190,9 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
 
 /// Runs the single-file command on the process arguments.
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
-    let cli = match Cli::try_parse_from(args) {
+    let cli: Cli = match super::common::parse_args(args) {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
-            let _ = e.print();
-            return ExitCode::from(code);
-        }
+        Err(code) => return code,
     };
     let result = options(&cli).and_then(|opts| ease_file(&cli.input, &cli.output, &opts));
     match result {
