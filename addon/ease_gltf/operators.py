@@ -103,12 +103,4 @@ class EASE_GLTF_OT_restore(bpy.types.Operator):
 
 classes = (EASE_GLTF_OT_apply, EASE_GLTF_OT_refresh, EASE_GLTF_OT_restore)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)

@@ -86,12 +86,4 @@ class EASE_GLTF_PT_graph(EaseSidebarPanel, bpy.types.Panel):
 
 classes = (EASE_GLTF_UL_subsequences, EASE_GLTF_PT_view3d, EASE_GLTF_PT_graph)
 
-
-def register():
-    for cls in classes:
-        bpy.utils.register_class(cls)
-
-
-def unregister():
-    for cls in reversed(classes):
-        bpy.utils.unregister_class(cls)
+register, unregister = bpy.utils.register_classes_factory(classes)
