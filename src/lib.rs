@@ -228,12 +228,12 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
 }
 
 /// The trajectory a track traces.
-pub fn trajectory(track: &gltf::animation::Track) -> Trajectory {
+pub fn trajectory(track: gltf::animation::Track) -> Trajectory {
     match track.interpolation {
         Interpolation::CubicSpline => {
-            Trajectory::cubic(track.times.clone(), &track.in_tangents, &track.values, &track.out_tangents)
+            Trajectory::cubic(track.times, &track.in_tangents, &track.values, &track.out_tangents)
         }
-        _ => Trajectory::linear(track.times.clone(), &track.values),
+        _ => Trajectory::polyline(track.times, track.values),
     }
 }
 
@@ -355,7 +355,7 @@ fn bake_track(
         }
         None => {
             let track = read_track(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?;
-            (trajectory(&track), None)
+            (trajectory(track), None)
         }
     };
     // τ is needed where other channels follow this one; the input's Δ for detailed reports
@@ -407,15 +407,20 @@ struct TrackWriter {
     dropped: Vec<usize>,
 }
 
-/// A hash of f32 times (by their bits).
+/// A hash of f32 times (by their bits), to find identical time tracks. Not SipHash: it only
+/// groups candidates (equal times are compared in full), so a fast multiplicative mix will do.
 fn hash_times(times: &[f32]) -> u64 {
-    use std::hash::{Hash, Hasher};
-    let mut h = std::collections::hash_map::DefaultHasher::new();
-    times.len().hash(&mut h);
-    for t in times {
-        t.to_bits().hash(&mut h);
+    const K: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mix = |h: u64, x: u64| (h.rotate_left(23) ^ x).wrapping_mul(K);
+    let mut pairs = times.chunks_exact(2);
+    let mut h = mix(0, times.len() as u64);
+    for p in &mut pairs {
+        h = mix(h, (p[0].to_bits() as u64) << 32 | p[1].to_bits() as u64);
     }
-    h.finish()
+    for t in pairs.remainder() {
+        h = mix(h, t.to_bits() as u64);
+    }
+    h
 }
 
 impl TrackWriter {

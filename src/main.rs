@@ -5,6 +5,11 @@ mod cli;
 
 use std::process::ExitCode;
 
+/// mimalloc: keeps freed memory for reuse across tracks, where glibc's allocator returned it to
+/// the system and page-faulted it back in for every track (~9% of a large file's time).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn main() -> ExitCode {
     let args: Vec<std::ffi::OsString> = std::env::args_os().collect();
     // one arm per subcommand; anything else is a file to ease

@@ -263,7 +263,7 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
     for t in &plan.tracks {
         let track =
             crate::gltf::animation::read_track(doc, t.animation, t.sampler).map_err(|m| crate::Error::file(path, m))?;
-        let traj = crate::trajectory(&track);
+        let traj = crate::trajectory(track);
         let baked = keys_one_frame_apart(traj.times());
         for &(c, node) in &t.channels {
             let rec = recorded.iter().find(|r| r.0 == t.animation && r.1 == node).map(|r| r.2.clone());

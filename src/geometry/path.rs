@@ -15,16 +15,38 @@ const INVERSE_REL_ACCURACY: f64 = 1e-13;
 #[derive(Clone, Debug)]
 pub struct Path {
     times: Vec<f64>,
-    segments: Vec<Segment>,
+    shape: Shape,
     /// Arc length at each key; `cum[0] = 0`.
     cum: Vec<f64>,
+}
+
+/// The pieces between the keys.
+#[derive(Clone, Debug)]
+enum Shape {
+    /// LINEAR: segment i is the line from point i to point i + 1 (kept as points: half the
+    /// memory of one `Segment` per key, and the lengths are the table's differences).
+    Polyline(Vec<DVec3>),
+    /// One segment per pair of keys (CUBICSPLINE).
+    Segments(Vec<Segment>),
 }
 
 impl Path {
     /// A polyline through `points` at `times` (LINEAR interpolation).
     pub fn linear(times: Vec<f64>, points: &[DVec3]) -> Self {
-        let segments = points.windows(2).map(|p| Segment::Line(Line { p0: p[0], p1: p[1] })).collect();
-        Self::from_segments(times, segments)
+        Self::polyline(times, points.to_vec())
+    }
+
+    /// [`Path::linear`], taking the points.
+    pub fn polyline(times: Vec<f64>, points: Vec<DVec3>) -> Self {
+        assert_eq!(times.len(), points.len(), "one point per key");
+        let mut cum = Vec::with_capacity(times.len());
+        let mut acc = 0.0;
+        cum.push(acc);
+        for p in points.windows(2) {
+            acc += p[0].distance(p[1]);
+            cum.push(acc);
+        }
+        Path { times, shape: Shape::Polyline(points), cum }
     }
 
     /// The glTF CUBICSPLINE curve: per key an in-tangent a_k, a value v_k and an out-tangent b_k;
@@ -51,7 +73,20 @@ impl Path {
         for s in &segments {
             cum.push(cum.last().unwrap() + s.length());
         }
-        Path { times, segments, cum }
+        Path { times, shape: Shape::Segments(segments), cum }
+    }
+
+    /// Number of segments (keys - 1; 0 for a single key).
+    fn segment_count(&self) -> usize {
+        self.times.len().saturating_sub(1)
+    }
+
+    /// The point at parameter `u` of segment `i`.
+    fn eval(&self, i: usize, u: f64) -> DVec3 {
+        match &self.shape {
+            Shape::Polyline(p) => Line { p0: p[i], p1: p[i + 1] }.eval(u),
+            Shape::Segments(s) => s[i].eval(u),
+        }
     }
 
     /// Key times.
@@ -71,7 +106,7 @@ impl Path {
 
     /// The segment index and local parameter of time `t` (clamped to the path's span).
     fn locate_time(&self, t: f64) -> (usize, f64) {
-        let n = self.segments.len();
+        let n = self.segment_count();
         if n == 0 {
             return (0, 0.0);
         }
@@ -82,28 +117,32 @@ impl Path {
 
     /// The original motion's position at time `t`: exactly the key value at a key time.
     pub fn point_at_time(&self, t: f64) -> DVec3 {
-        if self.segments.is_empty() {
+        if self.segment_count() == 0 {
             return DVec3::NAN;
         }
         let (i, u) = self.locate_time(t);
-        self.segments[i].eval(u)
+        self.eval(i, u)
     }
 
     /// Arc length travelled by time `t`: exactly the table's value at a key time.
     pub fn arclen_at_time(&self, t: f64) -> f64 {
-        if self.segments.is_empty() {
+        if self.segment_count() == 0 {
             return 0.0;
         }
         let (i, u) = self.locate_time(t);
-        match u {
-            0.0 => self.cum[i],
-            1.0 => self.cum[i + 1],
-            _ => self.cum[i] + self.segments[i].arclen_to(u, self.accuracy(i)),
+        match (u, &self.shape) {
+            (0.0, _) => self.cum[i],
+            (1.0, _) => self.cum[i + 1],
+            (_, Shape::Polyline(p)) => self.cum[i] + Line { p0: p[i], p1: p[i + 1] }.arclen_to(u, 0.0),
+            (_, Shape::Segments(s)) => self.cum[i] + s[i].arclen_to(u, self.accuracy(i)),
         }
     }
 
     fn accuracy(&self, i: usize) -> f64 {
-        self.segments[i].length() * INVERSE_REL_ACCURACY
+        match &self.shape {
+            Shape::Polyline(_) => 0.0, // lines invert exactly
+            Shape::Segments(s) => s[i].length() * INVERSE_REL_ACCURACY,
+        }
     }
 
     /// Points at the non-decreasing arc lengths `w`, walking the table forward once; the
@@ -116,7 +155,7 @@ impl Path {
 
     /// [`Path::points_at_arclens`] into `out` (same length as `w`).
     pub fn points_at_arclens_into(&self, w: &[f64], out: &mut [DVec3]) {
-        self.walk(w, |k, i, u| out[k] = self.segments[i].eval(u));
+        self.walk(w, |k, i, u| out[k] = self.eval(i, u));
     }
 
     /// Times at which the original motion has travelled the non-decreasing arc lengths `w`
@@ -145,7 +184,7 @@ impl Path {
     /// Calls `f(k, segment, parameter)` for each of the non-decreasing arc lengths `w[k]`,
     /// walking the table forward once; the parameters never decrease.
     fn walk(&self, w: &[f64], mut f: impl FnMut(usize, usize, f64)) {
-        let n = self.segments.len();
+        let n = self.segment_count();
         if n == 0 {
             return;
         }
@@ -162,9 +201,9 @@ impl Path {
             if moved {
                 last_u = 0.0;
             }
-            let u = match &self.segments[i] {
+            let u = match &self.shape {
                 // a line's length is in the table already: no square root per sample
-                Segment::Line(_) => {
+                Shape::Polyline(_) => {
                     let len = self.cum[i + 1] - self.cum[i];
                     if len > 0.0 {
                         ((s - self.cum[i]) / len).clamp(0.0, 1.0)
@@ -172,7 +211,7 @@ impl Path {
                         0.0
                     }
                 }
-                seg => seg.inv_arclen(s - self.cum[i], self.accuracy(i)),
+                Shape::Segments(seg) => seg[i].inv_arclen(s - self.cum[i], self.accuracy(i)),
             }
             .max(last_u);
             last_u = u;
@@ -196,7 +235,7 @@ impl TimeCursor<'_> {
     /// The position at time `t` (clamped to the span); equals [`Path::point_at_time`].
     pub fn point_at(&mut self, t: f64) -> DVec3 {
         let p = self.path;
-        let n = p.segments.len();
+        let n = p.segment_count();
         if n == 0 {
             return DVec3::NAN;
         }
@@ -207,7 +246,7 @@ impl TimeCursor<'_> {
             self.i += 1;
         }
         let (t0, t1) = (p.times[self.i], p.times[self.i + 1]);
-        p.segments[self.i].eval(((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+        p.eval(self.i, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
     }
 }
 

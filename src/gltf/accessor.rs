@@ -213,20 +213,43 @@ pub struct F32Data {
 impl F32Data {
     /// `values` (flattened, `components` per element) and their bounds.
     pub fn new(values: Vec<f32>, components: usize) -> Self {
-        let mut min = vec![f32::INFINITY; components];
-        let mut max = vec![f32::NEG_INFINITY; components];
-        for e in values.chunks_exact(components) {
-            for c in 0..components {
-                // plain comparisons: the values are finite (NaN-aware f32::min is slower)
-                if e[c] < min[c] {
-                    min[c] = e[c];
-                }
-                if e[c] > max[c] {
-                    max[c] = e[c];
-                }
+        let (min, max) = match components {
+            1 => bounds::<1>(&values),
+            2 => bounds::<2>(&values),
+            3 => bounds::<3>(&values),
+            4 => bounds::<4>(&values),
+            c => bounds_of(&values, c),
+        };
+        F32Data { values, components, min, max }
+    }
+}
+
+/// Per-component bounds of elements of `C` components (a fixed size: the loop is unrolled).
+fn bounds<const C: usize>(values: &[f32]) -> (Vec<f32>, Vec<f32>) {
+    let (mut min, mut max) = ([f32::INFINITY; C], [f32::NEG_INFINITY; C]);
+    fold_bounds(values, &mut min, &mut max);
+    (min.to_vec(), max.to_vec())
+}
+
+/// [`bounds`] for any number of components.
+fn bounds_of(values: &[f32], components: usize) -> (Vec<f32>, Vec<f32>) {
+    let (mut min, mut max) = (vec![f32::INFINITY; components], vec![f32::NEG_INFINITY; components]);
+    fold_bounds(values, &mut min, &mut max);
+    (min, max)
+}
+
+#[inline(always)]
+fn fold_bounds(values: &[f32], min: &mut [f32], max: &mut [f32]) {
+    for e in values.chunks_exact(min.len()) {
+        for ((&x, lo), hi) in e.iter().zip(min.iter_mut()).zip(max.iter_mut()) {
+            // plain comparisons: the values are finite (NaN-aware f32::min is slower)
+            if x < *lo {
+                *lo = x;
+            }
+            if x > *hi {
+                *hi = x;
             }
         }
-        F32Data { values, components, min, max }
     }
 }
 

@@ -75,19 +75,27 @@ pub fn accel_from_steps(times: &[f64], steps: &[f64]) -> Option<f64> {
         return None;
     }
     let mean_speed = length / duration;
-    let delta = |k: usize| steps[k] / (times[k + 1] - times[k]) / mean_speed;
     let mean_t = times[..m].iter().sum::<f64>() / m as f64;
     let hmax = times[..m].iter().fold(0.0f64, |a, t| a.max((t - mean_t).abs()));
-    let t_hat = |k: usize| (times[k] - mean_t) / hmax;
+    // (t̂_k, δ_k) computed once each (on the stack for up to 64 steps)
+    let mut small = [(0.0, 0.0); 64];
+    let mut large = Vec::new();
+    let points: &mut [(f64, f64)] = if m <= small.len() {
+        &mut small[..m]
+    } else {
+        large.resize(m, (0.0, 0.0));
+        &mut large
+    };
     let (mut sx, mut sy) = (0.0, 0.0);
-    for k in 0..m {
-        sx += t_hat(k);
-        sy += delta(k);
+    for (k, p) in points.iter_mut().enumerate() {
+        *p = ((times[k] - mean_t) / hmax, steps[k] / (times[k + 1] - times[k]) / mean_speed);
+        sx += p.0;
+        sy += p.1;
     }
     let (mx, my) = (sx / m as f64, sy / m as f64);
     let (mut sxy, mut sxx) = (0.0, 0.0);
-    for k in 0..m {
-        let (x, y) = (t_hat(k) - mx, delta(k) - my);
+    for &(t, d) in points.iter() {
+        let (x, y) = (t - mx, d - my);
         sxy += x * y;
         sxx += x * x;
     }

@@ -29,7 +29,18 @@ pub fn arc_fractions_into(model: &SpeedModel, times: &[f64], delta: f64, out: &m
     }
     let m = n - 1;
     let total = times[n - 1] - times[0];
-    let dt = |k: usize| (times[k + 1] - times[k]) / total;
+    // step durations / T, each divided once (a subsequence rarely has more than 64 steps)
+    let mut small = [0.0; 64];
+    let mut large = Vec::new();
+    let dt: &mut [f64] = if m <= small.len() {
+        &mut small[..m]
+    } else {
+        large.resize(m, 0.0);
+        &mut large
+    };
+    for (k, d) in dt.iter_mut().enumerate() {
+        *d = (times[k + 1] - times[k]) / total;
+    }
     // Eq. 2 normalized time of step k, and the model's speed there (Eq. 3)
     let mean_t = times[..m].iter().sum::<f64>() / m as f64;
     let hmax = times[..m].iter().fold(0.0f64, |a, t| a.max((t - mean_t).abs()));
@@ -37,16 +48,16 @@ pub fn arc_fractions_into(model: &SpeedModel, times: &[f64], delta: f64, out: &m
     // out[k] = δ_k for now
     out.extend((0..m).map(|k| eval_cubic(&cubic, (times[k] - mean_t) / hmax)));
     // Σ (δ_k - c) dt_k = 1 with Σ dt_k = 1  ⇒  c = Σ δ_k dt_k - 1
-    let c = (0..m).map(|k| out[k] * dt(k)).sum::<f64>() - 1.0;
-    let negative = (0..m).any(|k| (out[k] - c) * dt(k) < 0.0);
+    let c = out.iter().zip(dt.iter()).map(|(d, t)| d * t).sum::<f64>() - 1.0;
+    let negative = out.iter().zip(dt.iter()).any(|(d, t)| (d - c) * t < 0.0);
     if negative {
-        let sum: f64 = (0..m).map(|k| out[k].max(0.0) * dt(k)).sum();
-        for (k, d) in out.iter_mut().enumerate() {
-            *d = if sum > 0.0 { d.max(0.0) * dt(k) / sum } else { dt(k) };
+        let sum: f64 = out.iter().zip(dt.iter()).map(|(d, t)| d.max(0.0) * t).sum();
+        for (d, t) in out.iter_mut().zip(dt.iter()) {
+            *d = if sum > 0.0 { d.max(0.0) * t / sum } else { *t };
         }
     } else {
-        for (k, d) in out.iter_mut().enumerate() {
-            *d = (*d - c) * dt(k);
+        for (d, t) in out.iter_mut().zip(dt.iter()) {
+            *d = (*d - c) * t;
         }
     }
     cumulate_in_place(out);

@@ -105,11 +105,15 @@ pub fn bake_with(
     let mut points = vec![DVec3::ZERO; times.len()];
     let mut source_times = if with_tau { vec![0.0; times.len()] } else { Vec::new() };
     let mut scratch = Scratch::default();
+    // each key-frame's place on the path, found once (a subsequence shares its ends)
+    let ends: Vec<End> =
+        keys.source.iter().map(|&t| End { arclen: path.arclen_at_time(t), point: path.point_at_time(t) }).collect();
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let source = (keys.source[j], keys.source[j + 1]);
         scratch.arclens.clear();
-        ease_subsequence(path, source, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
+        let span = (ends[j], ends[j + 1]);
+        ease_subsequence(path, span, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
         // The eased arc lengths of the interior samples, when the part moves (left empty when
         // it stands still: τ is linear there).
         if with_tau {
@@ -128,8 +132,9 @@ pub fn bake_with(
         .enumerate()
         .map(|(j, pair)| {
             let source = (keys.source[j], keys.source[j + 1]);
-            let sub = Sub { source, range: (pair[0], pair[1]), delta: accels[j], before: extras.before };
-            report(path, &mut cursor, &times, &values, sub, fps, model, &mut scratch)
+            let length = ends[j + 1].arclen - ends[j].arclen;
+            let sub = Sub { source, length, range: (pair[0], pair[1]), delta: accels[j], before: extras.before };
+            report(&mut cursor, &times, &values, sub, fps, model, &mut scratch)
         })
         .collect();
     Baked { times: times.iter().map(|&t| t as f32).collect(), values, source_times, subsequences }
@@ -144,11 +149,17 @@ struct Scratch {
     steps: Vec<f64>,
 }
 
-/// Positions for the output samples `ts` of one subsequence whose key-frames are at the input
-/// times `source`.
+/// A key-frame on the input path: its arc length and position.
+#[derive(Clone, Copy, Debug)]
+struct End {
+    arclen: f64,
+    point: DVec3,
+}
+
+/// Positions for the output samples `ts` of one subsequence between the key-frames `span`.
 fn ease_subsequence(
     path: &Path,
-    source: (f64, f64),
+    span: (End, End),
     ts: &[f64],
     delta: f64,
     model: &SpeedModel,
@@ -156,10 +167,10 @@ fn ease_subsequence(
     scratch: &mut Scratch,
 ) {
     let n = ts.len();
-    let (start, end) = (path.arclen_at_time(source.0), path.arclen_at_time(source.1));
+    let (start, end) = (span.0.arclen, span.1.arclen);
     let length = end - start;
-    out[0] = path.point_at_time(source.0);
-    out[n - 1] = path.point_at_time(source.1);
+    out[0] = span.0.point;
+    out[n - 1] = span.1.point;
     if n <= 2 {
         return;
     }
@@ -188,6 +199,8 @@ fn is_still(length: f64, from: DVec3, to: DVec3) -> bool {
 /// One subsequence: its key-frames on the input's clock, its samples, its Δ.
 struct Sub {
     source: (f64, f64),
+    /// Arc length of the path between the key-frames.
+    length: f64,
     range: (usize, usize),
     delta: f64,
     /// Measure the input too.
@@ -196,7 +209,6 @@ struct Sub {
 
 #[allow(clippy::too_many_arguments)]
 fn report(
-    path: &Path,
     cursor: &mut TimeCursor,
     times: &[f64],
     values: &[f32],
@@ -208,7 +220,7 @@ fn report(
     let (a, b) = sub.range;
     let ts = &times[a..=b];
     let (t0, t1) = (ts[0], ts[ts.len() - 1]);
-    let length = path.arclen_at_time(sub.source.1) - path.arclen_at_time(sub.source.0);
+    let length = sub.length;
     let at = |i: usize| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64);
     let still = is_still(length, at(a), at(b));
     let (measured, before) = if !still {
