@@ -33,20 +33,21 @@ pub use retime::{KeySpec, KeyTiming};
 use geometry::world::World;
 use geometry::Path as Trajectory;
 use glam::DVec3;
-use gltf::accessor::{add_f32_accessor, add_f32_data, layout, F32Data};
+use gltf::accessor::{add_deferred_f32, add_f32_accessor, add_f32_data, layout, F32Data};
 use gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
-use gltf::animation::{read_keys, read_track};
-use gltf::write::{planned_paths, Container};
+use gltf::animation::{read_keys, read_track, track_source, TrackSource};
+use gltf::write::{planned_paths, Container, DeferredSink};
 use gltf::Document;
 pub use plan::Coherence;
 use plan::{Follower, Plan, Selection, TrackPlan};
 use rayon::prelude::*;
 use report::{ChannelReport, ChannelSummary, FollowerReport, WarpReport};
 use retime::resample::{resample, Resampled};
-use retime::{bake_with, Baked, Extras};
+use retime::{bake_at, bake_with, Baked, Extras};
 use serde_json::Value;
 use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// Above this many retimed tracks the report keeps per-channel summaries only (unless asked).
 const DETAIL_LIMIT: usize = 256;
@@ -157,11 +158,36 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let mut report = new_report(input, output, opts);
     report.warnings.extend(plan.warnings.iter().cloned());
-    let dropped = retime(&mut doc, &plan, opts, input, &mut report)?;
+    // Tracks are baked straight into the output file unless it embeds its buffers as text.
+    let defer = container != (Container::Gltf { embed: true });
+    let Retimed { dropped, deferred } = retime(&mut doc, &plan, opts, input, &mut report, defer)?;
     if let Some(stamp) = &opts.stamp {
         stamp_asset(&mut doc, stamp.clone());
     }
-    let (stats, _) = gltf::write::write(&mut doc, &dropped, output, container).map_err(|m| Error::file(output, m))?;
+    let detailed = report.detailed;
+    let input_error = std::sync::Mutex::new(None);
+    let bakes = std::sync::Mutex::new(Vec::new());
+    let fill = |sink: &DeferredSink| {
+        let done = bake_deferred(&deferred, sink, opts, detailed, (input, output)).map_err(|e| {
+            let m = e.to_string();
+            *input_error.lock().unwrap() = Some(e);
+            m
+        })?;
+        let bounds = done.iter().map(|(i, _, data)| (*i, data.min.clone(), data.max.clone())).collect();
+        *bakes.lock().unwrap() = done;
+        Ok(bounds)
+    };
+    let written = gltf::write::write_with(&mut doc, &dropped, output, container, Box::new(fill));
+    if let Some(e) = input_error.into_inner().unwrap() {
+        return Err(e);
+    }
+    let (stats, _) = written.map_err(|m| Error::file(output, m))?;
+    for (i, r, _) in bakes.into_inner().unwrap() {
+        let t = &plan.tracks[i];
+        warn_if_baked(&r, t, &mut report);
+        channel_reports(&doc, t, &r, &mut report);
+    }
+    kept_channel_reports(&doc, &plan, &mut report);
     report.accessors_removed = stats.accessors_removed;
     if let Some(ext) = stats.kept_because_of {
         if !dropped.is_empty() {
@@ -264,21 +290,48 @@ fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Op
 
 /// Tracks retimed in parallel per batch, then written into the document: bounds the memory
 /// held by intermediate results on large files.
-const TRACKS_PER_BATCH: usize = 16;
+const TRACKS_PER_BATCH: usize = 64;
 
-/// Retimes every planned track (in parallel), writes the results into the document and the
-/// report; returns the accessors no longer used by the retimed samplers.
-fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, report: &mut Report) -> Result<Vec<usize>> {
+/// What [`retime`] leaves to do.
+struct Retimed {
+    /// Accessors no longer used by the retimed samplers.
+    dropped: Vec<usize>,
+    /// Tracks whose samples are baked while the output is written (by their plan index).
+    deferred: Vec<(usize, DeferredTrack)>,
+}
+
+/// Retimes every planned track (in parallel) and writes the results into the document and the
+/// report. With `defer`, tracks that nothing follows get their samplers and accessors now but
+/// are baked later, straight into the output file ([`bake_deferred`]).
+fn retime(
+    doc: &mut Document,
+    plan: &Plan,
+    opts: &EaseOptions,
+    file: &Path,
+    report: &mut Report,
+    defer: bool,
+) -> Result<Retimed> {
     let names = Names::of(doc);
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let mut writer = TrackWriter::new(opts.on);
-    for batch in plan.tracks.chunks(TRACKS_PER_BATCH) {
-        let done: Vec<Result<Retimed>> =
-            batch.par_iter().map(|t| retime_track(doc, t, opts, file, &names, detailed)).collect();
-        for (t, r) in batch.iter().zip(done) {
-            let Retimed { baked: b, followers, values, times_hash } = r?;
-            warn_if_baked(&b, t, report);
-            channel_reports(doc, t, &b, detailed, opts.report_times, report);
+    let mut deferred = Vec::new();
+    for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
+        let done: Vec<Result<Prepared>> =
+            batch.par_iter().map(|t| prepare_track(doc, t, opts, file, &names, detailed, defer)).collect();
+        for (k, (t, r)) in batch.iter().zip(done).enumerate() {
+            let d = match r? {
+                Prepared::Now(d) => d,
+                Prepared::Deferred(mut d) => {
+                    let i = b * TRACKS_PER_BATCH + k;
+                    writer.write_deferred(doc, t, i, &mut d);
+                    deferred.push((i, d));
+                    continue;
+                }
+            };
+            let Done { baked: b, followers, values, times_hash } = d;
+            let r = TrackReport::of(&b, detailed, opts.report_times);
+            warn_if_baked(&r, t, report);
+            channel_reports(doc, t, &r, report);
             if !t.followers.is_empty() {
                 warp_report(doc, t, &b, &followers, opts, detailed, report);
             }
@@ -290,13 +343,99 @@ fn retime(doc: &mut Document, plan: &Plan, opts: &EaseOptions, file: &Path, repo
             }
         }
     }
-    kept_channel_reports(doc, plan, report);
     report.detailed = detailed;
-    Ok(writer.finish())
+    Ok(Retimed { dropped: writer.finish(), deferred })
+}
+
+/// A track baked now, or one whose bake waits for the output file.
+enum Prepared {
+    Now(Done),
+    Deferred(DeferredTrack),
+}
+
+/// A track to be baked into the output file: where its data is, its key-frames and Δs, and its
+/// output times (known before the bake: they make the accessors).
+struct DeferredTrack {
+    source: TrackSource,
+    keys: KeyTiming,
+    accels: Vec<f64>,
+    /// Output times (shared by the tracks with the same times once written) and the index of
+    /// each key-frame in them.
+    times: Arc<Vec<f32>>,
+    key_index: Vec<usize>,
+    times_hash: u64,
+}
+
+/// Retimes one track now, or (`defer`, nothing follows it, a plain translation track) finds its
+/// key-frames and output times only.
+fn prepare_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+    defer: bool,
+) -> Result<Prepared> {
+    // followers need the bake's time warp, world paths the parents' motion: baked now
+    let deferrable = defer && t.followers.is_empty() && t.world.is_none();
+    let source =
+        if deferrable { track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? } else { None };
+    let Some(source) = source else {
+        return Ok(Prepared::Now(retime_track(doc, t, opts, file, names, detailed)?));
+    };
+    let (keys, accels) = match timing_for(names, t, &opts.timings) {
+        Some(timing) => (timing.keys.clone(), timing.accels.clone()),
+        None => {
+            let times = source.times(&doc.buffers).map_err(|m| Error::file(file, m))?;
+            let keys = if opts.keys.needs_positions(&times) {
+                let track = source.read(&doc.buffers).map_err(|m| Error::file(file, m))?;
+                opts.keys.key_times(&trajectory(track), opts.fps)
+            } else {
+                opts.keys.key_times_of(&times, opts.fps)
+            };
+            let accels = accels_for(opts, t, file, keys.len())?;
+            (KeyTiming::same(keys), accels)
+        }
+    };
+    let (sample_times, key_index) = retime::samples::sample_times(&keys.output, opts.fps, opts.on);
+    let times: Vec<f32> = sample_times.iter().map(|&t| t as f32).collect();
+    let times_hash = hash_times(&times);
+    Ok(Prepared::Deferred(DeferredTrack { source, keys, accels, times: Arc::new(times), key_index, times_hash }))
+}
+
+/// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
+/// its plan index, its bake (without values) and its values' bounds.
+fn bake_deferred(
+    deferred: &[(usize, DeferredTrack)],
+    sink: &DeferredSink,
+    opts: &EaseOptions,
+    detailed: bool,
+    (input, output): (&Path, &Path),
+) -> Result<Vec<(usize, TrackReport, F32Data)>> {
+    let extras = Extras { tau: false, before: detailed };
+    deferred
+        .par_iter()
+        .map(|(i, d)| {
+            let track = d.source.read(sink.buffers).map_err(|m| Error::file(input, m))?;
+            // the times are f32 values: widening gives back what sample_times computed
+            let times = d.times.iter().map(|&t| t as f64).collect();
+            let path = trajectory(track);
+            let mut baked = bake_at(&path, &d.keys, &d.accels, times, &d.key_index, opts.fps, &opts.model, extras);
+            if baked.times != *d.times {
+                let m = format!("internal error: track {i} baked at other times than planned; nothing was written");
+                return Err(Error::file(output, m));
+            }
+            let data = F32Data::new(std::mem::take(&mut baked.values), 3);
+            sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
+            let r = TrackReport::of(&baked, detailed, opts.report_times);
+            Ok((*i, r, F32Data { values: Vec::new(), ..data }))
+        })
+        .collect()
 }
 
 /// A baked track and its followers resampled through its τ.
-struct Retimed {
+struct Done {
     baked: Baked,
     followers: Vec<Resampled>,
     /// The baked positions with their bounds (moved out of `baked`), and a hash of the times:
@@ -313,12 +452,12 @@ fn retime_track(
     file: &Path,
     names: &Names,
     detailed: bool,
-) -> Result<Retimed> {
+) -> Result<Done> {
     let mut baked = bake_track(doc, t, opts, file, names, detailed)?;
     let values = F32Data::new(std::mem::take(&mut baked.values), 3);
     let times_hash = hash_times(&baked.times);
     if t.followers.is_empty() {
-        return Ok(Retimed { baked, followers: Vec::new(), values, times_hash });
+        return Ok(Done { baked, followers: Vec::new(), values, times_hash });
     }
     let warp = baked.warp();
     let followers = t
@@ -329,7 +468,7 @@ fn retime_track(
             Ok(resample(&keys, f.kind, &warp, opts.on > 1))
         })
         .collect::<Result<_>>()?;
-    Ok(Retimed { baked, followers, values, times_hash })
+    Ok(Done { baked, followers, values, times_hash })
 }
 
 /// Output samples per second of a world-space trajectory's polyline, per output frame per
@@ -368,34 +507,62 @@ fn bake_track(
         (KeySpec::Input, Some(keys)) => keys,
         _ => opts.keys.key_times(&path, opts.fps),
     };
-    let accels = match &opts.accels {
-        Some(list) if list.len() != keys.len() - 1 => {
-            return Err(Error::Usage(format!(
-                "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
-                file.display(),
-                list.len(),
-                t.animation,
-                t.sampler,
-                keys.len() - 1
-            )))
-        }
-        Some(list) => list.clone(),
-        None => vec![opts.accel; keys.len() - 1],
-    };
+    let accels = accels_for(opts, t, file, keys.len())?;
     Ok(bake_with(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model, extras))
 }
 
-fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
-    let short = baked.subsequences.iter().filter(|s| s.samples <= 2).count();
-    if short == 0 {
+/// The Δ of each of the subsequences between `keys` key-frames (`--accels`, else `--accel`).
+fn accels_for(opts: &EaseOptions, t: &TrackPlan, file: &Path, keys: usize) -> Result<Vec<f64>> {
+    match &opts.accels {
+        Some(list) if list.len() != keys - 1 => Err(Error::Usage(format!(
+            "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
+            file.display(),
+            list.len(),
+            t.animation,
+            t.sampler,
+            keys - 1
+        ))),
+        Some(list) => Ok(list.clone()),
+        None => Ok(vec![opts.accel; keys - 1]),
+    }
+}
+
+fn warn_if_baked(r: &TrackReport, t: &TrackPlan, report: &mut Report) {
+    if r.short == 0 {
         return;
     }
     report.warnings.push(format!(
-        "animation {} sampler {}: {short} of {} subsequences have no frame between their key-frames (keys one frame apart, as in a baked animation): easing cannot act there; choose speed key-frames with --keys T1,T2,...",
+        "animation {} sampler {}: {} of {} subsequences have no frame between their key-frames (keys one frame apart, as in a baked animation): easing cannot act there; choose speed key-frames with --keys T1,T2,...",
         t.animation,
         t.sampler,
-        baked.subsequences.len()
+        r.short,
+        r.summary.subsequences
     ));
+}
+
+/// What the report says of a retimed track: made from its bake on the worker, so that bakes
+/// need not be kept until the report is written.
+struct TrackReport {
+    samples: usize,
+    summary: ChannelSummary,
+    /// Subsequences without a frame between their key-frames.
+    short: usize,
+    /// Output times (when the report lists them).
+    times: Vec<f64>,
+    /// Per subsequence (in detailed reports).
+    subsequences: Vec<retime::Subsequence>,
+}
+
+impl TrackReport {
+    fn of(b: &Baked, detailed: bool, times: bool) -> Self {
+        TrackReport {
+            samples: b.times.len(),
+            summary: ChannelSummary::of(&b.subsequences),
+            short: b.subsequences.iter().filter(|s| s.samples <= 2).count(),
+            times: if times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
+            subsequences: if detailed { b.subsequences.clone() } else { Vec::new() },
+        }
+    }
 }
 
 /// Writes baked tracks into the document: new accessors (identical time tracks share one),
@@ -403,9 +570,12 @@ fn warn_if_baked(baked: &Baked, t: &TrackPlan, report: &mut Report) {
 struct TrackWriter {
     interpolation: Interpolation,
     /// Time accessors written so far, by the hash of their times (with the times, to compare).
-    time_accessors: HashMap<u64, Vec<(Vec<f32>, usize)>>,
+    time_accessors: HashMap<u64, Vec<(SharedTimes, usize)>>,
     dropped: Vec<usize>,
 }
+
+/// Output times, shared by the tracks that have the same.
+type SharedTimes = Arc<Vec<f32>>;
 
 /// A hash of f32 times (by their bits), to find identical time tracks. Not SipHash: it only
 /// groups candidates (equal times are compared in full), so a fast multiplicative mix will do.
@@ -431,19 +601,39 @@ impl TrackWriter {
 
     /// The accessor of these times: one already written with the same times, or a new one.
     fn times_accessor(&mut self, doc: &mut Document, times: Vec<f32>, hash: u64) -> usize {
-        let same = |a: &[f32]| a.len() == times.len() && a.iter().zip(&times).all(|(x, y)| x.to_bits() == y.to_bits());
+        self.shared_times_accessor(doc, Arc::new(times), hash).0
+    }
+
+    /// [`TrackWriter::times_accessor`], also giving the times as kept (shared by every track
+    /// with the same times).
+    fn shared_times_accessor(&mut self, doc: &mut Document, times: Arc<Vec<f32>>, hash: u64) -> (usize, Arc<Vec<f32>>) {
+        let same =
+            |a: &[f32]| a.len() == times.len() && a.iter().zip(times.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
         let list = self.time_accessors.entry(hash).or_default();
-        if let Some(&(_, i)) = list.iter().find(|(t, _)| same(t)) {
-            return i;
+        if let Some((t, i)) = list.iter().find(|(t, _)| same(t)) {
+            return (*i, t.clone());
         }
-        let i = add_f32_accessor(doc, times.clone(), 1);
-        list.push((times, i));
-        i
+        let i = add_f32_accessor(doc, times.to_vec(), 1);
+        list.push((times.clone(), i));
+        (i, times)
     }
 
     fn write(&mut self, doc: &mut Document, t: &TrackPlan, times: Vec<f32>, times_hash: u64, values: F32Data) {
         let input = self.times_accessor(doc, times, times_hash);
         let output = add_f32_data(doc, values);
+        self.point_sampler(doc, t, input, output);
+    }
+
+    /// [`TrackWriter::write`] for a track baked later into the deferred view `id`.
+    fn write_deferred(&mut self, doc: &mut Document, t: &TrackPlan, id: usize, d: &mut DeferredTrack) {
+        let (input, shared) = self.shared_times_accessor(doc, d.times.clone(), d.times_hash);
+        d.times = shared;
+        let output = add_deferred_f32(doc, d.times.len(), 3, id);
+        self.point_sampler(doc, t, input, output);
+    }
+
+    /// Points the track's sampler (or its own copy, when channels share it) at new accessors.
+    fn point_sampler(&mut self, doc: &mut Document, t: &TrackPlan, input: usize, output: usize) {
         let sampler = if t.shared {
             let s = duplicate_sampler(doc, t.animation, t.sampler);
             for &(c, _) in &t.channels {
@@ -512,8 +702,7 @@ fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {
     doc.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
 }
 
-fn channel_reports(doc: &Document, t: &TrackPlan, b: &Baked, detailed: bool, times: bool, report: &mut Report) {
-    let summary = ChannelSummary::of(&b.subsequences);
+fn channel_reports(doc: &Document, t: &TrackPlan, r: &TrackReport, report: &mut Report) {
     for &(c, node) in &t.channels {
         report.channels.push(ChannelReport {
             animation: t.animation,
@@ -524,10 +713,10 @@ fn channel_reports(doc: &Document, t: &TrackPlan, b: &Baked, detailed: bool, tim
             interpolation: t.interpolation.as_str().into(),
             status: "retimed",
             reason: None,
-            samples: b.times.len(),
-            summary: summary.clone(),
-            times: if times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
-            subsequences: if detailed { b.subsequences.clone() } else { Vec::new() },
+            samples: r.samples,
+            summary: r.summary.clone(),
+            times: r.times.clone(),
+            subsequences: r.subsequences.clone(),
         });
     }
 }

@@ -115,35 +115,83 @@ fn view_slice<'a>(doc: &'a Document, view: usize, what: &str) -> Result<ViewSlic
 /// Decodes accessor `index` to f64, flattened (`count * components` values).
 pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), String> {
     let l = layout(doc, index)?;
+    let mut out = match place(doc, index, &l)? {
+        Some(p) => p.decode(&doc.buffers)?,
+        None => vec![0.0; l.count * l.components],
+    };
+    if let Some(sparse) = doc.array("accessors")[index].get("sparse") {
+        apply_sparse(doc, index, sparse, &l, &mut out)?;
+    }
+    Ok((out, l))
+}
+
+/// A dense accessor (a bufferView, no sparse substitution) resolved to where its bytes are:
+/// read later from the buffers alone, without the document's JSON (which a repack rewrites).
+#[derive(Clone, Debug)]
+pub struct Placed {
+    pub layout: Layout,
+    buffer: usize,
+    /// Byte offset of the first element in the buffer.
+    offset: usize,
+    stride: usize,
+}
+
+/// Accessor `index` as a [`Placed`], or `None` when it is sparse or has no bufferView.
+pub fn placed(doc: &Document, index: usize) -> Result<Option<Placed>, String> {
+    let l = layout(doc, index)?;
+    if doc.array("accessors")[index].get("sparse").is_some() {
+        return Ok(None);
+    }
+    place(doc, index, &l)
+}
+
+/// The bytes' place of accessor `index` (bounds-checked), `None` without a bufferView.
+fn place(doc: &Document, index: usize, l: &Layout) -> Result<Option<Placed>, String> {
     let acc = &doc.array("accessors")[index];
-    let csize = component_size(l.component_type).unwrap();
-    let elem = csize * l.components;
-    let mut out = vec![0.0; l.count * l.components];
-    if let Some(view) = get_usize(acc, "bufferView") {
-        let slice = view_slice(doc, view, &format!("accessor {index}"))?;
-        let offset = get_usize(acc, "byteOffset").unwrap_or(0);
-        let stride = slice.stride.unwrap_or(elem);
-        if stride < elem {
-            return Err(format!("accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"));
-        }
-        let needed = if l.count > 0 { offset + stride * (l.count - 1) + elem } else { offset };
-        if needed > slice.len {
-            return Err(format!(
-                "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
-                slice.len
-            ));
+    let Some(view) = get_usize(acc, "bufferView") else {
+        return Ok(None);
+    };
+    let slice = view_slice(doc, view, &format!("accessor {index}"))?;
+    let elem = component_size(l.component_type).unwrap() * l.components;
+    let offset = get_usize(acc, "byteOffset").unwrap_or(0);
+    let stride = slice.stride.unwrap_or(elem);
+    if stride < elem {
+        return Err(format!("accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"));
+    }
+    let needed = if l.count > 0 { offset + stride * (l.count - 1) + elem } else { offset };
+    if needed > slice.len {
+        return Err(format!(
+            "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
+            slice.len
+        ));
+    }
+    let buffer = get_usize(&doc.array("bufferViews")[view], "buffer").unwrap();
+    Ok(Some(Placed { layout: l.clone(), buffer, offset: slice.offset + offset, stride }))
+}
+
+impl Placed {
+    /// The values, flattened, from the buffers the place was resolved in.
+    pub fn decode(&self, buffers: &[Buffer]) -> Result<Vec<f64>, String> {
+        let l = &self.layout;
+        let csize = component_size(l.component_type).unwrap();
+        let elem = csize * l.components;
+        let mut out = vec![0.0; l.count * l.components];
+        if l.count == 0 {
+            return Ok(out);
         }
         // only the accessor's own bytes are read (a view may hold many accessors)
-        let bytes = slice.bytes(offset, needed.max(offset))?;
-        if l.component_type == FLOAT && stride == elem {
+        let len = self.stride * (l.count - 1) + elem;
+        let bytes = buffers[self.buffer]
+            .bytes(self.offset, self.offset + len)
+            .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))?;
+        if l.component_type == FLOAT && self.stride == elem {
             // the common case (animation data): tightly packed f32
-            let packed = &bytes[..elem * l.count];
-            for (o, c) in out.iter_mut().zip(packed.chunks_exact(4)) {
+            for (o, c) in out.iter_mut().zip(bytes.chunks_exact(4)) {
                 *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
             }
         } else {
             for i in 0..l.count {
-                let base = i * stride;
+                let base = i * self.stride;
                 for c in 0..l.components {
                     let at = base + c * csize;
                     out[i * l.components + c] =
@@ -151,11 +199,8 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
                 }
             }
         }
+        Ok(out)
     }
-    if let Some(sparse) = acc.get("sparse") {
-        apply_sparse(doc, index, sparse, &l, &mut out)?;
-    }
-    Ok((out, l))
 }
 
 fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &mut [f64]) -> Result<(), String> {
@@ -260,23 +305,59 @@ pub fn add_f32_accessor(doc: &mut Document, values: Vec<f32>, components: usize)
 
 /// [`add_f32_accessor`] for values whose bounds are known.
 pub fn add_f32_data(doc: &mut Document, data: F32Data) -> usize {
-    let kind = match data.components {
+    let count = data.values.len() / data.components;
+    let components = data.components;
+    let view = doc.add_view(ViewBytes::F32(data.values));
+    push_f32_accessor(doc, view, count, components, &data.min, &data.max)
+}
+
+/// Appends a FLOAT accessor of `count` elements whose bytes are produced while the output is
+/// written (a [`ViewBytes::Deferred`] view known by `id`); its bounds are set then with
+/// [`set_deferred_bounds`]. Until then they hold the longest number text JSON can have, so that
+/// the document's JSON never grows when they are set.
+pub fn add_deferred_f32(doc: &mut Document, count: usize, components: usize, id: usize) -> usize {
+    let view = doc.add_view(ViewBytes::Deferred { id, len: count * components * 4 });
+    let i = push_f32_accessor(doc, view, count, components, &[], &[]);
+    let widest = Value::Array(vec![serde_json::from_str(WIDEST_F32_TEXT).unwrap(); components]);
+    let acc = &mut doc.array_mut("accessors")[i];
+    acc["min"] = widest.clone();
+    acc["max"] = widest;
+    i
+}
+
+/// The longest text of an f32 widened to f64 as JSON writes it (24 bytes; found by search
+/// over the f32 values).
+const WIDEST_F32_TEXT: &str = "-0.000010003828720073216";
+
+/// Sets the bounds of an accessor made by [`add_deferred_f32`] (its JSON never grows).
+pub fn set_deferred_bounds(accessor: &mut Value, min: &[f32], max: &[f32]) {
+    accessor["min"] = Value::Array(min.iter().map(|&x| number(x as f64)).collect());
+    accessor["max"] = Value::Array(max.iter().map(|&x| number(x as f64)).collect());
+}
+
+fn push_f32_accessor(
+    doc: &mut Document,
+    view: usize,
+    count: usize,
+    components: usize,
+    min: &[f32],
+    max: &[f32],
+) -> usize {
+    let kind = match components {
         1 => "SCALAR",
         2 => "VEC2",
         3 => "VEC3",
         4 => "VEC4",
         c => panic!("unsupported component count {c}"),
     };
-    let count = data.values.len() / data.components;
-    let view = doc.add_view(ViewBytes::F32(data.values));
     let mut acc = Map::new();
     acc.insert("bufferView".into(), Value::from(view));
     acc.insert("componentType".into(), Value::from(FLOAT));
     acc.insert("count".into(), Value::from(count));
     acc.insert("type".into(), Value::from(kind));
     // The exact f32 value widened to f64 reads back identically in any parser.
-    acc.insert("min".into(), Value::Array(data.min.iter().map(|&x| number(x as f64)).collect()));
-    acc.insert("max".into(), Value::Array(data.max.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("min".into(), Value::Array(min.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("max".into(), Value::Array(max.iter().map(|&x| number(x as f64)).collect()));
     let accessors = doc.array_mut("accessors");
     accessors.push(Value::Object(acc));
     accessors.len() - 1

@@ -1,7 +1,7 @@
 //! Animation objects: channels, samplers and the translation tracks they hold, validated.
 
-use super::accessor::{read_f64, FLOAT};
-use super::document::{get_usize, Document};
+use super::accessor::{placed, read_f64, Layout, Placed, FLOAT};
+use super::document::{get_usize, Buffer, Document};
 use glam::DVec3;
 use serde_json::{Map, Value};
 
@@ -83,6 +83,10 @@ pub fn key_count(doc: &Document, a: usize, s: usize) -> Result<usize, String> {
 /// (and FLOAT when `float_only`: the tracks the tool rewrites).
 fn read_times(doc: &Document, what: &str, input: usize, float_only: bool) -> Result<Vec<f64>, String> {
     let (times, tl) = read_f64(doc, input).map_err(|e| format!("{what} input: {e}"))?;
+    check_times(what, input, times, &tl, float_only)
+}
+
+fn check_times(what: &str, input: usize, times: Vec<f64>, tl: &Layout, float_only: bool) -> Result<Vec<f64>, String> {
     if tl.components != 1 || (float_only && tl.component_type != FLOAT) {
         let kind = if float_only { "SCALAR FLOAT" } else { "SCALAR" };
         return Err(format!("{what}: input accessor {input} must be {kind}"));
@@ -114,13 +118,31 @@ pub struct Track {
 /// Reads the translation track of sampler `s` of animation `a`, checking that times are finite
 /// and strictly increasing and that the output count matches.
 pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
+    let (what, input, output, interpolation) = sampler_parts(doc, a, s)?;
+    let times = read_times(doc, &what, input, true)?;
+    let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
+    assemble(&what, output, interpolation, times, flat, &ol)
+}
+
+/// Sampler `s` of animation `a`: a name for messages, its input and output accessors, its
+/// interpolation.
+fn sampler_parts(doc: &Document, a: usize, s: usize) -> Result<(String, usize, usize, Interpolation), String> {
     let what = format!("animation {a} sampler {s}");
     let sampler = &doc.array("animations")[a]["samplers"][s];
     let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
     let output = get_usize(sampler, "output").ok_or_else(|| format!("{what} has no output"))?;
-    let interpolation = interpolation(doc, a, s)?;
-    let times = read_times(doc, &what, input, true)?;
-    let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
+    Ok((what, input, output, interpolation(doc, a, s)?))
+}
+
+/// A track from its checked times and its output accessor's flattened values.
+fn assemble(
+    what: &str,
+    output: usize,
+    interpolation: Interpolation,
+    times: Vec<f64>,
+    flat: Vec<f64>,
+    ol: &Layout,
+) -> Result<Track, String> {
     if ol.components != 3 {
         return Err(format!("{what}: translation output accessor {output} must be VEC3"));
     }
@@ -145,6 +167,42 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
         (Vec::new(), v, Vec::new())
     };
     Ok(Track { times, values, in_tangents, out_tangents, interpolation })
+}
+
+/// A translation track located in the buffers ([`Placed`] accessors): read later from the
+/// buffers alone, after the document's JSON has been rewritten.
+#[derive(Clone, Debug)]
+pub struct TrackSource {
+    what: String,
+    input: usize,
+    output: usize,
+    interpolation: Interpolation,
+    times: Placed,
+    values: Placed,
+}
+
+/// Sampler `s` of animation `a` as a [`TrackSource`]; `None` when an accessor is sparse or has
+/// no bufferView (read those with [`read_track`]).
+pub fn track_source(doc: &Document, a: usize, s: usize) -> Result<Option<TrackSource>, String> {
+    let (what, input, output, interpolation) = sampler_parts(doc, a, s)?;
+    let times = placed(doc, input).map_err(|e| format!("{what} input: {e}"))?;
+    let values = placed(doc, output).map_err(|e| format!("{what} output: {e}"))?;
+    Ok(times.zip(values).map(|(times, values)| TrackSource { what, input, output, interpolation, times, values }))
+}
+
+impl TrackSource {
+    /// The key times, checked as [`read_track`] checks them.
+    pub fn times(&self, buffers: &[Buffer]) -> Result<Vec<f64>, String> {
+        let times = self.times.decode(buffers).map_err(|e| format!("{} input: {e}", self.what))?;
+        check_times(&self.what, self.input, times, &self.times.layout, true)
+    }
+
+    /// The whole track, checked as [`read_track`] checks it.
+    pub fn read(&self, buffers: &[Buffer]) -> Result<Track, String> {
+        let times = self.times(buffers)?;
+        let flat = self.values.decode(buffers).map_err(|e| format!("{} output: {e}", self.what))?;
+        assemble(&self.what, self.output, self.interpolation, times, flat, &self.values.layout)
+    }
 }
 
 /// Points sampler `s` of animation `a` at new accessors with a new interpolation, keeping its

@@ -155,6 +155,12 @@ pub enum ViewBytes {
     Bytes(Vec<u8>),
     /// f32 values, stored little-endian.
     F32(Vec<f32>),
+    /// `len` bytes produced while the output is written (see [`super::write::write_with`]),
+    /// known by `id`.
+    Deferred {
+        id: usize,
+        len: usize,
+    },
 }
 
 impl ViewBytes {
@@ -163,6 +169,7 @@ impl ViewBytes {
         match self {
             ViewBytes::Bytes(b) => b.len(),
             ViewBytes::F32(v) => v.len() * 4,
+            ViewBytes::Deferred { len, .. } => *len,
         }
     }
 
@@ -184,6 +191,9 @@ impl ViewBytes {
                 }
                 Ok(())
             }
+            ViewBytes::Deferred { id, .. } => Err(std::io::Error::other(format!(
+                "deferred bufferView {id} has no bytes here (written only into a file)"
+            ))),
         }
     }
 

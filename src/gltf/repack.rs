@@ -10,6 +10,7 @@ use super::accessor::{component_size, layout};
 use super::document::{get_usize, Document, ViewBytes};
 use serde_json::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::io::Write as _;
 
 /// Extensions whose index references (if any) this module rewrites.
 pub const KNOWN_EXTENSIONS: &[&str] = &[
@@ -191,6 +192,16 @@ pub enum Piece {
     Zeros(usize),
 }
 
+/// A deferred view's place in the output buffers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Deferred {
+    pub id: usize,
+    pub buffer: usize,
+    /// Byte offset within the output buffer.
+    pub offset: usize,
+    pub len: usize,
+}
+
 /// The buffers after a repack: what each consists of. The bytes are only gathered when
 /// written, so nothing is copied twice.
 #[derive(Debug, Default)]
@@ -210,6 +221,48 @@ impl LaidOut {
             }
         }
         Ok(())
+    }
+
+    /// Writes output buffer `i` at the position of `out`, leaving holes where deferred views go.
+    pub(crate) fn write_buffer_around_deferred(
+        &self,
+        doc: &Document,
+        i: usize,
+        out: &mut super::write::Positioned,
+    ) -> std::io::Result<()> {
+        for p in &self.pieces[i] {
+            match *p {
+                Piece::Pending(v) if matches!(self.pending[&v], ViewBytes::Deferred { .. }) => {
+                    out.skip(self.pending[&v].len())?
+                }
+                Piece::Input { buffer, start, end } => doc.buffers[buffer].copy_to(start, end, out)?,
+                Piece::Pending(v) => self.pending[&v].write_to(out)?,
+                Piece::Zeros(n) => out.write_all(&vec![0; n])?,
+            }
+        }
+        Ok(())
+    }
+
+    /// Where the deferred views are: per view, its id, output buffer and byte offset there.
+    pub fn deferred(&self) -> Vec<Deferred> {
+        let mut out = Vec::new();
+        for (buffer, pieces) in self.pieces.iter().enumerate() {
+            let mut offset = 0;
+            for p in pieces {
+                let len = match *p {
+                    Piece::Input { start, end, .. } => end - start,
+                    Piece::Pending(v) => {
+                        if let ViewBytes::Deferred { id, len } = self.pending[&v] {
+                            out.push(Deferred { id, buffer, offset, len });
+                        }
+                        self.pending[&v].len()
+                    }
+                    Piece::Zeros(n) => n,
+                };
+                offset += len;
+            }
+        }
+        out
     }
 
     /// Output buffer `i` as one vector.

@@ -4,11 +4,12 @@
 //! renamed over it; the .gltf (or .glb) itself is renamed last, so an interrupted run leaves
 //! either the old output or the new one, never a partial file.
 
-use super::document::{Document, ViewBytes};
+use super::document::{get_usize, Document, ViewBytes};
 use super::read::io_reason;
 use super::repack::{repack, LaidOut, RepackOptions, RepackStats};
 use super::uri::{decode_data_uri, encode_data_uri, image_mime, percent_decode, percent_encode};
 use serde_json::Value;
+use std::collections::HashMap;
 use std::io::Write;
 use std::path::{Component, Path, PathBuf};
 
@@ -35,6 +36,8 @@ impl Container {
 /// What a file to be written holds.
 enum Content {
     Bytes(Vec<u8>),
+    /// The document's JSON, pretty-printed (a .gltf).
+    Json,
     /// Output buffer `i` of the layout.
     Buffer(usize),
     /// A GLB: the document's JSON as its JSON chunk and output buffer 0 (if any) as the BIN chunk.
@@ -58,6 +61,32 @@ pub fn write(
     path: &Path,
     container: Container,
 ) -> Result<(RepackStats, Vec<PathBuf>), String> {
+    write_with(doc, dropped, path, container, Box::new(|_| Ok(Vec::new())))
+}
+
+/// Bounds (min, max) of the accessor of each deferred view, by the view's id.
+pub type DeferredBounds = Vec<(usize, Vec<f32>, Vec<f32>)>;
+
+/// Produces the bytes of every deferred view (see [`ViewBytes::Deferred`]) into the sink, and
+/// their accessors' bounds.
+pub type Fill<'a> = Box<dyn FnOnce(&DeferredSink) -> Result<DeferredBounds, String> + 'a>;
+
+/// [`write`] for a document with deferred views (accessors made by
+/// [`super::accessor::add_deferred_f32`]): the output files are laid out and written with holes
+/// where those views go, `fill` writes them (from any threads: the writes are positional), then
+/// the accessors get their bounds and the JSON is written. The views' bytes are never all in
+/// memory at once, and the writing overlaps with producing them.
+///
+/// A GLB's JSON chunk must come before its BIN chunk, so its length is reserved from the JSON
+/// with the widest bounds text; the real bounds are never longer, and the chunk is padded with
+/// spaces (as the GLB format pads JSON chunks; about 10 bytes per bound).
+pub fn write_with(
+    doc: &mut Document,
+    dropped: &[usize],
+    path: &Path,
+    container: Container,
+    fill: Fill<'_>,
+) -> Result<(RepackStats, Vec<PathBuf>), String> {
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut files = place_images(doc, &out_dir, container)?;
     let (stats, laid) = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
@@ -65,9 +94,7 @@ pub fn write(
         Container::Glb => glb_content(doc, &laid)?,
         Container::Gltf { embed } => {
             files.extend(place_buffers(doc, &laid, path, embed));
-            let mut text = serde_json::to_vec_pretty(&doc.json).map_err(|e| e.to_string())?;
-            text.push(b'\n');
-            Content::Bytes(text)
+            Content::Json
         }
     };
     files.push(Output { path: path.to_path_buf(), content: main });
@@ -75,7 +102,12 @@ pub fn write(
         return Err("the input changed while it was being processed; nothing was written".into());
     }
     let written = files.iter().map(|f| f.path.clone()).collect();
-    commit(doc, &laid, files)?;
+    let deferred = laid.deferred();
+    if deferred.is_empty() {
+        commit(doc, &laid, files)?;
+    } else {
+        commit_deferred(doc, &laid, files, &deferred, fill)?;
+    }
     Ok((stats, written))
 }
 
@@ -209,6 +241,10 @@ impl Write for Counter {
 fn write_content(doc: &Document, laid: &LaidOut, content: &Content, out: &mut impl Write) -> std::io::Result<()> {
     match content {
         Content::Bytes(b) => out.write_all(b),
+        Content::Json => {
+            serde_json::to_writer_pretty(&mut *out, &doc.json)?;
+            out.write_all(b"\n")
+        }
         Content::Buffer(i) => laid.write_buffer(doc, *i, out),
         Content::Glb { bin } => {
             let mut count = Counter(0);
@@ -258,6 +294,253 @@ fn commit(doc: &Document, laid: &LaidOut, files: Vec<Output>) -> Result<(), Stri
             cleanup(&temps[i..]);
             return Err(format!("cannot write '{}': {}", dst.display(), io_reason(&e)));
         }
+    }
+    Ok(())
+}
+
+/// Where the deferred views' bytes go: positional writes into the output's temporary files,
+/// safe from several threads at once.
+pub struct DeferredSink<'a> {
+    /// The input's buffers (to read what the views are made from).
+    pub buffers: &'a [super::document::Buffer],
+    places: HashMap<usize, (&'a std::fs::File, u64, usize)>,
+}
+
+impl DeferredSink<'_> {
+    /// Writes the bytes of deferred view `id` (exactly its length).
+    pub fn write(&self, id: usize, bytes: &[u8]) -> Result<(), String> {
+        let &(file, at, len) = self.places.get(&id).ok_or_else(|| format!("no deferred view {id}"))?;
+        if bytes.len() != len {
+            return Err(format!("deferred view {id}: {} bytes for a view of {len}", bytes.len()));
+        }
+        write_all_at(file, bytes, at).map_err(|e| format!("cannot write the output: {}", io_reason(&e)))
+    }
+
+    /// Writes f32 values (little-endian) as the bytes of deferred view `id`.
+    pub fn write_f32(&self, id: usize, values: &[f32]) -> Result<(), String> {
+        #[cfg(target_endian = "little")]
+        return self.write(id, bytemuck::cast_slice(values));
+        #[cfg(not(target_endian = "little"))]
+        return self.write(id, &values.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>());
+    }
+}
+
+/// Positional write of all of `bytes` at `offset`.
+fn write_all_at(file: &std::fs::File, bytes: &[u8], offset: u64) -> std::io::Result<()> {
+    #[cfg(unix)]
+    return std::os::unix::fs::FileExt::write_all_at(file, bytes, offset);
+    #[cfg(windows)]
+    {
+        let (mut bytes, mut offset) = (bytes, offset);
+        while !bytes.is_empty() {
+            let n = std::os::windows::fs::FileExt::seek_write(file, bytes, offset)?;
+            bytes = &bytes[n..];
+            offset += n as u64;
+        }
+        Ok(())
+    }
+}
+
+/// A buffered writer at a position of a file, which can leave holes ([`Positioned::skip`]).
+pub(crate) struct Positioned<'a> {
+    file: &'a std::fs::File,
+    at: u64,
+    buf: Vec<u8>,
+}
+
+impl<'a> Positioned<'a> {
+    fn new(file: &'a std::fs::File, at: u64) -> Self {
+        Positioned { file, at, buf: Vec::with_capacity(1 << 20) }
+    }
+
+    /// Leaves `n` bytes as they are (written later, or zeros).
+    pub(crate) fn skip(&mut self, n: usize) -> std::io::Result<()> {
+        self.flush()?;
+        self.at += n as u64;
+        Ok(())
+    }
+}
+
+impl Write for Positioned<'_> {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if self.buf.len() + b.len() > self.buf.capacity() {
+            self.flush()?;
+        }
+        if b.len() >= self.buf.capacity() {
+            write_all_at(self.file, b, self.at)?;
+            self.at += b.len() as u64;
+        } else {
+            self.buf.extend_from_slice(b);
+        }
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        write_all_at(self.file, &self.buf, self.at)?;
+        self.at += self.buf.len() as u64;
+        self.buf.clear();
+        Ok(())
+    }
+}
+
+/// A temporary file being written, removed on drop unless kept.
+struct Temp {
+    path: PathBuf,
+    dst: PathBuf,
+    file: std::fs::File,
+    keep: bool,
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        if !self.keep {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// [`commit`] for deferred views: see [`write_with`].
+fn commit_deferred(
+    doc: &mut Document,
+    laid: &LaidOut,
+    files: Vec<Output>,
+    deferred: &[super::repack::Deferred],
+    fill: Fill<'_>,
+) -> Result<(), String> {
+    let fail = |path: &Path, e: std::io::Error| format!("cannot write '{}': {}", path.display(), io_reason(&e));
+    let mut temps = Vec::new();
+    // Where each output buffer starts in which file (deferred views sit in buffers).
+    let mut buffer_at: HashMap<usize, (usize, u64)> = HashMap::new();
+    let mut reserved = 0;
+    for f in &files {
+        let tmp = temp_path(&f.path);
+        if let Some(dir) = tmp.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| fail(&f.path, e))?;
+        }
+        let file = std::fs::File::create(&tmp).map_err(|e| fail(&f.path, e))?;
+        let t = Temp { path: tmp, dst: f.path.clone(), file, keep: false };
+        let body = |w: &mut Positioned| -> std::io::Result<()> {
+            match &f.content {
+                Content::Buffer(i) => laid.write_buffer_around_deferred(doc, *i, w),
+                Content::Glb { bin: Some(i) } => {
+                    let len = laid.buffer_len(*i) as u64;
+                    laid.write_buffer_around_deferred(doc, *i, w)?;
+                    w.flush()?;
+                    // zero padding of the BIN chunk, and the end of a trailing hole
+                    w.file.set_len(w.at - len + ((len + 3) & !3))
+                }
+                Content::Glb { bin: None } | Content::Json => Ok(()),
+                other => write_content(doc, laid, other, w),
+            }
+        };
+        let start = match &f.content {
+            Content::Glb { bin } => {
+                reserved = json_len(&doc.json).map_err(|e| fail(&f.path, e))?;
+                if let Some(i) = bin {
+                    buffer_at.insert(*i, (temps.len(), glb_bin_start(reserved)));
+                }
+                glb_bin_start(reserved)
+            }
+            Content::Buffer(i) => {
+                buffer_at.insert(*i, (temps.len(), 0));
+                0
+            }
+            _ => 0,
+        };
+        let mut w = Positioned::new(&t.file, start);
+        body(&mut w).and_then(|_| w.flush()).map_err(|e| fail(&f.path, e))?;
+        temps.push(t);
+    }
+    let mut places = HashMap::new();
+    for d in deferred {
+        let &(file, start) = buffer_at.get(&d.buffer).ok_or_else(|| format!("deferred view {} is in no file", d.id))?;
+        places.insert(d.id, (&temps[file].file, start + d.offset as u64, d.len));
+    }
+    let bounds = fill(&DeferredSink { buffers: &doc.buffers, places })?;
+    if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
+        return Err("the input changed while it was being processed; nothing was written".into());
+    }
+    set_bounds(doc, deferred, bounds)?;
+    // the JSON, now final
+    for (f, t) in files.iter().zip(&temps) {
+        let mut w = Positioned::new(&t.file, 0);
+        match &f.content {
+            Content::Glb { bin } => {
+                let bin_len = bin.map(|i| laid.buffer_len(i));
+                write_glb_head(&doc.json, reserved, bin_len, &mut w)
+            }
+            Content::Json => write_content(doc, laid, &f.content, &mut w),
+            _ => Ok(()),
+        }
+        .and_then(|_| w.flush())
+        .map_err(|e| fail(&f.path, e))?;
+    }
+    for t in &mut temps {
+        std::fs::rename(&t.path, &t.dst).map_err(|e| fail(&t.dst, e))?;
+        t.keep = true;
+    }
+    Ok(())
+}
+
+/// Byte length of the compact JSON.
+fn json_len(json: &Value) -> std::io::Result<usize> {
+    let mut count = Counter(0);
+    serde_json::to_writer(&mut count, json)?;
+    Ok(count.0)
+}
+
+/// Where a GLB's BIN chunk data starts when the JSON chunk holds `json_len` bytes.
+fn glb_bin_start(json_len: usize) -> u64 {
+    (12 + 8 + ((json_len + 3) & !3) + 8) as u64
+}
+
+/// A GLB's header, JSON chunk (padded with spaces to hold `reserved` bytes) and BIN chunk
+/// header: everything before the BIN data.
+fn write_glb_head(json: &Value, reserved: usize, bin_len: Option<usize>, out: &mut impl Write) -> std::io::Result<()> {
+    let json_len = json_len(json)?;
+    if json_len > reserved {
+        return Err(std::io::Error::other(format!("the JSON grew from {reserved} to {json_len} bytes")));
+    }
+    let json_padded = (reserved + 3) & !3;
+    let padded = bin_len.map(|l| (l + 3) & !3);
+    let total = 12 + 8 + json_padded + padded.map_or(0, |p| 8 + p);
+    out.write_all(b"glTF")?;
+    out.write_all(&2u32.to_le_bytes())?;
+    out.write_all(&(total as u32).to_le_bytes())?;
+    out.write_all(&(json_padded as u32).to_le_bytes())?;
+    out.write_all(&0x4E4F_534Au32.to_le_bytes())?;
+    serde_json::to_writer(&mut *out, json)?;
+    out.write_all(&vec![b' '; json_padded - json_len])?;
+    if let Some(padded) = padded {
+        out.write_all(&(padded as u32).to_le_bytes())?;
+        out.write_all(&0x004E_4942u32.to_le_bytes())?;
+    }
+    Ok(())
+}
+
+/// Sets the bounds of the accessors of the deferred views (found by where their views are).
+fn set_bounds(doc: &mut Document, deferred: &[super::repack::Deferred], bounds: DeferredBounds) -> Result<(), String> {
+    let place: HashMap<(usize, usize), usize> = deferred.iter().map(|d| ((d.buffer, d.offset), d.id)).collect();
+    let view_id: HashMap<usize, usize> = doc
+        .array("bufferViews")
+        .iter()
+        .enumerate()
+        .filter_map(|(v, view)| {
+            let at = (get_usize(view, "buffer")?, get_usize(view, "byteOffset").unwrap_or(0));
+            place.get(&at).map(|&id| (v, id))
+        })
+        .collect();
+    let by_id: HashMap<usize, (Vec<f32>, Vec<f32>)> = bounds.into_iter().map(|(id, lo, hi)| (id, (lo, hi))).collect();
+    let mut set = 0;
+    for acc in doc.array_mut("accessors") {
+        let Some(id) = get_usize(acc, "bufferView").and_then(|v| view_id.get(&v)) else {
+            continue;
+        };
+        let (lo, hi) = by_id.get(id).ok_or_else(|| format!("deferred view {id} was not written"))?;
+        super::accessor::set_deferred_bounds(acc, lo, hi);
+        set += 1;
+    }
+    if set != deferred.len() {
+        return Err(format!("{} deferred views but {set} accessors of them", deferred.len()));
     }
     Ok(())
 }

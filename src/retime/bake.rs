@@ -98,10 +98,27 @@ pub fn bake_with(
     model: &SpeedModel,
     extras: Extras,
 ) -> Baked {
+    let (times, key_index) = sample_times(&keys.output, fps, on);
+    bake_at(path, keys, accels, times, &key_index, fps, model, extras)
+}
+
+/// [`bake_with`] at output times already chosen: `times` as [`sample_times`] gives them for
+/// `keys.output`, and the index of each key-frame in them.
+#[allow(clippy::too_many_arguments)]
+pub fn bake_at(
+    path: &Path,
+    keys: &KeyTiming,
+    accels: &[f64],
+    times: Vec<f64>,
+    key_index: &[usize],
+    fps: f64,
+    model: &SpeedModel,
+    extras: Extras,
+) -> Baked {
     let with_tau = extras.tau;
     assert_eq!(accels.len() + 1, keys.output.len(), "one Δ per subsequence");
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
-    let (times, key_index) = sample_times(&keys.output, fps, on);
+    assert_eq!(key_index.len(), keys.output.len(), "one index per key-frame");
     let mut points = vec![DVec3::ZERO; times.len()];
     let mut source_times = if with_tau { vec![0.0; times.len()] } else { Vec::new() };
     let mut scratch = Scratch::default();

@@ -42,7 +42,20 @@ impl KeySpec {
     /// as f32-representable values (they are written to the file as such). A listed time within
     /// 1/1000 of a frame of an input key snaps to that key, so `0.0417` means the key at 1/24 s.
     pub fn key_times(&self, path: &Path, fps: f64) -> Vec<f64> {
-        let track_times = path.times();
+        if self.needs_positions(path.times()) {
+            return crate::analysis::auto_keys(path, fps, &crate::model::SpeedModel::default());
+        }
+        self.key_times_of(path.times(), fps)
+    }
+
+    /// Whether the key-frames of a channel with these key times depend on its positions (they
+    /// are detected in the motion), not only on the times.
+    pub fn needs_positions(&self, track_times: &[f64]) -> bool {
+        matches!(self, KeySpec::Auto) && crate::analysis::keys_one_frame_apart(track_times)
+    }
+
+    /// [`KeySpec::key_times`] from the key times alone (when not [`KeySpec::needs_positions`]).
+    pub fn key_times_of(&self, track_times: &[f64], fps: f64) -> Vec<f64> {
         let (first, last) = (track_times[0], *track_times.last().unwrap());
         let tol = 1e-3 / fps;
         let snap = |t: f64| {
@@ -55,8 +68,7 @@ impl KeySpec {
                 .unwrap_or(t as f32 as f64)
         };
         let mut keys = match self {
-            KeySpec::Input => return track_times.to_vec(),
-            KeySpec::Auto => return crate::analysis::auto_keys(path, fps, &crate::model::SpeedModel::default()),
+            KeySpec::Input | KeySpec::Auto => return track_times.to_vec(),
             KeySpec::Times(list) => {
                 let mut k = vec![first];
                 k.extend(list.iter().map(|&t| snap(t)).filter(|&t| t > first && t < last));

@@ -12,5 +12,5 @@ pub mod resample;
 pub mod samples;
 pub mod warp;
 
-pub use bake::{bake, bake_with, Baked, Extras, KeyTiming, Subsequence};
+pub use bake::{bake, bake_at, bake_with, Baked, Extras, KeyTiming, Subsequence};
 pub use keyframes::KeySpec;
