@@ -29,6 +29,7 @@ fn main() {
             "--fps" => fps = list(&val()),
             "--noise" => noise = list(&val()),
             "--penalty" => detect.penalty = val().parse().expect("a number"),
+            "--length-penalty" => detect.length_penalty = val().parse().expect("a number"),
             "--min-duration" => detect.min_duration = val().parse().expect("a number"),
             "--floor" => detect.floor = val().parse().expect("a number"),
             "--json" => json = true,

@@ -13,15 +13,27 @@
 //! would add correlated errors of √2 σ to every step length.
 //!
 //! **[`detect_keys`]** (the method `--keys auto` uses): the segmentation minimizing
-//! Σ C' + β · (number of subsequences), found exactly by dynamic programming (optimal
-//! partitioning) over every subsequence of at least `min_steps` steps, `min_duration` (0.12 s)
-//! and at most `max_duration` (4 s). C' is C with the subsequence's start arc length and length
-//! fitted too ([`segment_cost_free`]). β = `penalty` · σ² · ln n (a BIC-like penalty; `penalty`
-//! 2.5, tuned on synthetic trajectories of another seed than the evaluation's), where σ² is the
-//! noise variance estimated from the data (a local cubic fit of w over 7 samples, median of the
-//! standardized residuals) plus a floor of (`floor` × the mean step)², 2% by default, that
-//! stands for the model's own error on real motion. [`detect_keys_in_positions`] first measures
-//! arc length along a smoothed path when the positions are noisy ([`projected_arclen`]).
+//! Σ_j (C'_j + β_j), found exactly by dynamic programming (optimal partitioning) over every
+//! subsequence of at least `min_steps` steps, `min_duration` (0.12 s) and at most `max_duration`
+//! (4 s). C' is C with the subsequence's start arc length and length fitted too
+//! ([`segment_cost_free`]). The penalty of a subsequence of m_j steps out of n - 1 has the shape
+//! of the modified BIC of Zhang & Siegmund (2007):
+//!
+//! ```text
+//! β_j = σ² ( p ln n + q ln((n - 1) / m_j) ),   p = `penalty` = 1.75,  q = `length_penalty` = 1
+//! ```
+//!
+//! The second term (mBIC's Σ ln(n / n_j), from integrating the likelihood over where the
+//! change-points may fall) makes a short subsequence, whose three fitted parameters follow the
+//! noise of few samples, pay more than a long one; q = 1 is mBIC's own weight, p was tuned on
+//! synthetic trajectories of seeds 7 and 11 (not the evaluation's 2024). σ² is the noise
+//! variance plus a floor of (`floor` × the mean step)², 2% by default, that stands for the
+//! model's own error on real motion. [`detect_keys_in_positions`] measures arc length along a
+//! smoothed path when the positions are noisy ([`projected_arclen`]) and takes σ from the
+//! positions ([`position_noise`], third differences: on synthetic trajectories at noise 0.125
+//! it is 1.15 / 1.03 × the true SD at 12 / 24 samples/s, the residual SD of the true
+//! segmentation 1.12 / 1.04 ×); [`detect_keys`], given arc lengths only, estimates σ from them
+//! ([`noise_sigma`], which reads the speed changes at key-frames as noise too: 1.38 / 1.11 ×).
 //!
 //! **[`detect_keys_baseline`]**: the paper's method (section 5.3), as reconstructed here: a
 //! window of 0.46 s centred on each sample, an F-test (ANOVA of nested least-squares fits) of
@@ -38,8 +50,10 @@ use statrs::distribution::{ContinuousCDF, FisherSnedecor};
 /// Options of [`detect_keys`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct DetectOptions {
-    /// β in units of σ² ln n.
+    /// β's part per subsequence, in units of σ² ln n.
     pub penalty: f64,
+    /// β's part that grows as a subsequence gets shorter, in units of σ² ln(n / its steps).
+    pub length_penalty: f64,
     /// The noise floor σ_min as a fraction of the mean step length.
     pub floor: f64,
     /// Fewest steps (samples - 1) in a subsequence.
@@ -52,7 +66,14 @@ pub struct DetectOptions {
 
 impl Default for DetectOptions {
     fn default() -> Self {
-        DetectOptions { penalty: 2.5, floor: 0.02, min_steps: 2, min_duration: 0.12, max_duration: 4.0 }
+        DetectOptions {
+            penalty: 1.75,
+            length_penalty: 1.0,
+            floor: 0.02,
+            min_steps: 2,
+            min_duration: 0.12,
+            max_duration: 4.0,
+        }
     }
 }
 
@@ -304,20 +325,33 @@ pub fn projected_arclen(times: &[f64], positions: &[DVec3], sigma: f64) -> Vec<f
         .collect()
 }
 
-/// The speed key-frames of sampled positions: [`detect_keys`] on their arc lengths along a
-/// smoothed path ([`projected_arclen`]) when they are noisy.
+/// The speed key-frames of sampled positions: [`detect_keys_with_noise`] on their arc lengths
+/// along a smoothed path ([`projected_arclen`]) when they are noisy, with the noise SD measured
+/// on the positions ([`position_noise`]).
 pub fn detect_keys_in_positions(
     times: &[f64],
     positions: &[DVec3],
     model: &SpeedModel,
     opts: &DetectOptions,
 ) -> Vec<usize> {
-    let w = projected_arclen(times, positions, position_noise(positions));
-    detect_keys(times, &w, model, opts)
+    let sigma = position_noise(positions);
+    let w = projected_arclen(times, positions, sigma);
+    detect_keys_with_noise(times, &w, sigma, model, opts)
 }
 
 /// The speed key-frames of the samples: indices into `times`, the first and last included.
 pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOptions) -> Vec<usize> {
+    detect_keys_with_noise(times, w, noise_sigma(times, w), model, opts)
+}
+
+/// [`detect_keys`] with the noise SD σ of the arc lengths given (see the module doc for β).
+pub fn detect_keys_with_noise(
+    times: &[f64],
+    w: &[f64],
+    sigma: f64,
+    model: &SpeedModel,
+    opts: &DetectOptions,
+) -> Vec<usize> {
     let n = times.len();
     assert_eq!(n, w.len());
     if n < 2 {
@@ -328,9 +362,12 @@ pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOp
     if total <= 0.0 || last < 2 * opts.min_steps {
         return vec![0, last];
     }
-    let sigma = noise_sigma(times, w);
     let floor = opts.floor * total / last as f64;
-    let beta = opts.penalty * (sigma * sigma + floor * floor) * (n as f64).ln();
+    let var = sigma * sigma + floor * floor;
+    let beta = opts.penalty * var * (n as f64).ln();
+    // the length term by number of steps
+    let by_steps: Vec<f64> =
+        (0..n).map(|k| if k == 0 { 0.0 } else { opts.length_penalty * var * (last as f64 / k as f64).ln() }).collect();
     let mut fractions = FractionCache::new(times);
     // best[b]: the least penalized cost of samples 0..=b ending with a key-frame at b
     let mut best = vec![f64::INFINITY; n];
@@ -341,7 +378,7 @@ pub fn detect_keys(times: &[f64], w: &[f64], model: &SpeedModel, opts: &DetectOp
         loop {
             let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
             if best[a].is_finite() && long_enough {
-                let c = best[a] + fractions.cost(model, times, w, a, b) + beta;
+                let c = best[a] + fractions.cost(model, times, w, a, b) + beta + by_steps[b - a];
                 if c < best[b] {
                     best[b] = c;
                     from[b] = a;
@@ -505,6 +542,58 @@ mod tests {
         assert_eq!(detect_keys(&t, &vec![2.0; 48], &m, &DetectOptions::default()), vec![0, 47]);
         let fr = arc_fractions(&m, &t, 0.0);
         assert_eq!(detect_keys(&t, &fr, &m, &DetectOptions::default()), vec![0, 47]);
+    }
+
+    /// [`two_pieces`] along a straight line with position noise of SD `sigma` per coordinate.
+    fn noisy_two_pieces(sigma: f64, seed: u64) -> (Vec<f64>, Vec<DVec3>) {
+        let (t, w) = two_pieces();
+        let mut rng = fastrand::Rng::with_seed(seed);
+        let dir = DVec3::new(1.0, 2.0, 2.0) / 3.0;
+        let mut g = || super::super::synth::gauss(&mut rng) * sigma;
+        (t, w.iter().map(|&x| dir * x + DVec3::new(g(), g(), g())).collect())
+    }
+
+    #[test]
+    fn finds_the_key_frame_of_noisy_model_motion_and_nothing_else() {
+        let m = SpeedModel::default();
+        // σ = 0.05 × the mean step (0.125 units)
+        for seed in 0..10 {
+            let (t, p) = noisy_two_pieces(0.05 * 0.125, seed);
+            let keys = detect_keys_in_positions(&t, &p, &m, &DetectOptions::default());
+            assert!(keys.len() == 3 && keys[1].abs_diff(12) <= 1, "seed {seed}: {keys:?}");
+        }
+    }
+
+    #[test]
+    fn short_subsequences_pay_the_length_term() {
+        // a kink-free noisy ramp: without the length term and with a small penalty, noise is
+        // split off into short pieces; the length term removes them
+        let m = SpeedModel::default();
+        let mut rng = fastrand::Rng::with_seed(3);
+        let t: Vec<f64> = (0..97).map(|k| k as f64 / 24.0).collect();
+        let w: Vec<f64> = t.iter().map(|x| x + 0.01 * super::super::synth::gauss(&mut rng)).collect();
+        let loose = DetectOptions { penalty: 0.5, length_penalty: 0.0, ..DetectOptions::default() };
+        let split = detect_keys_with_noise(&t, &w, 0.01, &m, &loose);
+        assert!(split.len() > 2, "{split:?}");
+        let with_length = DetectOptions { length_penalty: 1.0, ..loose };
+        let fewer = detect_keys_with_noise(&t, &w, 0.01, &m, &with_length);
+        assert!(fewer.len() < split.len(), "{fewer:?} vs {split:?}");
+        assert_eq!(detect_keys_with_noise(&t, &w, 0.01, &m, &DetectOptions::default()), vec![0, 96]);
+    }
+
+    #[test]
+    fn position_noise_measures_the_noise_of_eased_motion() {
+        // speed changes at the key-frame do not count as noise (the median ignores them)
+        let (_, w) = two_pieces();
+        let sigma = 0.01;
+        let mut est = Vec::new();
+        for seed in 0..20 {
+            let (t, p) = noisy_two_pieces(sigma, seed);
+            assert_eq!(t.len(), w.len());
+            est.push(position_noise(&p));
+        }
+        let mean = est.iter().sum::<f64>() / est.len() as f64;
+        assert!((mean / sigma - 1.0).abs() < 0.1, "{mean}");
     }
 
     #[test]
