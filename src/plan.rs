@@ -6,6 +6,7 @@ use crate::gltf::animation::{channels, interpolation, key_count, target_of, Chan
 use crate::gltf::Document;
 use crate::retime::resample::Kind;
 use serde_json::Value;
+use std::collections::HashMap;
 
 /// A sampler whose translation track will be retimed, with the channels that use it.
 #[derive(Clone, Debug)]
@@ -141,6 +142,16 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
     for a in selected_anims {
         let chans = channels(doc, a).map_err(file_err)?;
         let mut by_sampler: Vec<(usize, Vec<(usize, usize)>)> = Vec::new();
+        // indexes built once per animation: the loops below stay linear in the channels
+        let mut slot_of_sampler: HashMap<usize, usize> = HashMap::new();
+        let mut users: HashMap<usize, usize> = HashMap::new();
+        let mut following: HashMap<usize, Vec<Channel>> = HashMap::new();
+        for ch in &chans {
+            *users.entry(ch.sampler).or_default() += 1;
+            if let Some(n) = follows_node(doc, ch) {
+                following.entry(n).or_default().push(ch.clone());
+            }
+        }
         for ch in &chans {
             let Some(node) = ch.node.filter(|_| ch.path == "translation") else {
                 out.untouched += 1;
@@ -161,9 +172,12 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                 });
                 continue;
             }
-            match by_sampler.iter_mut().find(|(s, _)| *s == ch.sampler) {
-                Some((_, list)) => list.push((ch.index, node)),
-                None => by_sampler.push((ch.sampler, vec![(ch.index, node)])),
+            match slot_of_sampler.get(&ch.sampler) {
+                Some(&k) => by_sampler[k].1.push((ch.index, node)),
+                None => {
+                    slot_of_sampler.insert(ch.sampler, by_sampler.len());
+                    by_sampler.push((ch.sampler, vec![(ch.index, node)]));
+                }
             }
         }
         for (s, list) in by_sampler {
@@ -181,11 +195,16 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                 }
                 continue;
             }
-            let users = chans.iter().filter(|c| c.sampler == s).count();
+            let users = users[&s];
             let followers = if *coherence == Coherence::Node {
-                let nodes: Vec<usize> = list.iter().map(|&(_, n)| n).collect();
-                let follows = |ch: &Channel| follows_node(doc, ch).is_some_and(|n| nodes.contains(&n));
-                followers(doc, a, &chans, follows).map_err(file_err)?
+                let mut nodes: Vec<usize> = list.iter().map(|&(_, n)| n).collect();
+                nodes.sort_unstable();
+                nodes.dedup();
+                // in channel order, as the animation lists them
+                let mut theirs: Vec<Channel> =
+                    nodes.iter().flat_map(|n| following.get(n).into_iter().flatten()).cloned().collect();
+                theirs.sort_by_key(|c| c.index);
+                followers(doc, a, &theirs, |_| true).map_err(file_err)?
             } else {
                 Vec::new()
             };
