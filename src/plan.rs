@@ -52,6 +52,31 @@ pub enum Coherence {
     Driver { node: String, world: bool },
 }
 
+impl Coherence {
+    /// From the command line's flags: `--warp none` (`warp_none`), `--driver NODE`, `--space
+    /// world` (`world`, which needs a driver).
+    pub fn from_flags(warp_none: bool, driver: Option<&str>, world: bool) -> Result<Self, String> {
+        match (driver, warp_none) {
+            (Some(_), true) => {
+                Err("--driver retimes every channel through τ: it cannot be combined with --warp none".into())
+            }
+            (Some(node), false) => Ok(Coherence::Driver { node: node.to_string(), world }),
+            (None, _) if world => Err("--space world measures the driver's trajectory: give --driver NODE".into()),
+            (None, false) => Ok(Coherence::Node),
+            (None, true) => Ok(Coherence::None),
+        }
+    }
+
+    /// A short stable description (for stamps and reports): `node`, `none`, `driver:N:local`.
+    pub fn describe(&self) -> String {
+        match self {
+            Coherence::None => "none".into(),
+            Coherence::Node => "node".into(),
+            Coherence::Driver { node, world } => format!("driver:{node}:{}", if *world { "world" } else { "local" }),
+        }
+    }
+}
+
 /// A translation channel left as it is, and why.
 #[derive(Clone, Debug)]
 pub struct KeptChannel {

@@ -507,3 +507,58 @@ fn usage_errors_and_help() {
     let o = batch(&[s(&fixture("baked.glb"))]);
     assert_eq!(o.status.code(), Some(2), "-o is required");
 }
+
+/// The animation data of a file (every accessor's values, bit for bit).
+fn accessor_values(path: &Path) -> Vec<Vec<u64>> {
+    let doc = ease_gltf::gltf::read::read(path).unwrap();
+    (0..doc.array("accessors").len())
+        .map(|i| ease_gltf::gltf::accessor::read_f64(&doc, i).unwrap().0.iter().map(|x| x.to_bits()).collect())
+        .collect()
+}
+
+#[test]
+fn batch_takes_the_single_file_warp_driver_and_space_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = fixture("hierarchy.glb");
+    let lib = dir.path().join("lib");
+    copy(&input, &lib.join("h.glb"));
+    let cases: &[&[&str]] = &[&["--warp", "none"], &["--warp", "node"], &["--driver", "Child", "--space", "world"]];
+    let mut seen = Vec::new();
+    for (k, flags) in cases.iter().enumerate() {
+        let single = dir.path().join(format!("single-{k}.glb"));
+        let mut args = vec![s(&input), "-o", s(&single), "--accel", "0.3", "-q"];
+        args.extend_from_slice(flags);
+        let o = run(&args.iter().map(std::ffi::OsStr::new).collect::<Vec<_>>());
+        assert!(o.status.success(), "{flags:?}: {}", String::from_utf8_lossy(&o.stderr));
+        let out = dir.path().join(format!("out-{k}"));
+        let mut args = vec![s(&lib), "-o", s(&out), "--accel", "0.3", "-q"];
+        args.extend_from_slice(flags);
+        let o = batch(&args);
+        assert!(o.status.success(), "{flags:?}: {}", stderr(&o));
+        let data = accessor_values(&out.join("h.glb"));
+        assert_eq!(data, accessor_values(&single), "{flags:?}: batch and single-file outputs differ");
+        seen.push(data);
+        assert_valid(&[out.join("h.glb")]);
+    }
+    assert_ne!(seen[0], seen[1], "--warp none leaves the Parent's rotation, --warp node resamples it");
+    assert_ne!(seen[1], seen[2], "a driver retimes the whole animation");
+    // the same through a config rule; and the rule keys are file-level only
+    let cfg = dir.path().join("rules.toml");
+    std::fs::write(&cfg, "[[rule]]\nwarp = \"none\"\n").unwrap();
+    let out = dir.path().join("out-config");
+    let o = batch(&[s(&lib), "-o", s(&out), "--accel", "0.3", "-q", "--config", s(&cfg)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(accessor_values(&out.join("h.glb")), seen[0], "warp = \"none\" in a rule is --warp none");
+    for (text, want) in [
+        ("[[rule]]\nnodes = \"Child\"\ndriver = \"Child\"\n", "`driver` concerns whole files"),
+        ("[[rule]]\nwarp = \"sideways\"\n", "expected \"node\" or \"none\""),
+    ] {
+        std::fs::write(&cfg, text).unwrap();
+        let o = batch(&[s(&lib), "-o", s(&dir.path().join("x")), "--config", s(&cfg)]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        assert!(stderr(&o).contains(want), "{text}: {}", stderr(&o));
+    }
+    let o = batch(&[s(&lib), "-o", s(&dir.path().join("y")), "--space", "world"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("give --driver NODE"), "{}", stderr(&o));
+}

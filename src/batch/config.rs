@@ -13,6 +13,11 @@
 //! [[rule]]
 //! path = ["raw/**", "*.tmp.glb"]
 //! skip = true                     # without `nodes`: the files are left out of the batch
+//!
+//! [[rule]]
+//! path = "mocap/**"
+//! driver = "Hips"                 # warp / driver / space: whole files only (no `nodes`)
+//! space = "world"
 //! ```
 //!
 //! Every rule whose `path` and `nodes` match is laid over the command line's options in file
@@ -74,7 +79,19 @@ struct RuleFile {
     animation: Option<NameOrIndex>,
     model: Option<PathBuf>,
     embed: Option<bool>,
+    warp: Option<String>,
+    driver: Option<NameOrIndex>,
+    space: Option<String>,
     skip: Option<bool>,
+}
+
+impl NameOrIndex {
+    fn into_string(self) -> String {
+        match self {
+            NameOrIndex::Name(s) => s,
+            NameOrIndex::Index(i) => i.to_string(),
+        }
+    }
 }
 
 /// Node-name patterns.
@@ -158,9 +175,30 @@ impl Config {
                 .map_err(|e| format!("rule {n}: {e}"))?;
             let nodes =
                 r.nodes.map(|p| NodePatterns::new(&p.into_vec())).transpose().map_err(|e| format!("rule {n}: {e}"))?;
-            if nodes.is_some() && r.embed.is_some() {
-                return Err(format!("rule {n}: `embed` concerns whole files: it cannot be set in a rule with `nodes`"));
+            for (key, set) in [
+                ("embed", r.embed.is_some()),
+                ("warp", r.warp.is_some()),
+                ("driver", r.driver.is_some()),
+                ("space", r.space.is_some()),
+            ] {
+                if nodes.is_some() && set {
+                    return Err(format!(
+                        "rule {n}: `{key}` concerns whole files: it cannot be set in a rule with `nodes`"
+                    ));
+                }
             }
+            let warp_none = match r.warp.as_deref() {
+                None => None,
+                Some("node") => Some(false),
+                Some("none") => Some(true),
+                Some(w) => return Err(format!("rule {n}: warp = \"{w}\": expected \"node\" or \"none\"")),
+            };
+            let world = match r.space.as_deref() {
+                None => None,
+                Some("local") => Some(false),
+                Some("world") => Some(true),
+                Some(w) => return Err(format!("rule {n}: space = \"{w}\": expected \"local\" or \"world\"")),
+            };
             let keys = match r.keys {
                 None => None,
                 Some(KeysValue::Text(t)) => Some(KeySpec::parse(&t).map_err(|e| format!("rule {n}: {e}"))?),
@@ -179,12 +217,12 @@ impl Config {
                 keys,
                 fps: r.fps,
                 on: r.on,
-                animation: r.animation.map(|a| match a {
-                    NameOrIndex::Name(s) => s,
-                    NameOrIndex::Index(i) => i.to_string(),
-                }),
+                animation: r.animation.map(NameOrIndex::into_string),
                 model,
                 embed: r.embed,
+                warp_none,
+                driver: r.driver.map(NameOrIndex::into_string),
+                world,
                 skip: r.skip,
             };
             rules.push(Rule { paths, nodes, settings });

@@ -18,6 +18,12 @@ pub struct Settings {
     /// Coefficient table file (`None`: the built-in table).
     pub model: Option<PathBuf>,
     pub embed: Option<bool>,
+    /// `--warp none`: nothing follows an eased translation.
+    pub warp_none: Option<bool>,
+    /// `--driver NODE`.
+    pub driver: Option<String>,
+    /// `--space world`.
+    pub world: Option<bool>,
     /// Files (rule without `nodes`): not processed at all. Nodes: left as they are.
     pub skip: Option<bool>,
 }
@@ -37,6 +43,9 @@ impl Settings {
             animation: pick(&self.animation, &over.animation),
             model: pick(&self.model, &over.model),
             embed: pick(&self.embed, &over.embed),
+            warp_none: pick(&self.warp_none, &over.warp_none),
+            driver: pick(&self.driver, &over.driver),
+            world: pick(&self.world, &over.world),
             skip: pick(&self.skip, &over.skip),
         }
     }
@@ -52,6 +61,11 @@ impl Settings {
             on: self.on.unwrap_or(d.on),
             animation: self.animation.clone(),
             model: self.model.clone(),
+            coherence: crate::Coherence::from_flags(
+                self.warp_none.unwrap_or(false),
+                self.driver.as_deref(),
+                self.world.unwrap_or(false),
+            ),
         }
     }
 }
@@ -66,6 +80,8 @@ pub struct Pass {
     pub on: u32,
     pub animation: Option<String>,
     pub model: Option<PathBuf>,
+    /// What follows the eased translations (or why the flags that say it do not go together).
+    pub coherence: Result<crate::Coherence, String>,
 }
 
 /// The canonical form of a pass, hashed into the output's stamp.
@@ -80,6 +96,8 @@ pub(crate) struct CanonicalPass<'a> {
     pub on: u32,
     /// sha256 of the coefficient table file, or "built-in".
     pub model: String,
+    /// `node`, `none` or `driver:NODE:local|world`.
+    pub coherence: String,
 }
 
 /// Coefficient tables, loaded once per file path.
@@ -114,6 +132,7 @@ impl Models {
 impl Pass {
     /// Checks the options as `ease_file` would (usage errors), before any file is touched.
     pub fn validate(&self, models: &Models) -> Result<(), Error> {
+        self.coherence.as_ref().map_err(|e| Error::Usage(e.clone()))?;
         self.ease_options(None, false, models).validate()
     }
 
@@ -129,6 +148,7 @@ impl Pass {
             model: models.get(self.model.as_deref()).0,
             embed,
             in_place: false,
+            coherence: self.coherence.clone().unwrap_or_default(),
             ..crate::EaseOptions::default()
         }
     }
@@ -147,6 +167,7 @@ impl Pass {
             fps: self.fps,
             on: self.on,
             model: models.get(self.model.as_deref()).1,
+            coherence: self.coherence.as_ref().map_or_else(|e| e.clone(), |c| c.describe()),
         }
     }
 }

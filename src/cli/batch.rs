@@ -1,6 +1,7 @@
 //! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
 //! progress bar, JSON Lines report, summary, exit code).
 
+use super::common::{SpaceArg, WarpArg};
 use clap::Parser;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
 use ease_gltf::{Error, KeySpec};
@@ -64,6 +65,18 @@ struct Cli {
     /// Only this animation (name or index).
     #[arg(long)]
     animation: Option<String>,
+
+    /// What follows an eased translation: `node` or `none` (see `ease-gltf --help`).
+    #[arg(long, value_enum)]
+    warp: Option<WarpArg>,
+
+    /// Retime each whole animation from this node's trajectory (see `ease-gltf --help`).
+    #[arg(long, value_name = "NODE")]
+    driver: Option<String>,
+
+    /// Where the driver's trajectory is measured: `local` or `world` (needs --driver).
+    #[arg(long, value_enum)]
+    space: Option<SpaceArg>,
 
     /// Coefficient table (JSON, as for the single-file command).
     #[arg(long)]
@@ -131,6 +144,9 @@ fn batch(cli: &Cli) -> Result<Batch, Error> {
         animation: cli.animation.clone(),
         model: cli.model.clone(),
         embed: cli.embed.then_some(true),
+        warp_none: cli.warp.map(|w| w == WarpArg::None),
+        driver: cli.driver.clone(),
+        world: cli.space.map(|s| s == SpaceArg::World),
         skip: None,
     };
     let nodes =

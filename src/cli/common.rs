@@ -80,3 +80,17 @@ pub fn parse_args<T: Parser>(args: Vec<std::ffi::OsString>) -> Result<T, ExitCod
         ExitCode::from(code)
     })
 }
+
+/// `--warp`: what follows an eased translation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum WarpArg {
+    Node,
+    None,
+}
+
+/// `--space`: where a driver's trajectory is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpaceArg {
+    Local,
+    World,
+}

@@ -1,5 +1,6 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
+use super::common::{SpaceArg, WarpArg};
 use clap::Parser;
 use ease_gltf::plan::Selection;
 use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec, SpeedModel};
@@ -115,31 +116,9 @@ struct Cli {
     quiet: bool,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum WarpArg {
-    Node,
-    None,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-enum SpaceArg {
-    Local,
-    World,
-}
-
 fn coherence(cli: &Cli) -> Result<Coherence, Error> {
-    let world = cli.space == SpaceArg::World;
-    match (&cli.driver, cli.warp) {
-        (Some(_), WarpArg::None) => {
-            Err(Error::Usage("--driver retimes every channel through τ: it cannot be combined with --warp none".into()))
-        }
-        (Some(node), WarpArg::Node) => Ok(Coherence::Driver { node: node.clone(), world }),
-        (None, _) if world => {
-            Err(Error::Usage("--space world measures the driver's trajectory: give --driver NODE".into()))
-        }
-        (None, WarpArg::Node) => Ok(Coherence::Node),
-        (None, WarpArg::None) => Ok(Coherence::None),
-    }
+    Coherence::from_flags(cli.warp == WarpArg::None, cli.driver.as_deref(), cli.space == SpaceArg::World)
+        .map_err(Error::Usage)
 }
 
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
