@@ -175,9 +175,8 @@ impl Placed {
         let l = &self.layout;
         let csize = component_size(l.component_type).unwrap();
         let elem = csize * l.components;
-        let mut out = vec![0.0; l.count * l.components];
         if l.count == 0 {
-            return Ok(out);
+            return Ok(Vec::new());
         }
         // only the accessor's own bytes are read (a view may hold many accessors)
         let len = self.stride * (l.count - 1) + elem;
@@ -186,17 +185,14 @@ impl Placed {
             .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))?;
         if l.component_type == FLOAT && self.stride == elem {
             // the common case (animation data): tightly packed f32
-            for (o, c) in out.iter_mut().zip(bytes.chunks_exact(4)) {
-                *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
-            }
-        } else {
-            for i in 0..l.count {
-                let base = i * self.stride;
-                for c in 0..l.components {
-                    let at = base + c * csize;
-                    out[i * l.components + c] =
-                        decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
-                }
+            return Ok(bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64).collect());
+        }
+        let mut out = vec![0.0; l.count * l.components];
+        for i in 0..l.count {
+            let base = i * self.stride;
+            for c in 0..l.components {
+                let at = base + c * csize;
+                out[i * l.components + c] = decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
             }
         }
         Ok(out)

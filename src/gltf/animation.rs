@@ -91,6 +91,11 @@ fn check_times(what: &str, input: usize, times: Vec<f64>, tl: &Layout, float_onl
         let kind = if float_only { "SCALAR FLOAT" } else { "SCALAR" };
         return Err(format!("{what}: input accessor {input} must be {kind}"));
     }
+    // one branch-free pass for the usual case; the loop below only finds what is wrong
+    let fine = times.iter().all(|t| t.is_finite()) && times.windows(2).all(|p| p[1] > p[0]);
+    if fine {
+        return Ok(times);
+    }
     for (k, t) in times.iter().enumerate() {
         if !t.is_finite() {
             return Err(format!("{what}: input time {k} is {t} (times must be finite)"));

@@ -58,8 +58,16 @@ impl KeySpec {
     pub fn key_times_of(&self, track_times: &[f64], fps: f64) -> Vec<f64> {
         let (first, last) = (track_times[0], *track_times.last().unwrap());
         let tol = 1e-3 / fps;
-        let snap = |t: f64| {
-            let i = track_times.partition_point(|&x| x < t);
+        // the listed times are sorted: one forward walk over the track's times finds, for each,
+        // the first key at or after it (the candidates to snap to are that key and the one before)
+        let mut i = 0;
+        let mut snap = |t: f64| {
+            if i > 0 && track_times[i - 1] >= t {
+                i = track_times.partition_point(|&x| x < t); // an unsorted list: search
+            }
+            while i < track_times.len() && track_times[i] < t {
+                i += 1;
+            }
             [i.checked_sub(1), Some(i)]
                 .into_iter()
                 .flatten()
@@ -70,7 +78,8 @@ impl KeySpec {
         let mut keys = match self {
             KeySpec::Input | KeySpec::Auto => return track_times.to_vec(),
             KeySpec::Times(list) => {
-                let mut k = vec![first];
+                let mut k = Vec::with_capacity(list.len() + 2);
+                k.push(first);
                 k.extend(list.iter().map(|&t| snap(t)).filter(|&t| t > first && t < last));
                 k.push(last);
                 k

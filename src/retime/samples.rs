@@ -9,7 +9,9 @@ pub fn sample_times(keys: &[f64], fps: f64, on: u32) -> (Vec<f64>, Vec<usize>) {
     let (first, last) = (keys[0], *keys.last().unwrap());
     let step = on as f64;
     let tol = 1e-3 / fps;
-    let mut times = Vec::new();
+    // room for every frame and key-frame: no reallocation on long channels
+    let frames = ((last - first) * fps / step).max(0.0) as usize + 2;
+    let mut times = Vec::with_capacity(frames + keys.len());
     let mut key_index = Vec::with_capacity(keys.len());
     let mut k = (first * fps / step - 1e-9).ceil() as i64;
     let mut next_key = 0;
