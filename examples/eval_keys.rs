@@ -4,6 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example eval_keys -- [--count N] [--seed S] [--fps 12,24] [--noise 0,0.1,...] [--json]
+//!     [--penalty P] [--length-penalty Q] [--min-duration S] [--floor F] [--window W] [--reach R] [--temperature T]
 //! ```
 
 use ease_gltf::analysis::synth::{evaluate, table};
@@ -32,6 +33,9 @@ fn main() {
             "--length-penalty" => detect.length_penalty = val().parse().expect("a number"),
             "--min-duration" => detect.min_duration = val().parse().expect("a number"),
             "--floor" => detect.floor = val().parse().expect("a number"),
+            "--window" => detect.window = val().parse().expect("a number"),
+            "--reach" => detect.reach = val().parse().expect("a number"),
+            "--temperature" => detect.temperature = val().parse().expect("a number"),
             "--json" => json = true,
             other => panic!("unknown argument {other} (see the source's doc comment)"),
         }

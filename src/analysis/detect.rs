@@ -35,6 +35,21 @@
 //! segmentation 1.12 / 1.04 ×); [`detect_keys`], given arc lengths only, estimates σ from them
 //! ([`noise_sigma`], which reads the speed changes at key-frames as noise too: 1.38 / 1.11 ×).
 //!
+//! **Placement.** The optimum places each key-frame at the most likely sample, but where the
+//! speed hardly jumps and only the acceleration changes, the likelihood of its position is flat
+//! or has two humps, and that sample can be far from most of the probability. Each inner
+//! key-frame is then moved, its neighbours k_{j-1}, k_{j+1} fixed, to the sample k whose window
+//! k ± 2 holds the most posterior probability of the position c (flat prior over c within 6
+//! samples of the optimum's choice):
+//!
+//! ```text
+//! P(c) ∝ exp( -(C'(k_{j-1}, c) + C'(c, k_{j+1}) + length terms) / 2σ² ),   k = argmax Σ_{|c-k|≤2} P(c)
+//! ```
+//!
+//! (the Bayes choice when a key-frame counts as found within 2 samples; ties go to the least
+//! expected distance, so a sharp optimum stays where it is). It trades a little mean time error
+//! for fewer key-frames placed 3 or more samples off.
+//!
 //! **[`detect_keys_baseline`]**: the paper's method (section 5.3), as reconstructed here: a
 //! window of 0.46 s centred on each sample, an F-test (ANOVA of nested least-squares fits) of
 //! "one subsequence over the window" against "two subsequences that meet at this sample"
@@ -62,6 +77,12 @@ pub struct DetectOptions {
     pub min_duration: f64,
     /// Longest subsequence (s); longer motions are split.
     pub max_duration: f64,
+    /// Half-width (samples) of the window of most probable positions a key-frame is moved to; 0: none.
+    pub window: usize,
+    /// How far (samples) a key-frame may move.
+    pub reach: usize,
+    /// The posterior's temperature in units of σ².
+    pub temperature: f64,
 }
 
 impl Default for DetectOptions {
@@ -73,6 +94,9 @@ impl Default for DetectOptions {
             min_steps: 2,
             min_duration: 0.12,
             max_duration: 4.0,
+            window: 2,
+            reach: 6,
+            temperature: 2.0,
         }
     }
 }
@@ -400,7 +424,69 @@ pub fn detect_keys_with_noise(
         keys.push(b);
     }
     keys.reverse();
+    if opts.window > 0 {
+        relocate(times, w, var, &by_steps, model, opts, &mut fractions, &mut keys);
+    }
     keys
+}
+
+/// Moves each inner key-frame in turn, its neighbours fixed, to the centre of the window of
+/// 2 `window` + 1 samples holding the most posterior probability of its position (∝
+/// exp(-cost / (`temperature` σ²)) over the positions within `reach` samples, cost = the two
+/// subsequences' C' and length terms).
+#[allow(clippy::too_many_arguments)]
+fn relocate(
+    times: &[f64],
+    w: &[f64],
+    var: f64,
+    by_steps: &[f64],
+    model: &SpeedModel,
+    opts: &DetectOptions,
+    fractions: &mut FractionCache,
+    keys: &mut [usize],
+) {
+    for j in 1..keys.len().saturating_sub(1) {
+        let (a, c, b) = (keys[j - 1], keys[j], keys[j + 1]);
+        let fits = |k: usize| {
+            k >= a + opts.min_steps
+                && k + opts.min_steps <= b
+                && times[k] - times[a] >= opts.min_duration - 1e-9
+                && times[b] - times[k] >= opts.min_duration - 1e-9
+        };
+        let ks: Vec<usize> = (c.saturating_sub(opts.reach)..=(c + opts.reach).min(b)).filter(|&k| fits(k)).collect();
+        if ks.len() < 2 {
+            continue;
+        }
+        let cs: Vec<f64> = ks
+            .iter()
+            .map(|&k| {
+                fractions.cost(model, times, w, a, k)
+                    + fractions.cost(model, times, w, k, b)
+                    + by_steps[k - a]
+                    + by_steps[b - k]
+            })
+            .collect();
+        keys[j] = most_probable_window(&ks, &cs, opts.temperature * var, opts.window);
+    }
+}
+
+/// The centre k among positions `ks` (ascending) whose window k ± `window` holds the most
+/// posterior mass, the mass of position i being ∝ exp(-(cs_i - min cs) / `scale`); among windows
+/// of (nearly) equal mass, the one with the least expected distance to the position.
+fn most_probable_window(ks: &[usize], cs: &[f64], scale: f64, window: usize) -> usize {
+    let lo = cs.iter().copied().fold(f64::INFINITY, f64::min);
+    let pr: Vec<f64> = cs.iter().map(|x| (-(x - lo) / scale).exp()).collect();
+    let total: f64 = pr.iter().sum();
+    let mut best = (f64::NEG_INFINITY, ks[0]);
+    for &k in ks {
+        let mass: f64 = ks.iter().zip(&pr).filter(|(&q, _)| q.abs_diff(k) <= window).map(|(_, p)| p).sum();
+        let spread: f64 = ks.iter().zip(&pr).map(|(&q, p)| p * q.abs_diff(k) as f64).sum();
+        let score = (mass - 1e-3 * spread) / total;
+        if score > best.0 {
+            best = (score, k);
+        }
+    }
+    best.1
 }
 
 /// The model's fractions depend only on the normalized times of a segment; on a uniform grid
@@ -513,6 +599,24 @@ mod tests {
             assert!((direct - cached).abs() <= 1e-6 * direct.abs().max(1e-12), "{a}..{b}: {direct} vs {cached}");
         }
         assert!(!FractionCache::new(&[0.0, 0.1, 0.3]).uniform);
+    }
+
+    #[test]
+    fn key_frames_go_to_the_most_probable_window() {
+        let ks: Vec<usize> = (10..=22).collect();
+        // a sharp optimum stays put (equal-mass windows around it do not pull it aside)
+        let mut cs = vec![100.0; ks.len()];
+        cs[6] = 0.0;
+        assert_eq!(most_probable_window(&ks, &cs, 2.0, 2), 16);
+        // a narrow best position beside a broad hump of nearly as good ones: the hump wins
+        let mut cs = vec![100.0; ks.len()];
+        cs[12] = 0.0;
+        for c in &mut cs[1..6] {
+            *c = 0.5;
+        }
+        assert_eq!(most_probable_window(&ks, &cs, 2.0, 2), 13);
+        // without the window (width 0) the optimum is kept
+        assert_eq!(most_probable_window(&ks, &cs, 2.0, 0), 22);
     }
 
     #[test]
