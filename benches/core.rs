@@ -73,7 +73,8 @@ fn baking(c: &mut Criterion) {
     let mut g = c.benchmark_group("bake");
     let (times, points) = motion(2_400);
     let path = Path::linear(times, &points);
-    let keys = KeySpec::Times((0..=200).map(|i| i as f64 * 0.5).collect()).key_times(&path, 24.0);
+    let keys =
+        KeySpec::Times((0..=200).map(|i| i as f64 * 0.5).collect()).key_times(&path, 24.0, &SpeedModel::default());
     let timing = KeyTiming::same(keys.clone());
     let accels = vec![0.2; keys.len() - 1];
     let samples = bake(&path, &timing, &accels, 24.0, 1, &m).times.len();

@@ -390,7 +390,7 @@ fn prepare_track(
             let times = source.times(&doc.buffers).map_err(|m| Error::file(file, m))?;
             let keys = if opts.keys.needs_positions(&times) {
                 let track = source.read(&doc.buffers).map_err(|m| Error::file(file, m))?;
-                opts.keys.key_times(&trajectory(track), opts.fps)
+                opts.keys.key_times(&trajectory(track), opts.fps, &opts.model)
             } else {
                 opts.keys.key_times_of(&times, opts.fps)
             };
@@ -505,7 +505,7 @@ fn bake_track(
     let keys = match (&opts.keys, world_keys) {
         // The key times of the channels that move the node, not the polyline's samples.
         (KeySpec::Input, Some(keys)) => keys,
-        _ => opts.keys.key_times(&path, opts.fps),
+        _ => opts.keys.key_times(&path, opts.fps, &opts.model),
     };
     let accels = accels_for(opts, t, file, keys.len())?;
     Ok(bake_with(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model, extras))

@@ -596,6 +596,15 @@ fn model_file_is_used() {
     let c = ease(&input, &dir.path().join("c.glb"), &["--accel", "0.2", "--model", custom.to_str().unwrap()]);
     let m = f(&c["channels"][0]["subsequences"][0]["measured_accel"]);
     assert!((m - 0.2).abs() < 0.02, "a linear-speed model measures its own Δ: {m}");
+    // --keys auto fits the given table when it looks for speed key-frames in baked motion
+    let baked = fixture("baked.glb");
+    let keys_of = |r: &Value| -> Vec<f64> {
+        let subs = r["channels"][0]["subsequences"].as_array().unwrap();
+        subs.iter().map(|s| f(&s["start"])).collect()
+    };
+    let own = ease(&baked, &dir.path().join("e.glb"), &["--accel", "0.2"]);
+    let flat = ease(&baked, &dir.path().join("f.glb"), &["--accel", "0.2", "--model", custom.to_str().unwrap()]);
+    assert_ne!(keys_of(&own), keys_of(&flat), "the detector used the --model table");
     std::fs::write(&custom, "{\"coefficients\": [1]}").unwrap();
     let o = run(&[
         input.as_os_str(),

@@ -272,7 +272,7 @@ pub fn timings_from_chart(
         let mut listed: Vec<f64> = subs.iter().map(|q| q.start).collect();
         listed.push(subs.last().unwrap().end);
         for c in &channels {
-            let source = crate::KeySpec::Times(listed.clone()).key_times(&c.path, fps);
+            let source = crate::KeySpec::Times(listed.clone()).key_times(&c.path, fps, model);
             if source.len() != listed.len() {
                 return Err(err("two key-frames are closer than 1/1000 frame".into()));
             }

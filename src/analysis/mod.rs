@@ -268,10 +268,12 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         for &(c, node) in &t.channels {
             let rec = recorded.iter().find(|r| r.0 == t.animation && r.1 == node).map(|r| r.2.clone());
             let (keys_from, keys) = match (&opts.keys, rec) {
-                (KeySpec::Auto, Some(k)) => ("recorded", KeySpec::Times(k).key_times(&traj, opts.fps)),
+                (KeySpec::Auto, Some(k)) => ("recorded", KeySpec::Times(k).key_times(&traj, opts.fps, &opts.model)),
                 (KeySpec::Auto, None) if baked => ("detected", auto_keys(&traj, opts.fps, &opts.model)),
-                (KeySpec::Auto | KeySpec::Input, _) => ("input", KeySpec::Input.key_times(&traj, opts.fps)),
-                (KeySpec::Times(_), _) => ("listed", opts.keys.key_times(&traj, opts.fps)),
+                (KeySpec::Auto | KeySpec::Input, _) => {
+                    ("input", KeySpec::Input.key_times(&traj, opts.fps, &opts.model))
+                }
+                (KeySpec::Times(_), _) => ("listed", opts.keys.key_times(&traj, opts.fps, &opts.model)),
             };
             let (samples, key_index) = Samples::of_path(&traj, opts.fps).with_keys(&traj, &keys, opts.fps);
             let subsequences = analyze_samples(&samples, &key_index, opts.fps, &opts.model);

@@ -41,9 +41,10 @@ impl KeySpec {
     /// The key-frame times for a channel whose keys are at `track_times` (strictly increasing),
     /// as f32-representable values (they are written to the file as such). A listed time within
     /// 1/1000 of a frame of an input key snaps to that key, so `0.0417` means the key at 1/24 s.
-    pub fn key_times(&self, path: &Path, fps: f64) -> Vec<f64> {
+    /// `model`: the coefficient table the detector fits (`Auto`).
+    pub fn key_times(&self, path: &Path, fps: f64, model: &crate::model::SpeedModel) -> Vec<f64> {
         if self.needs_positions(path.times()) {
-            return crate::analysis::auto_keys(path, fps, &crate::model::SpeedModel::default());
+            return crate::analysis::auto_keys(path, fps, model);
         }
         self.key_times_of(path.times(), fps)
     }
@@ -93,6 +94,7 @@ impl KeySpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::SpeedModel;
 
     fn path(times: &[f64]) -> Path {
         use glam::DVec3;
@@ -112,16 +114,16 @@ mod tests {
     #[test]
     fn list_is_clipped_to_the_channel_and_bracketed() {
         let spec = KeySpec::Times(vec![0.0, 0.5, 3.0]);
-        assert_eq!(spec.key_times(&path(&[0.25, 1.0, 2.0]), 24.0), vec![0.25, 0.5, 2.0]);
-        assert_eq!(KeySpec::Input.key_times(&path(&[0.0, 1.0]), 24.0), vec![0.0, 1.0]);
+        assert_eq!(spec.key_times(&path(&[0.25, 1.0, 2.0]), 24.0, &SpeedModel::default()), vec![0.25, 0.5, 2.0]);
+        assert_eq!(KeySpec::Input.key_times(&path(&[0.0, 1.0]), 24.0, &SpeedModel::default()), vec![0.0, 1.0]);
     }
 
     #[test]
     fn listed_times_snap_to_nearby_input_keys() {
         let track = [0.0, (1.0f32 / 24.0) as f64, 0.5];
         let spec = KeySpec::Times(vec![0.0416667]);
-        assert_eq!(spec.key_times(&path(&track), 24.0), track.to_vec());
+        assert_eq!(spec.key_times(&path(&track), 24.0, &SpeedModel::default()), track.to_vec());
         let spec = KeySpec::Times(vec![0.2]);
-        assert_eq!(spec.key_times(&path(&track), 24.0), vec![0.0, 0.2f32 as f64, 0.5]);
+        assert_eq!(spec.key_times(&path(&track), 24.0, &SpeedModel::default()), vec![0.0, 0.2f32 as f64, 0.5]);
     }
 }
