@@ -1,0 +1,289 @@
+//! The tracks of a document, retimed: each planned track is read, given its key-frames and
+//! baked now (when other channels follow it, or the output embeds its buffers), or only planned
+//! now and baked later straight into the output file ([`bake_deferred`]). The writer puts the
+//! results into the document; `report` turns them into report rows.
+
+mod report;
+mod writer;
+
+use report::warp_report;
+pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, TrackReport};
+use writer::{hash_times, TrackWriter};
+
+use crate::geometry::world::World;
+use crate::gltf::accessor::F32Data;
+use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
+use crate::gltf::write::DeferredSink;
+use crate::gltf::Document;
+use crate::plan::{Plan, TrackPlan};
+use crate::retime::resample::{resample, Resampled};
+use crate::retime::{self, bake_at, bake_with, Baked, Extras, KeySpec, KeyTiming};
+use crate::{trajectory, EaseOptions, Error, NodeTiming, Report, Result, DETAIL_LIMIT};
+use rayon::prelude::*;
+use serde_json::Value;
+use std::path::Path;
+use std::sync::Arc;
+
+/// Names of nodes and animations, for matching timings.
+pub(crate) struct Names {
+    nodes: Vec<Option<String>>,
+    animations: Vec<Option<String>>,
+}
+
+impl Names {
+    fn of(doc: &Document) -> Self {
+        let names =
+            |key| doc.array(key).iter().map(|v| v.get("name").and_then(Value::as_str).map(String::from)).collect();
+        Names { nodes: names("nodes"), animations: names("animations") }
+    }
+}
+
+pub(crate) fn matches(name: &str, index: usize, names: &[Option<String>]) -> bool {
+    names.get(index).and_then(|n| n.as_deref()) == Some(name) || name.parse::<usize>() == Ok(index)
+}
+
+pub(crate) fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Option<&'a NodeTiming> {
+    timings.iter().find(|timing| {
+        t.channels.iter().map(|&(_, node)| node).chain(t.world).any(|node| matches(&timing.node, node, &names.nodes))
+            && timing.animation.as_ref().is_none_or(|a| matches(a, t.animation, &names.animations))
+    })
+}
+
+/// Tracks retimed in parallel per batch, then written into the document: bounds the memory
+/// held by intermediate results on large files.
+pub(crate) const TRACKS_PER_BATCH: usize = 64;
+
+/// What [`retime`] leaves to do.
+pub(crate) struct Retimed {
+    /// Accessors no longer used by the retimed samplers.
+    pub dropped: Vec<usize>,
+    /// Tracks whose samples are baked while the output is written (by their plan index).
+    pub deferred: Vec<(usize, DeferredTrack)>,
+}
+
+/// Retimes every planned track (in parallel) and writes the results into the document and the
+/// report. With `defer`, tracks that nothing follows get their samplers and accessors now but
+/// are baked later, straight into the output file ([`bake_deferred`]).
+pub(crate) fn retime(
+    doc: &mut Document,
+    plan: &Plan,
+    opts: &EaseOptions,
+    file: &Path,
+    report: &mut Report,
+    defer: bool,
+) -> Result<Retimed> {
+    let names = Names::of(doc);
+    let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
+    let mut writer = TrackWriter::new(opts.on);
+    let mut deferred = Vec::new();
+    for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
+        let done: Vec<Result<Prepared>> =
+            batch.par_iter().map(|t| prepare_track(doc, t, opts, file, &names, detailed, defer)).collect();
+        for (k, (t, r)) in batch.iter().zip(done).enumerate() {
+            let d = match r? {
+                Prepared::Now(d) => d,
+                Prepared::Deferred(mut d) => {
+                    let i = b * TRACKS_PER_BATCH + k;
+                    writer.write_deferred(doc, t, i, &mut d);
+                    deferred.push((i, d));
+                    continue;
+                }
+            };
+            let Done { baked: b, followers, values, times_hash } = d;
+            let r = TrackReport::of(&b, detailed, opts.report_times);
+            warn_if_baked(&r, t, report);
+            channel_reports(doc, t, &r, report);
+            if !t.followers.is_empty() {
+                warp_report(doc, t, &b, &followers, opts, detailed, report);
+            }
+            if t.world.is_none() {
+                writer.write(doc, t, b.times, times_hash, values);
+            }
+            for (f, r) in t.followers.iter().zip(followers) {
+                writer.write_follower(doc, t.animation, f, r);
+            }
+        }
+    }
+    report.detailed = detailed;
+    Ok(Retimed { dropped: writer.finish(), deferred })
+}
+
+/// A track baked now, or one whose bake waits for the output file.
+pub(crate) enum Prepared {
+    Now(Done),
+    Deferred(DeferredTrack),
+}
+
+/// A track to be baked into the output file: where its data is, its key-frames and Δs, and its
+/// output times (known before the bake: they make the accessors).
+pub(crate) struct DeferredTrack {
+    source: TrackSource,
+    keys: KeyTiming,
+    accels: Vec<f64>,
+    /// Output times (shared by the tracks with the same times once written) and the index of
+    /// each key-frame in them.
+    times: Arc<Vec<f32>>,
+    key_index: Vec<usize>,
+    times_hash: u64,
+}
+
+/// Retimes one track now, or (`defer`, nothing follows it, a plain translation track) finds its
+/// key-frames and output times only.
+pub(crate) fn prepare_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+    defer: bool,
+) -> Result<Prepared> {
+    // followers need the bake's time warp, world paths the parents' motion: baked now
+    let deferrable = defer && t.followers.is_empty() && t.world.is_none();
+    let source =
+        if deferrable { track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? } else { None };
+    let Some(source) = source else {
+        return Ok(Prepared::Now(retime_track(doc, t, opts, file, names, detailed)?));
+    };
+    let (keys, accels) = match timing_for(names, t, &opts.timings) {
+        Some(timing) => (timing.keys.clone(), timing.accels.clone()),
+        None => {
+            let times = source.times(&doc.buffers).map_err(|m| Error::file(file, m))?;
+            let keys = if opts.keys.needs_positions(&times) {
+                let track = source.read(&doc.buffers).map_err(|m| Error::file(file, m))?;
+                opts.keys.key_times(&trajectory(track), opts.fps, &opts.model)
+            } else {
+                opts.keys.key_times_of(&times, opts.fps)
+            };
+            let accels = accels_for(opts, t, file, keys.len())?;
+            (KeyTiming::same(keys), accels)
+        }
+    };
+    let (sample_times, key_index) = retime::samples::sample_times(&keys.output, opts.fps, opts.on);
+    let times: Vec<f32> = sample_times.iter().map(|&t| t as f32).collect();
+    let times_hash = hash_times(&times);
+    Ok(Prepared::Deferred(DeferredTrack { source, keys, accels, times: Arc::new(times), key_index, times_hash }))
+}
+
+/// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
+/// its plan index, its bake (without values) and its values' bounds.
+pub(crate) fn bake_deferred(
+    deferred: &[(usize, DeferredTrack)],
+    sink: &DeferredSink,
+    opts: &EaseOptions,
+    detailed: bool,
+    (input, output): (&Path, &Path),
+) -> Result<Vec<(usize, TrackReport, F32Data)>> {
+    let extras = Extras { tau: false, before: detailed };
+    deferred
+        .par_iter()
+        .map(|(i, d)| {
+            let track = d.source.read(sink.buffers).map_err(|m| Error::file(input, m))?;
+            // the times are f32 values: widening gives back what sample_times computed
+            let times = d.times.iter().map(|&t| t as f64).collect();
+            let path = trajectory(track);
+            let mut baked = bake_at(&path, &d.keys, &d.accels, times, &d.key_index, opts.fps, &opts.model, extras);
+            if baked.times != *d.times {
+                let m = format!("internal error: track {i} baked at other times than planned; nothing was written");
+                return Err(Error::file(output, m));
+            }
+            let data = F32Data::new(std::mem::take(&mut baked.values), 3);
+            sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
+            let r = TrackReport::of(&baked, detailed, opts.report_times);
+            Ok((*i, r, F32Data { values: Vec::new(), ..data }))
+        })
+        .collect()
+}
+
+/// A baked track and its followers resampled through its τ.
+pub(crate) struct Done {
+    baked: Baked,
+    followers: Vec<Resampled>,
+    /// The baked positions with their bounds (moved out of `baked`), and a hash of the times:
+    /// prepared on the worker so that the sequential writer only edits the document.
+    values: F32Data,
+    times_hash: u64,
+}
+
+/// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
+pub(crate) fn retime_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+) -> Result<Done> {
+    let mut baked = bake_track(doc, t, opts, file, names, detailed)?;
+    let values = F32Data::new(std::mem::take(&mut baked.values), 3);
+    let times_hash = hash_times(&baked.times);
+    if t.followers.is_empty() {
+        return Ok(Done { baked, followers: Vec::new(), values, times_hash });
+    }
+    let warp = baked.warp();
+    let followers = t
+        .followers
+        .iter()
+        .map(|f| {
+            let keys = read_keys(doc, t.animation, f.sampler).map_err(|m| Error::file(file, m))?;
+            Ok(resample(&keys, f.kind, &warp, opts.on > 1))
+        })
+        .collect::<Result<_>>()?;
+    Ok(Done { baked, followers, values, times_hash })
+}
+
+/// Output samples per second of a world-space trajectory's polyline, per output frame per
+/// second (between keys a parent's rotation swings a child along an arc).
+pub(crate) const WORLD_SAMPLES_PER_FRAME: f64 = 4.0;
+
+/// Reads, eases and bakes one track; `detailed`: also measure the input for the report.
+pub(crate) fn bake_track(
+    doc: &Document,
+    t: &TrackPlan,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    detailed: bool,
+) -> Result<Baked> {
+    let (path, world_keys) = match t.world {
+        Some(node) => {
+            let world = World::new(doc, t.animation).map_err(|m| Error::file(file, m))?;
+            let path = world
+                .world_path(node, WORLD_SAMPLES_PER_FRAME * opts.fps)
+                .ok_or_else(|| Error::file(file, format!("animation {}: nothing moves node {node}", t.animation)))?;
+            (path, Some(world.key_times(node)))
+        }
+        None => {
+            let track = read_track(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?;
+            (trajectory(track), None)
+        }
+    };
+    // τ is needed where other channels follow this one; the input's Δ for detailed reports
+    let extras = Extras { tau: !t.followers.is_empty(), before: detailed };
+    if let Some(timing) = timing_for(names, t, &opts.timings) {
+        return Ok(bake_with(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model, extras));
+    }
+    let keys = match (&opts.keys, world_keys) {
+        // The key times of the channels that move the node, not the polyline's samples.
+        (KeySpec::Input, Some(keys)) => keys,
+        _ => opts.keys.key_times(&path, opts.fps, &opts.model),
+    };
+    let accels = accels_for(opts, t, file, keys.len())?;
+    Ok(bake_with(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model, extras))
+}
+
+/// The Δ of each of the subsequences between `keys` key-frames (`--accels`, else `--accel`).
+pub(crate) fn accels_for(opts: &EaseOptions, t: &TrackPlan, file: &Path, keys: usize) -> Result<Vec<f64>> {
+    match &opts.accels {
+        Some(list) if list.len() != keys - 1 => Err(Error::Usage(format!(
+            "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
+            file.display(),
+            list.len(),
+            t.animation,
+            t.sampler,
+            keys - 1
+        ))),
+        Some(list) => Ok(list.clone()),
+        None => Ok(vec![opts.accel; keys - 1]),
+    }
+}

@@ -1,0 +1,146 @@
+//! Writing retimed tracks into the document: new accessors (identical time tracks share one),
+//! samplers pointed at them (a copy when channels that are not retimed share the sampler).
+
+use super::DeferredTrack;
+use crate::gltf::accessor::{add_deferred_f32, add_f32_accessor, add_f32_data, layout, F32Data};
+use crate::gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
+use crate::gltf::Document;
+use crate::plan::{Follower, TrackPlan};
+use crate::retime::resample::Resampled;
+use serde_json::Value;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Writes baked tracks into the document: new accessors (identical time tracks share one),
+/// samplers pointed at them.
+pub(crate) struct TrackWriter {
+    interpolation: Interpolation,
+    /// Time accessors written so far, by the hash of their times (with the times, to compare).
+    time_accessors: HashMap<u64, Vec<(SharedTimes, usize)>>,
+    dropped: Vec<usize>,
+}
+
+/// Output times, shared by the tracks that have the same.
+pub(crate) type SharedTimes = Arc<Vec<f32>>;
+
+/// A hash of f32 times (by their bits), to find identical time tracks. Not SipHash: it only
+/// groups candidates (equal times are compared in full), so a fast multiplicative mix will do.
+pub(crate) fn hash_times(times: &[f32]) -> u64 {
+    const K: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mix = |h: u64, x: u64| (h.rotate_left(23) ^ x).wrapping_mul(K);
+    let mut pairs = times.chunks_exact(2);
+    let mut h = mix(0, times.len() as u64);
+    for p in &mut pairs {
+        h = mix(h, (p[0].to_bits() as u64) << 32 | p[1].to_bits() as u64);
+    }
+    for t in pairs.remainder() {
+        h = mix(h, t.to_bits() as u64);
+    }
+    h
+}
+
+impl TrackWriter {
+    pub(crate) fn new(on: u32) -> Self {
+        let interpolation = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
+        TrackWriter { interpolation, time_accessors: HashMap::new(), dropped: Vec::new() }
+    }
+
+    /// The accessor of these times: one already written with the same times, or a new one.
+    pub(crate) fn times_accessor(&mut self, doc: &mut Document, times: Vec<f32>, hash: u64) -> usize {
+        self.shared_times_accessor(doc, Arc::new(times), hash).0
+    }
+
+    /// [`TrackWriter::times_accessor`], also giving the times as kept (shared by every track
+    /// with the same times).
+    pub(crate) fn shared_times_accessor(
+        &mut self,
+        doc: &mut Document,
+        times: Arc<Vec<f32>>,
+        hash: u64,
+    ) -> (usize, Arc<Vec<f32>>) {
+        let same =
+            |a: &[f32]| a.len() == times.len() && a.iter().zip(times.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
+        let list = self.time_accessors.entry(hash).or_default();
+        if let Some((t, i)) = list.iter().find(|(t, _)| same(t)) {
+            return (*i, t.clone());
+        }
+        let i = add_f32_accessor(doc, times.to_vec(), 1);
+        list.push((times.clone(), i));
+        (i, times)
+    }
+
+    pub(crate) fn write(
+        &mut self,
+        doc: &mut Document,
+        t: &TrackPlan,
+        times: Vec<f32>,
+        times_hash: u64,
+        values: F32Data,
+    ) {
+        let input = self.times_accessor(doc, times, times_hash);
+        let output = add_f32_data(doc, values);
+        self.point_sampler(doc, t, input, output);
+    }
+
+    /// [`TrackWriter::write`] for a track baked later into the deferred view `id`.
+    pub(crate) fn write_deferred(&mut self, doc: &mut Document, t: &TrackPlan, id: usize, d: &mut DeferredTrack) {
+        let (input, shared) = self.shared_times_accessor(doc, d.times.clone(), d.times_hash);
+        d.times = shared;
+        let output = add_deferred_f32(doc, d.times.len(), 3, id);
+        self.point_sampler(doc, t, input, output);
+    }
+
+    /// Points the track's sampler (or its own copy, when channels share it) at new accessors.
+    pub(crate) fn point_sampler(&mut self, doc: &mut Document, t: &TrackPlan, input: usize, output: usize) {
+        let sampler = if t.shared {
+            let s = duplicate_sampler(doc, t.animation, t.sampler);
+            for &(c, _) in &t.channels {
+                set_channel_sampler(doc, t.animation, c, s);
+            }
+            s
+        } else {
+            t.sampler
+        };
+        let old = set_sampler(doc, t.animation, sampler, input, output, self.interpolation);
+        if !t.shared {
+            self.dropped.extend(old);
+        }
+    }
+
+    /// Writes a follower: its own copy of the sampler when channels that do not follow still
+    /// use it, else the sampler itself (its old accessors may become unused).
+    pub(crate) fn write_follower(&mut self, doc: &mut Document, a: usize, f: &Follower, r: Resampled) {
+        let old_output = doc.array("animations")[a]["samplers"][f.sampler].get("output").and_then(Value::as_u64);
+        // Keep the output's element type (SCALAR for weights, VEC3, VEC4, a pointer's type).
+        let components =
+            old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
+        let components = if r.width % components == 0 { components } else { 1 };
+        let hash = hash_times(&r.times);
+        let input = self.times_accessor(doc, r.times, hash);
+        let output = add_f32_accessor(doc, r.values, components);
+        let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
+        let others_use_it =
+            doc.array("animations")[a]["channels"].as_array().into_iter().flatten().enumerate().any(|(c, ch)| {
+                ch.get("sampler").and_then(Value::as_u64) == Some(f.sampler as u64) && !ours.contains(&c)
+            });
+        let sampler = if others_use_it {
+            let s = duplicate_sampler(doc, a, f.sampler);
+            for &c in &ours {
+                set_channel_sampler(doc, a, c, s);
+            }
+            s
+        } else {
+            f.sampler
+        };
+        let old = set_sampler(doc, a, sampler, input, output, r.interpolation);
+        if !others_use_it {
+            self.dropped.extend(old);
+        }
+    }
+
+    pub(crate) fn finish(mut self) -> Vec<usize> {
+        self.dropped.sort_unstable();
+        self.dropped.dedup();
+        self.dropped
+    }
+}
