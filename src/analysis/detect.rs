@@ -23,6 +23,13 @@
 //! β_j = σ² ( p ln n + q ln((n - 1) / m_j) ),   p = `penalty` = 1.75,  q = `length_penalty` = 1
 //! ```
 //!
+//! Cost of the search: every candidate (a, b) costs O(N) sums plus a fixed scan and
+//! golden-section search over Δ; on a uniform grid the fractions are cached per segment length
+//! and the cost runs on fixed-size arrays (`FractionCache`, no allocation, the same operations
+//! in the same order as the general [`segment_cost_free`], so the same bits). A candidate whose
+//! total without its cost, best(a) + β, is already no better than the best found for b is
+//! skipped: C ≥ 0 and rounded addition is monotone, so it could not have won (an exact skip).
+//!
 //! The second term (mBIC's Σ ln(n / n_j), from integrating the likelihood over where the
 //! change-points may fall) makes a short subsequence, whose three fitted parameters follow the
 //! noise of few samples, pay more than a long one; q = 1 is mBIC's own weight, p was tuned on
@@ -401,7 +408,9 @@ pub fn detect_keys_with_noise(
         let mut a = b - opts.min_steps;
         loop {
             let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
-            if best[a].is_finite() && long_enough {
+            // C ≥ 0 and rounding is monotone, so a candidate whose cost-free total is no
+            // better than best[b] cannot win: its cost is not computed
+            if best[a].is_finite() && long_enough && best[a] + beta + by_steps[b - a] < best[b] {
                 let c = best[a] + fractions.cost(model, times, w, a, b) + beta + by_steps[b - a];
                 if c < best[b] {
                     best[b] = c;
@@ -490,10 +499,53 @@ fn most_probable_window(ks: &[usize], cs: &[f64], scale: f64, window: usize) -> 
 }
 
 /// The model's fractions depend only on the normalized times of a segment; on a uniform grid
-/// (a baked channel) that is the number of samples alone, so they are computed once per length.
+/// (a baked channel) that is the number of samples alone, so they are computed once per length
+/// (indexed by it), also laid out flat with a fixed number of coefficients for [`cost_fixed`].
 struct FractionCache {
     uniform: bool,
-    by_len: std::collections::HashMap<usize, Vec<Poly>>,
+    by_len: Vec<Option<Fractions>>,
+}
+
+/// The fractions of one segment length: as polynomials, and flat (`coefs` per sample, zero
+/// padded; 0 when the polynomials do not have that layout and [`cost_with_polys`] is used).
+struct Fractions {
+    polys: Vec<Poly>,
+    flat: Vec<f64>,
+    coefs: usize,
+}
+
+/// Most coefficients per fraction [`cost_fixed`] is instantiated for.
+const MAX_COEFS: usize = 8;
+
+impl Fractions {
+    fn new(polys: Vec<Poly>) -> Self {
+        let coefs = polys.iter().map(Vec::len).max().unwrap_or(0);
+        // zero padding is what cost_with_polys computes (a missing coefficient counts as 0)
+        // when only the first polynomial (ẇ_0 = 0) is shorter: its zeros go into sums still +0
+        let fixed = (1..=MAX_COEFS).contains(&coefs) && polys.iter().skip(1).all(|p| p.len() == coefs);
+        if !fixed {
+            return Fractions { polys, flat: Vec::new(), coefs: 0 };
+        }
+        let mut flat = vec![0.0; coefs * polys.len()];
+        for (row, p) in flat.chunks_exact_mut(coefs).zip(&polys) {
+            row[..p.len()].copy_from_slice(p);
+        }
+        Fractions { polys, flat, coefs }
+    }
+
+    fn cost(&self, ws: &[f64], range: (f64, f64)) -> f64 {
+        match self.coefs {
+            1 => cost_fixed::<1>(ws, &self.flat, range),
+            2 => cost_fixed::<2>(ws, &self.flat, range),
+            3 => cost_fixed::<3>(ws, &self.flat, range),
+            4 => cost_fixed::<4>(ws, &self.flat, range),
+            5 => cost_fixed::<5>(ws, &self.flat, range),
+            6 => cost_fixed::<6>(ws, &self.flat, range),
+            7 => cost_fixed::<7>(ws, &self.flat, range),
+            8 => cost_fixed::<8>(ws, &self.flat, range),
+            _ => cost_with_polys(ws, &self.polys, range),
+        }
+    }
 }
 
 impl FractionCache {
@@ -503,16 +555,84 @@ impl FractionCache {
         // uniform to 1/1000 of a step (f32 key times of a baked clip are): the fractions then
         // differ by far less than the noise the cost is compared against
         let uniform = n > 1 && step > 0.0 && times.windows(2).all(|p| ((p[1] - p[0]) - step).abs() <= 1e-3 * step);
-        FractionCache { uniform, by_len: Default::default() }
+        FractionCache { uniform, by_len: Vec::new() }
     }
 
     fn cost(&mut self, model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
         if !self.uniform || b <= a + 1 {
             return segment_cost_free(model, times, w, a, b);
         }
-        let polys = self.by_len.entry(b - a + 1).or_insert_with(|| model_fraction_polys(model, &times[a..=b]));
-        cost_with_polys(&w[a..=b], polys, model.positive_range)
+        let len = b - a + 1;
+        if self.by_len.len() <= len {
+            self.by_len.resize_with(len + 1, || None);
+        }
+        let fractions =
+            self.by_len[len].get_or_insert_with(|| Fractions::new(model_fraction_polys(model, &times[a..=b])));
+        fractions.cost(&w[a..=b], model.positive_range)
     }
+}
+
+/// [`cost_with_polys`] for fractions of `D` coefficients each, flat in `flat` (one row of `D`
+/// per sample): the same operations in the same order (so the same bits), on fixed-size arrays
+/// the compiler unrolls, without allocating.
+fn cost_fixed<const D: usize>(ws: &[f64], flat: &[f64], (lo, hi): (f64, f64)) -> f64 {
+    let n = ws.len() as f64;
+    let mean_w = ws.iter().sum::<f64>() / n;
+    let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
+    if ws.len() <= 2 || sww <= 0.0 {
+        return 0.0;
+    }
+    let rows = || flat.chunks_exact(D).map(|r| -> &[f64; D] { r.try_into().unwrap() });
+    let mut mean_f = [0.0; D];
+    for p in rows() {
+        for k in 0..D {
+            mean_f[k] += p[k] / n;
+        }
+    }
+    // P(Δ) = Σ (w_i - w̄)(f_i - f̄),  Q(Δ) = Σ (f_i - f̄)²
+    let mut pp = [0.0; D];
+    let mut qq = [0.0; 2 * MAX_COEFS];
+    let mut g = [0.0; D];
+    for (x, p) in ws.iter().zip(rows()) {
+        for k in 0..D {
+            g[k] = p[k] - mean_f[k];
+            pp[k] += (x - mean_w) * g[k];
+        }
+        for i in 0..D {
+            for j in 0..D {
+                qq[i + j] += g[i] * g[j];
+            }
+        }
+    }
+    let qq = &qq[..2 * D - 1];
+    let rss = |d: f64| {
+        let (p, q) = (eval_poly(&pp, d), eval_poly(qq, d));
+        if p <= 0.0 || q <= 0.0 {
+            sww
+        } else {
+            (sww - p * p / q).max(0.0)
+        }
+    };
+    const STEPS: usize = 24;
+    let h = (hi - lo) / STEPS as f64;
+    let (mut bi, mut bv) = (0, f64::INFINITY);
+    for i in 0..=STEPS {
+        let v = rss(lo + h * i as f64);
+        if v < bv {
+            (bi, bv) = (i, v);
+        }
+    }
+    let (mut x0, mut x1) = (lo + h * bi.saturating_sub(1) as f64, (lo + h * (bi + 1) as f64).min(hi));
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..30 {
+        let (c, d) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
+        if rss(c) < rss(d) {
+            x1 = d;
+        } else {
+            x0 = c;
+        }
+    }
+    bv.min(rss(0.5 * (x0 + x1)))
 }
 
 /// One F-test of the baseline scan: (F, p-value) for a key-frame at sample `c` against one
@@ -599,6 +719,25 @@ mod tests {
             assert!((direct - cached).abs() <= 1e-6 * direct.abs().max(1e-12), "{a}..{b}: {direct} vs {cached}");
         }
         assert!(!FractionCache::new(&[0.0, 0.1, 0.3]).uniform);
+    }
+
+    #[test]
+    fn fixed_size_cost_is_bit_identical_to_the_general_one() {
+        // the DP's decisions must not move: same operations, same order, same bits
+        let times: Vec<f64> = (0..130).map(|k| (k as f32 / 24.0) as f64).collect();
+        let mut rng = fastrand::Rng::with_seed(5);
+        let w: Vec<f64> = times.iter().map(|t| t * t + (5.0 * t).sin() + 0.01 * rng.f64()).collect();
+        let model = SpeedModel::default();
+        let mut cache = FractionCache::new(&times);
+        for a in 0..times.len() {
+            for b in a + 2..times.len().min(a + 100) {
+                let fixed = cache.cost(&model, &times, &w, a, b);
+                let polys = &cache.by_len[b - a + 1].as_ref().unwrap().polys;
+                let general = cost_with_polys(&w[a..=b], polys, model.positive_range);
+                assert_eq!(general.to_bits(), fixed.to_bits(), "{a}..{b}: {general} vs {fixed}");
+            }
+        }
+        assert!(cache.by_len.iter().flatten().all(|f| f.coefs == 4));
     }
 
     #[test]
