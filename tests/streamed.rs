@@ -87,3 +87,24 @@ fn the_glb_json_chunk_is_json_then_spaces() {
         .sum::<usize>();
     assert!(chunk.len() - json.len() <= 24 * bounds + 3, "{} spaces for {bounds} bounds", chunk.len() - json.len());
 }
+
+/// A large output (deferred views over 8 MiB: written back while it is baked) equals the
+/// in-memory one too.
+#[test]
+fn a_large_output_written_back_while_baked_equals_the_in_memory_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("big.glb");
+    let made = std::process::Command::new("python3")
+        .arg(repo().join("scripts/make-bench-file"))
+        .args(["--nodes", "320", "--keys", "2400"])
+        .arg(&input)
+        .output()
+        .expect("python3 runs scripts/make-bench-file");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let keys = KeySpec::parse(&(0..=200).map(|i| (i as f64 * 0.5).to_string()).collect::<Vec<_>>().join(",")).unwrap();
+    let opts = EaseOptions { accel: 0.2, keys, ..EaseOptions::default() };
+    compare(&input, "big.glb", &opts);
+    // 320 tracks x 2,401 samples x 12 bytes = 9.2 MB of deferred views, over the 8 MiB threshold
+    let size = std::fs::metadata(&input).unwrap().len();
+    assert!(size > 12_000_000, "the input is as large as expected: {size} bytes");
+}

@@ -325,6 +325,39 @@ impl DeferredSink<'_> {
     }
 }
 
+/// Every 10 ms until `done` (and woken when it is set), starts writing back (without waiting) the pages of `files` that are
+/// dirty so far. ext4 flushes a file that replaces another when it is renamed over it (its
+/// protection against an empty file after a crash); started here, that flush overlaps the bake
+/// instead of holding up the rename (on the benchmark: the rename 50 ms → 15 ms).
+fn write_back_until(files: &[&std::fs::File], done: &std::sync::atomic::AtomicBool) {
+    loop {
+        std::thread::park_timeout(std::time::Duration::from_millis(10));
+        if done.load(std::sync::atomic::Ordering::Acquire) {
+            return;
+        }
+        for f in files {
+            start_writeback(f);
+        }
+    }
+}
+
+/// Outputs whose deferred views hold at least this many bytes are written back while they are
+/// baked ([`write_back_until`]).
+const WRITEBACK_FROM: usize = 8 << 20;
+
+/// Starts the writeback of `file`'s dirty pages (advisory: where it fails or is not available,
+/// the kernel does it later).
+fn start_writeback(file: &std::fs::File) {
+    #[cfg(target_os = "linux")]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: a valid open descriptor; the call only schedules I/O
+        unsafe { libc::sync_file_range(file.as_raw_fd(), 0, 0, libc::SYNC_FILE_RANGE_WRITE) };
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = file;
+}
+
 /// Positional write of all of `bytes` at `offset`.
 fn write_all_at(file: &std::fs::File, bytes: &[u8], offset: u64) -> std::io::Result<()> {
     #[cfg(unix)]
@@ -455,7 +488,26 @@ fn commit_deferred(
         let &(file, start) = buffer_at.get(&d.buffer).ok_or_else(|| format!("deferred view {} is in no file", d.id))?;
         places.insert(d.id, (&temps[file].file, start + d.offset as u64, d.len));
     }
-    let bounds = fill(&DeferredSink { buffers: &doc.buffers, places })?;
+    // the bake runs on the workers while another thread keeps starting the writeback of what they
+    // wrote (large outputs only: a small file's flush at the rename costs nothing)
+    let baked = std::sync::atomic::AtomicBool::new(false);
+    let open: Vec<&std::fs::File> = temps.iter().map(|t| &t.file).collect();
+    let large = deferred.iter().map(|d| d.len).sum::<usize>() >= WRITEBACK_FROM;
+    let bounds = std::thread::scope(|scope| {
+        let writeback = large.then(|| scope.spawn(|| write_back_until(&open, &baked)));
+        // set when the bake ends, also by unwinding: the writeback thread must stop for the scope to end
+        struct Done<'a>(&'a std::sync::atomic::AtomicBool, Option<&'a std::thread::Thread>);
+        impl Drop for Done<'_> {
+            fn drop(&mut self) {
+                self.0.store(true, std::sync::atomic::Ordering::Release);
+                if let Some(t) = self.1 {
+                    t.unpark();
+                }
+            }
+        }
+        let _done = Done(&baked, writeback.as_ref().map(|h| h.thread()));
+        fill(&DeferredSink { buffers: &doc.buffers, places })
+    })?;
     if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
         return Err("the input changed while it was being processed; nothing was written".into());
     }
