@@ -194,6 +194,12 @@ fn cost_with_polys(ws: &[f64], polys: &[Poly], (lo, hi): (f64, f64)) -> f64 {
             (sww - p * p / q).max(0.0)
         }
     };
+    min_over_range(rss, lo, hi)
+}
+
+/// min over Δ in [lo, hi] of `rss`: the best of a 25-point grid, refined by 30 golden-section
+/// steps in the two cells around it.
+fn min_over_range(rss: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
     const STEPS: usize = 24;
     let h = (hi - lo) / STEPS as f64;
     let (mut bi, mut bv) = (0, f64::INFINITY);
@@ -613,26 +619,7 @@ fn cost_fixed<const D: usize>(ws: &[f64], flat: &[f64], (lo, hi): (f64, f64)) ->
             (sww - p * p / q).max(0.0)
         }
     };
-    const STEPS: usize = 24;
-    let h = (hi - lo) / STEPS as f64;
-    let (mut bi, mut bv) = (0, f64::INFINITY);
-    for i in 0..=STEPS {
-        let v = rss(lo + h * i as f64);
-        if v < bv {
-            (bi, bv) = (i, v);
-        }
-    }
-    let (mut x0, mut x1) = (lo + h * bi.saturating_sub(1) as f64, (lo + h * (bi + 1) as f64).min(hi));
-    let r = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..30 {
-        let (c, d) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
-        if rss(c) < rss(d) {
-            x1 = d;
-        } else {
-            x0 = c;
-        }
-    }
-    bv.min(rss(0.5 * (x0 + x1)))
+    min_over_range(rss, lo, hi)
 }
 
 /// One F-test of the baseline scan: (F, p-value) for a key-frame at sample `c` against one
