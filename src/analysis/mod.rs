@@ -245,10 +245,6 @@ fn recorded_keys(doc: &Document) -> Vec<(usize, usize, Vec<f64>)> {
         .collect()
 }
 
-fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {
-    doc.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
-}
-
 /// Analyzes every selected translation channel of the file at `path`.
 pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
     let doc = crate::gltf::read::read(path).map_err(|m| crate::Error::file(path, m))?;
@@ -279,10 +275,10 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
             let subsequences = analyze_samples(&samples, &key_index, opts.fps, &opts.model);
             channels.push(ChannelAnalysis {
                 animation: t.animation,
-                animation_name: name_of(doc, "animations", t.animation),
+                animation_name: doc.name("animations", t.animation),
                 channel: c,
                 node,
-                node_name: name_of(doc, "nodes", node),
+                node_name: doc.name("nodes", node),
                 interpolation: t.interpolation.as_str().into(),
                 baked,
                 keys_from,
@@ -299,7 +295,7 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         .kept
         .iter()
         .map(|k| {
-            let node = name_of(doc, "nodes", k.node).unwrap_or_else(|| format!("node {}", k.node));
+            let node = doc.name("nodes", k.node).unwrap_or_else(|| format!("node {}", k.node));
             format!("animation {} / {node}: {}", k.animation, k.reason)
         })
         .collect();

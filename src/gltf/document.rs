@@ -241,6 +241,11 @@ impl Document {
         self.array(key).get(i)
     }
 
+    /// The `name` of element `i` of the root array `key`, if it has one.
+    pub fn name(&self, key: &str, i: usize) -> Option<String> {
+        self.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
+    }
+
     /// Names of the extensions the asset declares in `extensionsUsed`.
     pub fn extensions_used(&self) -> Vec<String> {
         self.json

@@ -247,25 +247,12 @@ fn write_content(doc: &Document, laid: &LaidOut, content: &Content, out: &mut im
         }
         Content::Buffer(i) => laid.write_buffer(doc, *i, out),
         Content::Glb { bin } => {
-            let mut count = Counter(0);
-            serde_json::to_writer(&mut count, &doc.json)?;
-            let json_len = count.0;
-            let json_padded = (json_len + 3) & !3;
+            let len = json_len(&doc.json)?;
             let bin_len = bin.map(|i| laid.buffer_len(i));
-            let padded = bin_len.map(|l| (l + 3) & !3);
-            let total = 12 + 8 + json_padded + padded.map_or(0, |p| 8 + p);
-            out.write_all(b"glTF")?;
-            out.write_all(&2u32.to_le_bytes())?;
-            out.write_all(&(total as u32).to_le_bytes())?;
-            out.write_all(&(json_padded as u32).to_le_bytes())?;
-            out.write_all(&0x4E4F_534Au32.to_le_bytes())?;
-            serde_json::to_writer(&mut *out, &doc.json)?;
-            out.write_all(&b"   "[..json_padded - json_len])?;
-            if let (Some(i), Some(len), Some(padded)) = (bin, bin_len, padded) {
-                out.write_all(&(padded as u32).to_le_bytes())?;
-                out.write_all(&0x004E_4942u32.to_le_bytes())?;
+            write_glb_head(&doc.json, len, len, bin_len, out)?;
+            if let (Some(i), Some(len)) = (bin, bin_len) {
                 laid.write_buffer(doc, *i, out)?;
-                out.write_all(&[0u8; 3][..padded - len])?;
+                out.write_all(&[0u8; 3][..((len + 3) & !3) - len])?;
             }
             Ok(())
         }
@@ -518,7 +505,7 @@ fn commit_deferred(
         match &f.content {
             Content::Glb { bin } => {
                 let bin_len = bin.map(|i| laid.buffer_len(i));
-                write_glb_head(&doc.json, reserved, bin_len, &mut w)
+                json_len(&doc.json).and_then(|len| write_glb_head(&doc.json, len, reserved, bin_len, &mut w))
             }
             Content::Json => write_content(doc, laid, &f.content, &mut w),
             _ => Ok(()),
@@ -545,10 +532,15 @@ fn glb_bin_start(json_len: usize) -> u64 {
     (12 + 8 + ((json_len + 3) & !3) + 8) as u64
 }
 
-/// A GLB's header, JSON chunk (padded with spaces to hold `reserved` bytes) and BIN chunk
-/// header: everything before the BIN data.
-fn write_glb_head(json: &Value, reserved: usize, bin_len: Option<usize>, out: &mut impl Write) -> std::io::Result<()> {
-    let json_len = json_len(json)?;
+/// A GLB's header, JSON chunk (`json`, whose compact text is `json_len` bytes, padded with
+/// spaces to hold `reserved` bytes) and BIN chunk header: everything before the BIN data.
+fn write_glb_head(
+    json: &Value,
+    json_len: usize,
+    reserved: usize,
+    bin_len: Option<usize>,
+    out: &mut impl Write,
+) -> std::io::Result<()> {
     if json_len > reserved {
         return Err(std::io::Error::other(format!("the JSON grew from {reserved} to {json_len} bytes")));
     }

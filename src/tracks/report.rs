@@ -47,18 +47,14 @@ impl TrackReport {
     }
 }
 
-pub(crate) fn name_of(doc: &Document, key: &str, i: usize) -> Option<String> {
-    doc.get(key, i).and_then(|v| v.get("name")).and_then(Value::as_str).map(String::from)
-}
-
 pub(crate) fn channel_reports(doc: &Document, t: &TrackPlan, r: &TrackReport, report: &mut Report) {
     for &(c, node) in &t.channels {
         report.channels.push(ChannelReport {
             animation: t.animation,
-            animation_name: name_of(doc, "animations", t.animation),
+            animation_name: doc.name("animations", t.animation),
             channel: c,
             node,
-            node_name: name_of(doc, "nodes", node),
+            node_name: doc.name("nodes", node),
             interpolation: t.interpolation.as_str().into(),
             status: "retimed",
             reason: None,
@@ -92,8 +88,8 @@ pub(crate) fn warp_report(
 ) {
     let node = t.world.or_else(|| t.channels.first().map(|c| c.1)).unwrap_or(0);
     let (leap, at) = largest_leap(b);
-    let animation_name = name_of(doc, "animations", t.animation);
-    let node_name = name_of(doc, "nodes", node);
+    let animation_name = doc.name("animations", t.animation);
+    let node_name = doc.name("nodes", node);
     if leap > LEAP_WARNING {
         report.warnings.push(format!(
             "animation {} / {}: τ covers {leap:.1} steps of the input in the output step at {at:.3} s: the trajectory pauses or crawls there inside a subsequence and the eased motion does not, so the channels that follow it hurry through that part; a speed key-frame there (--keys) avoids it",
@@ -142,10 +138,10 @@ pub(crate) fn kept_channel_reports(doc: &Document, plan: &Plan, report: &mut Rep
     for k in &plan.kept {
         report.channels.push(ChannelReport {
             animation: k.animation,
-            animation_name: name_of(doc, "animations", k.animation),
+            animation_name: doc.name("animations", k.animation),
             channel: k.channel,
             node: k.node,
-            node_name: name_of(doc, "nodes", k.node),
+            node_name: doc.name("nodes", k.node),
             interpolation: k.interpolation.map_or("?", |i| i.as_str()).into(),
             status: "kept",
             reason: Some(k.reason.clone()),
