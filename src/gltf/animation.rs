@@ -204,7 +204,11 @@ impl TrackSource {
 
     /// The whole track, checked as [`read_track`] checks it.
     pub fn read(&self, buffers: &[Buffer]) -> Result<Track, String> {
-        let times = self.times(buffers)?;
+        self.read_with_times(buffers, self.times(buffers)?)
+    }
+
+    /// [`TrackSource::read`] with the key times already read by [`TrackSource::times`].
+    pub fn read_with_times(&self, buffers: &[Buffer], times: Vec<f64>) -> Result<Track, String> {
         let flat = self.values.decode(buffers).map_err(|e| format!("{} output: {e}", self.what))?;
         assemble(&self.what, self.output, self.interpolation, times, flat, &self.values.layout)
     }

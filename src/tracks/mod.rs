@@ -150,7 +150,7 @@ pub(crate) fn prepare_track(
         None => {
             let times = source.times(&doc.buffers).map_err(|m| Error::file(file, m))?;
             let keys = if opts.keys.needs_positions(&times) {
-                let track = source.read(&doc.buffers).map_err(|m| Error::file(file, m))?;
+                let track = source.read_with_times(&doc.buffers, times).map_err(|m| Error::file(file, m))?;
                 opts.keys.key_times(&trajectory(track), opts.fps, &opts.model)
             } else {
                 opts.keys.key_times_of(&times, opts.fps)
