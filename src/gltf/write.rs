@@ -102,12 +102,7 @@ pub fn write_with(
         return Err("the input changed while it was being processed; nothing was written".into());
     }
     let written = files.iter().map(|f| f.path.clone()).collect();
-    let deferred = laid.deferred();
-    if deferred.is_empty() {
-        commit(doc, &laid, files)?;
-    } else {
-        commit_deferred(doc, &laid, files, &deferred, fill)?;
-    }
+    commit(doc, &laid, files, fill)?;
     Ok((stats, written))
 }
 
@@ -236,53 +231,6 @@ impl Write for Counter {
     fn flush(&mut self) -> std::io::Result<()> {
         Ok(())
     }
-}
-
-fn write_content(doc: &Document, laid: &LaidOut, content: &Content, out: &mut impl Write) -> std::io::Result<()> {
-    match content {
-        Content::Bytes(b) => out.write_all(b),
-        Content::Json => {
-            serde_json::to_writer_pretty(&mut *out, &doc.json)?;
-            out.write_all(b"\n")
-        }
-        Content::Buffer(i) => laid.write_buffer(doc, *i, out),
-        Content::Glb { bin } => {
-            let len = json_len(&doc.json)?;
-            let bin_len = bin.map(|i| laid.buffer_len(i));
-            write_glb_head(&doc.json, len, len, bin_len, out)?;
-            if let (Some(i), Some(len)) = (bin, bin_len) {
-                laid.write_buffer(doc, *i, out)?;
-                out.write_all(&[0u8; 3][..((len + 3) & !3) - len])?;
-            }
-            Ok(())
-        }
-    }
-}
-
-/// Writes every file to a temporary sibling, then renames them into place, main file last.
-fn commit(doc: &Document, laid: &LaidOut, files: Vec<Output>) -> Result<(), String> {
-    let mut temps: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let cleanup = |temps: &[(PathBuf, PathBuf)]| {
-        for (t, _) in temps {
-            let _ = std::fs::remove_file(t);
-        }
-    };
-    for f in &files {
-        let tmp = temp_path(&f.path);
-        if let Err(e) = write_file(&tmp, |w| write_content(doc, laid, &f.content, w)) {
-            let _ = std::fs::remove_file(&tmp);
-            cleanup(&temps);
-            return Err(format!("cannot write '{}': {}", f.path.display(), io_reason(&e)));
-        }
-        temps.push((tmp, f.path.clone()));
-    }
-    for (i, (tmp, dst)) in temps.iter().enumerate() {
-        if let Err(e) = std::fs::rename(tmp, dst) {
-            cleanup(&temps[i..]);
-            return Err(format!("cannot write '{}': {}", dst.display(), io_reason(&e)));
-        }
-    }
-    Ok(())
 }
 
 /// Where the deferred views' bytes go: positional writes into the output's temporary files,
@@ -418,14 +366,11 @@ impl Drop for Temp {
     }
 }
 
-/// [`commit`] for deferred views: see [`write_with`].
-fn commit_deferred(
-    doc: &mut Document,
-    laid: &LaidOut,
-    files: Vec<Output>,
-    deferred: &[super::repack::Deferred],
-    fill: Fill<'_>,
-) -> Result<(), String> {
+/// Writes every file to a temporary sibling, then renames them into place, main file last.
+/// Deferred views (see [`write_with`]) are left as holes, filled by `fill`, then the JSON is
+/// written.
+fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>) -> Result<(), String> {
+    let deferred = &laid.deferred()[..];
     let fail = |path: &Path, e: std::io::Error| format!("cannot write '{}': {}", path.display(), io_reason(&e));
     let mut temps = Vec::new();
     // Where each output buffer starts in which file (deferred views sit in buffers).
@@ -449,7 +394,7 @@ fn commit_deferred(
                     w.file.set_len(w.at - len + ((len + 3) & !3))
                 }
                 Content::Glb { bin: None } | Content::Json => Ok(()),
-                other => write_content(doc, laid, other, w),
+                Content::Bytes(b) => w.write_all(b),
             }
         };
         let start = match &f.content {
@@ -505,9 +450,13 @@ fn commit_deferred(
         match &f.content {
             Content::Glb { bin } => {
                 let bin_len = bin.map(|i| laid.buffer_len(i));
-                json_len(&doc.json).and_then(|len| write_glb_head(&doc.json, len, reserved, bin_len, &mut w))
+                // without deferred views nothing has changed the JSON since its length was taken
+                let len = if deferred.is_empty() { Ok(reserved) } else { json_len(&doc.json) };
+                len.and_then(|len| write_glb_head(&doc.json, len, reserved, bin_len, &mut w))
             }
-            Content::Json => write_content(doc, laid, &f.content, &mut w),
+            Content::Json => serde_json::to_writer_pretty(&mut w, &doc.json)
+                .map_err(std::io::Error::from)
+                .and_then(|_| w.write_all(b"\n")),
             _ => Ok(()),
         }
         .and_then(|_| w.flush())
@@ -596,18 +545,4 @@ fn temp_path(path: &Path) -> PathBuf {
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.ease-gltf-{}-{n}.tmp", std::process::id()))
-}
-
-/// Writes a file through a buffer. Not fsync'ed: the rename makes the output appear whole or
-/// not at all if the tool is interrupted; durability against power loss is the file system's.
-fn write_file(
-    path: &Path,
-    fill: impl FnOnce(&mut std::io::BufWriter<std::fs::File>) -> std::io::Result<()>,
-) -> std::io::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
-    }
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, std::fs::File::create(path)?);
-    fill(&mut w)?;
-    w.flush()
 }
