@@ -10,7 +10,6 @@ use super::accessor::{component_size, layout};
 use super::document::{get_usize, Document, ViewBytes};
 use serde_json::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::io::Write as _;
 
 /// Extensions whose index references (if any) this module rewrites.
 pub const KNOWN_EXTENSIONS: &[&str] = &[
@@ -211,16 +210,9 @@ pub struct LaidOut {
 }
 
 impl LaidOut {
-    /// Writes output buffer `i` to `out`.
+    /// Writes output buffer `i` to `out` (a deferred view has no bytes to write: an error).
     pub fn write_buffer(&self, doc: &Document, i: usize, out: &mut impl std::io::Write) -> std::io::Result<()> {
-        for p in &self.pieces[i] {
-            match *p {
-                Piece::Input { buffer, start, end } => doc.buffers[buffer].copy_to(start, end, out)?,
-                Piece::Pending(v) => self.pending[&v].write_to(out)?,
-                Piece::Zeros(n) => out.write_all(&vec![0; n])?,
-            }
-        }
-        Ok(())
+        self.write_pieces(doc, i, out, |out, view| view.write_to(out))
     }
 
     /// Writes output buffer `i` at the position of `out`, leaving holes where deferred views go.
@@ -230,10 +222,21 @@ impl LaidOut {
         i: usize,
         out: &mut super::write::Positioned,
     ) -> std::io::Result<()> {
+        self.write_pieces(doc, i, out, |out, view| out.skip(view.len()))
+    }
+
+    /// The pieces of output buffer `i` in order, `deferred` called for each deferred view.
+    fn write_pieces<W: std::io::Write>(
+        &self,
+        doc: &Document,
+        i: usize,
+        out: &mut W,
+        mut deferred: impl FnMut(&mut W, &ViewBytes) -> std::io::Result<()>,
+    ) -> std::io::Result<()> {
         for p in &self.pieces[i] {
             match *p {
                 Piece::Pending(v) if matches!(self.pending[&v], ViewBytes::Deferred { .. }) => {
-                    out.skip(self.pending[&v].len())?
+                    deferred(out, &self.pending[&v])?
                 }
                 Piece::Input { buffer, start, end } => doc.buffers[buffer].copy_to(start, end, out)?,
                 Piece::Pending(v) => self.pending[&v].write_to(out)?,
