@@ -130,6 +130,11 @@ impl Path {
             return 0.0;
         }
         let (i, u) = self.locate_time(t);
+        self.arclen_at(i, u)
+    }
+
+    /// Arc length at parameter `u` of segment `i`: exactly the table's value at its ends.
+    fn arclen_at(&self, i: usize, u: f64) -> f64 {
         match (u, &self.shape) {
             (0.0, _) => self.cum[i],
             (1.0, _) => self.cum[i + 1],
@@ -158,6 +163,12 @@ impl Path {
         self.walk(w, |k, i, u| out[k] = self.eval(i, u));
     }
 
+    /// A cursor for [`Path::points_at_arclens`] over consecutive runs of arc lengths, each run
+    /// starting at or after where the previous one ended: the table is walked once in all.
+    pub fn arclen_cursor(&self) -> ArclenCursor<'_> {
+        ArclenCursor { path: self, i: 0 }
+    }
+
     /// Times at which the original motion has travelled the non-decreasing arc lengths `w`
     /// (the inverse of [`Path::arclen_at_time`], found by the same walk as
     /// [`Path::points_at_arclens`], so `point_at_time` of each answer is the point that call
@@ -183,14 +194,24 @@ impl Path {
 
     /// Calls `f(k, segment, parameter)` for each of the non-decreasing arc lengths `w[k]`,
     /// walking the table forward once; the parameters never decrease.
-    fn walk(&self, w: &[f64], mut f: impl FnMut(usize, usize, f64)) {
+    fn walk(&self, w: &[f64], f: impl FnMut(usize, usize, f64)) {
         let n = self.segment_count();
         if n == 0 {
             return;
         }
         let first = w.first().copied().unwrap_or(0.0);
         // First segment whose end reaches `first`.
-        let mut i = self.cum[1..].partition_point(|&c| c < first).min(n - 1);
+        let i = self.cum[1..].partition_point(|&c| c < first).min(n - 1);
+        self.walk_from(i, w, f);
+    }
+
+    /// [`Path::walk`] from segment `i`, which must not be past the first segment whose end
+    /// reaches `w[0]` (the walk finds that one); returns the segment of the last arc length.
+    fn walk_from(&self, mut i: usize, w: &[f64], mut f: impl FnMut(usize, usize, f64)) -> usize {
+        let n = self.segment_count();
+        if n == 0 {
+            return 0;
+        }
         let mut last_u = 0.0f64;
         for (k, &s) in w.iter().enumerate() {
             let mut moved = false;
@@ -217,11 +238,28 @@ impl Path {
             last_u = u;
             f(k, i, u);
         }
+        i
     }
 
     /// A cursor for evaluating the original motion at non-decreasing times.
     pub fn cursor(&self) -> TimeCursor<'_> {
         TimeCursor { path: self, i: 0 }
+    }
+}
+
+/// Points at runs of non-decreasing arc lengths, each run at or after the previous one (see
+/// [`Path::arclen_cursor`]); gives what [`Path::points_at_arclens_into`] gives for each run.
+pub struct ArclenCursor<'a> {
+    path: &'a Path,
+    /// The segment where the previous run ended.
+    i: usize,
+}
+
+impl ArclenCursor<'_> {
+    /// [`Path::points_at_arclens_into`] for the next run `w`.
+    pub fn points_into(&mut self, w: &[f64], out: &mut [DVec3]) {
+        let p = self.path;
+        self.i = p.walk_from(self.i, w, |k, i, u| out[k] = p.eval(i, u));
     }
 }
 
@@ -234,11 +272,26 @@ pub struct TimeCursor<'a> {
 impl TimeCursor<'_> {
     /// The position at time `t` (clamped to the span); equals [`Path::point_at_time`].
     pub fn point_at(&mut self, t: f64) -> DVec3 {
-        let p = self.path;
-        let n = p.segment_count();
-        if n == 0 {
+        if self.path.segment_count() == 0 {
             return DVec3::NAN;
         }
+        let (i, u) = self.locate(t);
+        self.path.eval(i, u)
+    }
+
+    /// The arc length at time `t`; equals [`Path::arclen_at_time`].
+    pub fn arclen_at(&mut self, t: f64) -> f64 {
+        if self.path.segment_count() == 0 {
+            return 0.0;
+        }
+        let (i, u) = self.locate(t);
+        self.path.arclen_at(i, u)
+    }
+
+    /// [`Path::locate_time`], walking forward from the previous time (needs a segment).
+    fn locate(&mut self, t: f64) -> (usize, f64) {
+        let p = self.path;
+        let n = p.segment_count();
         if self.i > 0 && t < p.times[self.i] {
             self.i = 0; // went back: restart (callers normally go forward)
         }
@@ -246,7 +299,7 @@ impl TimeCursor<'_> {
             self.i += 1;
         }
         let (t0, t1) = (p.times[self.i], p.times[self.i + 1]);
-        p.eval(self.i, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+        (self.i, ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
     }
 }
 
@@ -287,6 +340,24 @@ mod tests {
         for i in 0..=60 {
             let t = i as f64 * 0.05;
             assert_eq!(c.point_at(t), p.point_at_time(t), "t = {t}");
+        }
+    }
+
+    #[test]
+    fn cursors_equal_the_searches() {
+        let p = bent();
+        let mut c = p.cursor();
+        for i in 0..=60 {
+            let t = i as f64 * 0.05;
+            assert_eq!(c.arclen_at(t), p.arclen_at_time(t), "t = {t}");
+        }
+        // runs of arc lengths, each starting where the previous ended (shared ends, still stretch)
+        let runs: [&[f64]; 4] = [&[0.0, 1.0, 5.0], &[5.0, 5.0, 9.0], &[17.0, 17.0], &[17.0, 18.0]];
+        let mut a = p.arclen_cursor();
+        for w in runs {
+            let mut got = vec![DVec3::ZERO; w.len()];
+            a.points_into(w, &mut got);
+            assert_eq!(got, p.points_at_arclens(w), "run {w:?}");
         }
     }
 

@@ -4,6 +4,7 @@
 //! bufferView (zeros) and sparse substitution; every read is bounds-checked.
 
 use super::document::{get_usize, number, Buffer, Document, ViewBytes};
+use glam::DVec3;
 use serde_json::{Map, Value};
 use std::borrow::Cow;
 
@@ -172,21 +173,40 @@ fn place(doc: &Document, index: usize, l: &Layout) -> Result<Option<Placed>, Str
 impl Placed {
     /// The values, flattened, from the buffers the place was resolved in.
     pub fn decode(&self, buffers: &[Buffer]) -> Result<Vec<f64>, String> {
+        Ok(self.decode_bytes(&self.bytes(buffers)?))
+    }
+
+    /// The accessor's own bytes (a view may hold many accessors), as stored.
+    pub fn bytes<'b>(&self, buffers: &'b [Buffer]) -> Result<Cow<'b, [u8]>, String> {
         let l = &self.layout;
-        let csize = component_size(l.component_type).unwrap();
-        let elem = csize * l.components;
         if l.count == 0 {
-            return Ok(Vec::new());
+            return Ok(Cow::Borrowed(&[]));
         }
-        // only the accessor's own bytes are read (a view may hold many accessors)
-        let len = self.stride * (l.count - 1) + elem;
-        let bytes = buffers[self.buffer]
+        let len = self.stride * (l.count - 1) + self.element_size();
+        buffers[self.buffer]
             .bytes(self.offset, self.offset + len)
-            .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))?;
-        if l.component_type == FLOAT && self.stride == elem {
-            // the common case (animation data): tightly packed f32
-            return Ok(bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64).collect());
+            .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))
+    }
+
+    fn element_size(&self) -> usize {
+        component_size(self.layout.component_type).unwrap() * self.layout.components
+    }
+
+    /// Whether the elements are tightly packed f32 (the common case for animation data).
+    fn packed_f32(&self) -> bool {
+        self.layout.component_type == FLOAT && self.stride == self.element_size()
+    }
+
+    /// The values, flattened, from the accessor's bytes ([`Placed::bytes`]).
+    pub fn decode_bytes(&self, bytes: &[u8]) -> Vec<f64> {
+        let l = &self.layout;
+        if l.count == 0 {
+            return Vec::new();
         }
+        if self.packed_f32() {
+            return bytes.chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64).collect();
+        }
+        let csize = component_size(l.component_type).unwrap();
         let mut out = vec![0.0; l.count * l.components];
         for i in 0..l.count {
             let base = i * self.stride;
@@ -195,7 +215,20 @@ impl Placed {
                 out[i * l.components + c] = decode_component(&bytes[at..at + csize], l.component_type, l.normalized);
             }
         }
-        Ok(out)
+        out
+    }
+
+    /// A VEC3 accessor's values as points (decoded straight from packed f32, without a
+    /// flattened copy).
+    pub fn decode_points(&self, buffers: &[Buffer]) -> Result<Vec<DVec3>, String> {
+        assert_eq!(self.layout.components, 3, "points are VEC3");
+        let bytes = self.bytes(buffers)?;
+        if !self.packed_f32() {
+            let flat = self.decode_bytes(&bytes);
+            return Ok(flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect());
+        }
+        let f = |c: &[u8]| f32::from_le_bytes([c[0], c[1], c[2], c[3]]) as f64;
+        Ok(bytes.chunks_exact(12).map(|c| DVec3::new(f(&c[0..4]), f(&c[4..8]), f(&c[8..12]))).collect())
     }
 }
 

@@ -4,6 +4,7 @@ use super::accessor::{placed, read_f64, Layout, Placed, FLOAT};
 use super::document::{get_usize, Buffer, Document};
 use glam::DVec3;
 use serde_json::{Map, Value};
+use std::borrow::Cow;
 
 /// Sampler interpolation (glTF 2.0 spec, 3.11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -126,7 +127,9 @@ pub fn read_track(doc: &Document, a: usize, s: usize) -> Result<Track, String> {
     let (what, input, output, interpolation) = sampler_parts(doc, a, s)?;
     let times = read_times(doc, &what, input, true)?;
     let (flat, ol) = read_f64(doc, output).map_err(|e| format!("{what} output: {e}"))?;
-    assemble(&what, output, interpolation, times, flat, &ol)
+    check_output(&what, output, interpolation, times.len(), &ol)?;
+    let points = flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+    assemble(&what, interpolation, times, points)
 }
 
 /// Sampler `s` of animation `a`: a name for messages, its input and output accessors, its
@@ -139,29 +142,32 @@ fn sampler_parts(doc: &Document, a: usize, s: usize) -> Result<(String, usize, u
     Ok((what, input, output, interpolation(doc, a, s)?))
 }
 
-/// A track from its checked times and its output accessor's flattened values.
-fn assemble(
+/// Checks that a translation output accessor has one VEC3 per key (three for CUBICSPLINE).
+fn check_output(
     what: &str,
     output: usize,
     interpolation: Interpolation,
-    times: Vec<f64>,
-    flat: Vec<f64>,
+    keys: usize,
     ol: &Layout,
-) -> Result<Track, String> {
+) -> Result<(), String> {
     if ol.components != 3 {
         return Err(format!("{what}: translation output accessor {output} must be VEC3"));
     }
     let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
-    if ol.count != times.len() * per_key {
+    if ol.count != keys * per_key {
         return Err(format!(
-            "{what}: {} input times but {} output values ({} expected for {})",
-            times.len(),
+            "{what}: {keys} input times but {} output values ({} expected for {})",
             ol.count,
-            times.len() * per_key,
+            keys * per_key,
             interpolation.as_str()
         ));
     }
-    let v: Vec<DVec3> = flat.chunks_exact(3).map(|c| DVec3::new(c[0], c[1], c[2])).collect();
+    Ok(())
+}
+
+/// A track from its checked times and its output values (checked by [`check_output`]).
+fn assemble(what: &str, interpolation: Interpolation, times: Vec<f64>, v: Vec<DVec3>) -> Result<Track, String> {
+    let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
     if let Some(k) = v.iter().position(|p| !p.is_finite()) {
         return Err(format!("{what}: output value {k} is not finite"));
     }
@@ -198,8 +204,17 @@ pub fn track_source(doc: &Document, a: usize, s: usize) -> Result<Option<TrackSo
 impl TrackSource {
     /// The key times, checked as [`read_track`] checks them.
     pub fn times(&self, buffers: &[Buffer]) -> Result<Vec<f64>, String> {
-        let times = self.times.decode(buffers).map_err(|e| format!("{} input: {e}", self.what))?;
-        check_times(&self.what, self.input, times, &self.times.layout, true)
+        self.times_from_bytes(&self.time_bytes(buffers)?)
+    }
+
+    /// The key times' bytes as stored (equal bytes are equal times).
+    pub fn time_bytes<'b>(&self, buffers: &'b [Buffer]) -> Result<Cow<'b, [u8]>, String> {
+        self.times.bytes(buffers).map_err(|e| format!("{} input: {e}", self.what))
+    }
+
+    /// [`TrackSource::times`] from [`TrackSource::time_bytes`].
+    pub fn times_from_bytes(&self, bytes: &[u8]) -> Result<Vec<f64>, String> {
+        check_times(&self.what, self.input, self.times.decode_bytes(bytes), &self.times.layout, true)
     }
 
     /// The whole track, checked as [`read_track`] checks it.
@@ -209,8 +224,9 @@ impl TrackSource {
 
     /// [`TrackSource::read`] with the key times already read by [`TrackSource::times`].
     pub fn read_with_times(&self, buffers: &[Buffer], times: Vec<f64>) -> Result<Track, String> {
-        let flat = self.values.decode(buffers).map_err(|e| format!("{} output: {e}", self.what))?;
-        assemble(&self.what, self.output, self.interpolation, times, flat, &self.values.layout)
+        check_output(&self.what, self.output, self.interpolation, times.len(), &self.values.layout)?;
+        let points = self.values.decode_points(buffers).map_err(|e| format!("{} output: {e}", self.what))?;
+        assemble(&self.what, self.interpolation, times, points)
     }
 }
 

@@ -102,6 +102,46 @@ pub fn accel_from_steps(times: &[f64], steps: &[f64]) -> Option<f64> {
     Some(sxy / sxx)
 }
 
+/// Weights g_k that give Δ from step lengths alone: Δ = Σ g_k s_k / Σ s_k for the N sample
+/// times `times` (N ≥ 3, else `false` and `out` is left empty). With c_k = t̂_k − mean(t̂) the
+/// least-squares slope of δ_k = s_k/Δt_k · T/L over t̂_k is Σ c_k δ_k / Σ c_k² (Σ c_k = 0), so
+/// g_k = c_k T / (Δt_k Σ c_k²). The times alone fix the g_k: tracks sampled at the same times
+/// share them, and measuring is then one multiply-add per step. Equals [`accel_from_steps`] up to
+/// rounding (tested to 1e-12).
+pub fn accel_weights_into(times: &[f64], out: &mut Vec<f64>) -> bool {
+    out.clear();
+    let n = times.len();
+    if n < 3 {
+        return false;
+    }
+    let m = n - 1;
+    let duration = times[n - 1] - times[0];
+    let mean_t = times[..m].iter().sum::<f64>() / m as f64;
+    let hmax = times[..m].iter().fold(0.0f64, |a, t| a.max((t - mean_t).abs()));
+    out.extend(times[..m].iter().map(|t| (t - mean_t) / hmax));
+    let mx = out.iter().sum::<f64>() / m as f64;
+    let mut sxx = 0.0;
+    for x in out.iter_mut() {
+        *x -= mx;
+        sxx += *x * *x;
+    }
+    for (k, c) in out.iter_mut().enumerate() {
+        *c *= duration / ((times[k + 1] - times[k]) * sxx);
+    }
+    true
+}
+
+/// Δ from step lengths `steps` and their [`accel_weights_into`] weights; `None` when the steps
+/// have no length (or one is NaN).
+pub fn accel_from_weighted_steps(weights: &[f64], steps: impl IntoIterator<Item = f64>) -> Option<f64> {
+    let (mut length, mut slope) = (0.0, 0.0);
+    for (g, s) in weights.iter().zip(steps) {
+        length += s;
+        slope += g * s;
+    }
+    (length > 0.0).then_some(slope / length)
+}
+
 /// Δ of a sampled motion: arc length is the cumulative distance between consecutive positions,
 /// which is what any reader of a baked LINEAR/STEP track sees between its samples.
 pub fn measure_accel_from_positions(times: &[f64], positions: &[DVec3]) -> Option<f64> {
@@ -115,6 +155,25 @@ pub fn measure_accel_from_positions(times: &[f64], positions: &[DVec3]) -> Optio
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    proptest::proptest! {
+        /// The step weights measure the same Δ as the slope computed in full.
+        #[test]
+        fn weights_measure_the_same_accel(gaps in proptest::collection::vec(0.01f64..1.0, 2..40),
+                                          steps in proptest::collection::vec(0.0f64..3.0, 40)) {
+            let mut t = vec![0.0];
+            for g in &gaps { t.push(t.last().unwrap() + g); }
+            let s = &steps[..t.len() - 1];
+            let mut w = Vec::new();
+            proptest::prop_assert!(accel_weights_into(&t, &mut w));
+            let full = accel_from_steps(&t, s);
+            let fast = accel_from_weighted_steps(&w, s.iter().copied());
+            match (full, fast) {
+                (Some(a), Some(b)) => proptest::prop_assert!((a - b).abs() <= 1e-12 * (1.0 + a.abs()), "{} vs {}", a, b),
+                (a, b) => proptest::prop_assert_eq!(a, b),
+            }
+        }
+    }
 
     #[test]
     fn eq2_worked_example() {

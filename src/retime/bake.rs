@@ -4,15 +4,15 @@
 //! from the path, not inverted), stays on the original path in between, and never moves
 //! backwards (arc lengths are non-decreasing and the path walk is monotone).
 
-use super::samples::sample_times;
+use super::grid::Grid;
 use super::warp::{subsequence_source_times, Warp};
-use crate::geometry::path::TimeCursor;
+use crate::geometry::path::{ArclenCursor, TimeCursor};
 use crate::geometry::Path;
-use crate::model::normalize::accel_from_steps;
-use crate::model::spacing::arc_fractions_into;
+use crate::model::normalize::accel_from_weighted_steps;
 use crate::model::{Category, SpeedModel};
 use glam::DVec3;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// What happened in one subsequence (between two speed key-frames).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -40,8 +40,8 @@ pub struct Subsequence {
 /// A retimed track, ready to be written.
 #[derive(Clone, Debug)]
 pub struct Baked {
-    /// Output times (f32, strictly increasing).
-    pub times: Vec<f32>,
+    /// Output times (f32, strictly increasing; shared with the grid they were baked on).
+    pub times: Arc<Vec<f32>>,
     /// Output positions, x y z per time.
     pub values: Vec<f32>,
     /// τ: for each output time, the source time at which the input had travelled as far along
@@ -98,39 +98,31 @@ pub fn bake_with(
     model: &SpeedModel,
     extras: Extras,
 ) -> Baked {
-    let (times, key_index) = sample_times(&keys.output, fps, on);
-    bake_at(path, keys, accels, times, &key_index, fps, model, extras)
+    let grid = Grid::for_keys(&keys.output, accels.to_vec(), fps, on, model);
+    bake_at(path, keys, &grid, fps, model, extras)
 }
 
-/// [`bake_with`] at output times already chosen: `times` as [`sample_times`] gives them for
-/// `keys.output`, and the index of each key-frame in them.
-#[allow(clippy::too_many_arguments)]
-pub fn bake_at(
-    path: &Path,
-    keys: &KeyTiming,
-    accels: &[f64],
-    times: Vec<f64>,
-    key_index: &[usize],
-    fps: f64,
-    model: &SpeedModel,
-    extras: Extras,
-) -> Baked {
+/// [`bake_with`] on a grid already made for `keys.output` (its times, key-frames and Δs).
+pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &SpeedModel, extras: Extras) -> Baked {
     let with_tau = extras.tau;
-    assert_eq!(accels.len() + 1, keys.output.len(), "one Δ per subsequence");
+    let (times, key_index) = (grid.wide(), grid.key_index());
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
     assert_eq!(key_index.len(), keys.output.len(), "one index per key-frame");
     let mut points = vec![DVec3::ZERO; times.len()];
     let mut source_times = if with_tau { vec![0.0; times.len()] } else { Vec::new() };
     let mut scratch = Scratch::default();
     // each key-frame's place on the path, found once (a subsequence shares its ends)
+    let mut at_key = path.cursor();
     let ends: Vec<End> =
-        keys.source.iter().map(|&t| End { arclen: path.arclen_at_time(t), point: path.point_at_time(t) }).collect();
+        keys.source.iter().map(|&t| End { arclen: at_key.arclen_at(t), point: at_key.point_at(t) }).collect();
+    // the arc lengths only grow from one subsequence to the next: one walk along the path
+    let mut walk = path.arclen_cursor();
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let source = (keys.source[j], keys.source[j + 1]);
         scratch.arclens.clear();
         let span = (ends[j], ends[j + 1]);
-        ease_subsequence(path, span, &times[a..=b], accels[j], model, &mut points[a..=b], &mut scratch);
+        ease_subsequence(&mut walk, span, grid.fractions(a, b), &mut points[a..=b], &mut scratch);
         // The eased arc lengths of the interior samples, when the part moves (left empty when
         // it stands still: τ is linear there).
         if with_tau {
@@ -150,20 +142,19 @@ pub fn bake_at(
         .map(|(j, pair)| {
             let source = (keys.source[j], keys.source[j + 1]);
             let length = ends[j + 1].arclen - ends[j].arclen;
-            let sub = Sub { source, length, range: (pair[0], pair[1]), delta: accels[j], before: extras.before };
-            report(&mut cursor, &times, &values, sub, fps, model, &mut scratch)
+            let (a, b) = (pair[0], pair[1]);
+            let sub = Sub { source, length, range: (a, b), delta: grid.accels()[j], before: extras.before };
+            report(&mut cursor, times, grid.weights(a, b), &values, sub, fps, model, &mut scratch)
         })
         .collect();
-    Baked { times: times.iter().map(|&t| t as f32).collect(), values, source_times, subsequences }
+    Baked { times: grid.times().clone(), values, source_times, subsequences }
 }
 
 /// Buffers reused from one subsequence to the next.
 #[derive(Default)]
 struct Scratch {
-    fractions: Vec<f64>,
     arclens: Vec<f64>,
     points: Vec<DVec3>,
-    steps: Vec<f64>,
 }
 
 /// A key-frame on the input path: its arc length and position.
@@ -173,17 +164,16 @@ struct End {
     point: DVec3,
 }
 
-/// Positions for the output samples `ts` of one subsequence between the key-frames `span`.
+/// Positions for the output samples of one subsequence between the key-frames `span`, whose
+/// interior samples have the arc-length fractions `fractions`.
 fn ease_subsequence(
-    path: &Path,
+    walk: &mut ArclenCursor,
     span: (End, End),
-    ts: &[f64],
-    delta: f64,
-    model: &SpeedModel,
+    fractions: &[f64],
     out: &mut [DVec3],
     scratch: &mut Scratch,
 ) {
-    let n = ts.len();
+    let n = out.len();
     let (start, end) = (span.0.arclen, span.1.arclen);
     let length = end - start;
     out[0] = span.0.point;
@@ -197,10 +187,9 @@ fn ease_subsequence(
         out[1..n - 1].fill(first);
         return;
     }
-    arc_fractions_into(model, ts, delta, &mut scratch.fractions);
     scratch.arclens.clear();
-    scratch.arclens.extend(scratch.fractions[1..n - 1].iter().map(|f| start + f * length));
-    path.points_at_arclens_into(&scratch.arclens, &mut out[1..n - 1]);
+    scratch.arclens.extend(fractions.iter().map(|f| start + f * length));
+    walk.points_into(&scratch.arclens, &mut out[1..n - 1]);
 }
 
 /// Motion shorter than this, relative to the coordinates' magnitude (at least 1), is below
@@ -228,6 +217,7 @@ struct Sub {
 fn report(
     cursor: &mut TimeCursor,
     times: &[f64],
+    weights: &[f64],
     values: &[f32],
     sub: Sub,
     fps: f64,
@@ -240,18 +230,15 @@ fn report(
     let length = sub.length;
     let at = |i: usize| DVec3::new(values[3 * i] as f64, values[3 * i + 1] as f64, values[3 * i + 2] as f64);
     let still = is_still(length, at(a), at(b));
-    let (measured, before) = if !still {
-        scratch.steps.clear();
-        scratch.steps.extend((a..b).map(|i| at(i).distance(at(i + 1))));
-        let measured = accel_from_steps(ts, &scratch.steps);
+    // Δ needs N ≥ 3 samples
+    let (measured, before) = if !still && b - a >= 2 {
+        let measured = accel_from_weighted_steps(weights, (a..b).map(|i| at(i).distance(at(i + 1))));
         let before = sub.before.then(|| {
             // The input motion at the same relative times of the subsequence.
             let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
             scratch.points.clear();
             scratch.points.extend(ts.iter().map(|&t| cursor.point_at(to_source(t))));
-            scratch.steps.clear();
-            scratch.steps.extend(scratch.points.windows(2).map(|p| p[0].distance(p[1])));
-            accel_from_steps(ts, &scratch.steps)
+            accel_from_weighted_steps(weights, scratch.points.windows(2).map(|p| p[0].distance(p[1])))
         });
         (measured, before.flatten())
     } else {

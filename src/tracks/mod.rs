@@ -3,8 +3,13 @@
 //! now and baked later straight into the output file ([`bake_deferred`]). The writer puts the
 //! results into the document; `report` turns them into report rows.
 
+mod grids;
 mod report;
+mod times;
 mod writer;
+
+use grids::{Grids, PlannedGrid};
+use times::InputTimes;
 
 use report::warp_report;
 pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, TrackReport};
@@ -17,7 +22,7 @@ use crate::gltf::write::DeferredSink;
 use crate::gltf::Document;
 use crate::plan::{Plan, TrackPlan};
 use crate::retime::resample::{resample, Resampled};
-use crate::retime::{self, bake_at, bake_with, Baked, Extras, KeySpec, KeyTiming};
+use crate::retime::{bake_at, bake_with, Baked, Extras, KeySpec, KeyTiming};
 use crate::{trajectory, EaseOptions, Error, NodeTiming, Report, Result, DETAIL_LIMIT};
 use rayon::prelude::*;
 use serde_json::Value;
@@ -76,15 +81,18 @@ pub(crate) fn retime(
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
+    let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
     for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
-        let done: Vec<Result<Prepared>> =
-            batch.par_iter().map(|t| prepare_track(doc, t, opts, file, &names, detailed, defer)).collect();
+        let done: Vec<Result<Prepared>> = batch
+            .par_iter()
+            .map(|t| prepare_track(doc, t, opts, file, &names, detailed, defer.then_some(&shared)))
+            .collect();
         for (k, (t, r)) in batch.iter().zip(done).enumerate() {
             let d = match r? {
                 Prepared::Now(d) => d,
-                Prepared::Deferred(mut d) => {
+                Prepared::Deferred(d) => {
                     let i = b * TRACKS_PER_BATCH + k;
-                    writer.write_deferred(doc, t, i, &mut d);
+                    writer.write_deferred(doc, t, i, &d);
                     deferred.push((i, d));
                     continue;
                 }
@@ -114,21 +122,24 @@ pub(crate) enum Prepared {
     Deferred(DeferredTrack),
 }
 
-/// A track to be baked into the output file: where its data is, its key-frames and Δs, and its
-/// output times (known before the bake: they make the accessors).
+/// A track to be baked into the output file: where its data is, its key-frames, and its grid
+/// (output times and Δs, known before the bake: they make the accessors).
 pub(crate) struct DeferredTrack {
     source: TrackSource,
+    /// The input key times, when kept from planning (else read again for the bake).
+    times: Option<Arc<Vec<f64>>>,
     keys: KeyTiming,
-    accels: Vec<f64>,
-    /// Output times (shared by the tracks with the same times once written) and the index of
-    /// each key-frame in them.
-    times: Arc<Vec<f32>>,
-    key_index: Vec<usize>,
-    times_hash: u64,
+    grid: Arc<PlannedGrid>,
 }
 
-/// Retimes one track now, or (`defer`, nothing follows it, a plain translation track) finds its
-/// key-frames and output times only.
+/// What the tracks planned for a deferred bake share: output grids and input times.
+pub(crate) struct Shared {
+    grids: Grids,
+    times: InputTimes,
+}
+
+/// Retimes one track now, or (with `grids` to defer to, nothing follows it, a plain translation
+/// track) finds its key-frames and output grid only.
 pub(crate) fn prepare_track(
     doc: &Document,
     t: &TrackPlan,
@@ -136,21 +147,23 @@ pub(crate) fn prepare_track(
     file: &Path,
     names: &Names,
     detailed: bool,
-    defer: bool,
+    shared: Option<&Shared>,
 ) -> Result<Prepared> {
     // followers need the bake's time warp, world paths the parents' motion: baked now
-    let deferrable = defer && t.followers.is_empty() && t.world.is_none();
-    let source =
-        if deferrable { track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? } else { None };
-    let Some(source) = source else {
+    let shared = shared.filter(|_| t.followers.is_empty() && t.world.is_none());
+    let source = match shared {
+        Some(_) => track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?,
+        None => None,
+    };
+    let (Some(source), Some(shared)) = (source, shared) else {
         return Ok(Prepared::Now(retime_track(doc, t, opts, file, names, detailed)?));
     };
+    let (times, kept) = shared.times.get(&source, &doc.buffers).map_err(|m| Error::file(file, m))?;
     let (keys, accels) = match timing_for(names, t, &opts.timings) {
         Some(timing) => (timing.keys.clone(), timing.accels.clone()),
         None => {
-            let times = source.times(&doc.buffers).map_err(|m| Error::file(file, m))?;
             let keys = if opts.keys.needs_positions(&times) {
-                let track = source.read_with_times(&doc.buffers, times).map_err(|m| Error::file(file, m))?;
+                let track = source.read_with_times(&doc.buffers, times.to_vec()).map_err(|m| Error::file(file, m))?;
                 opts.keys.key_times(&trajectory(track), opts.fps, &opts.model)
             } else {
                 opts.keys.key_times_of(&times, opts.fps)
@@ -159,10 +172,8 @@ pub(crate) fn prepare_track(
             (KeyTiming::same(keys), accels)
         }
     };
-    let (sample_times, key_index) = retime::samples::sample_times(&keys.output, opts.fps, opts.on);
-    let times: Vec<f32> = sample_times.iter().map(|&t| t as f32).collect();
-    let times_hash = hash_times(&times);
-    Ok(Prepared::Deferred(DeferredTrack { source, keys, accels, times: Arc::new(times), key_index, times_hash }))
+    let grid = shared.grids.get(&keys.output, &accels);
+    Ok(Prepared::Deferred(DeferredTrack { source, times: kept.then_some(times), keys, grid }))
 }
 
 /// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
@@ -178,15 +189,16 @@ pub(crate) fn bake_deferred(
     deferred
         .par_iter()
         .map(|(i, d)| {
-            let track = d.source.read(sink.buffers).map_err(|m| Error::file(input, m))?;
-            // the times are f32 values: widening gives back what sample_times computed
-            let times = d.times.iter().map(|&t| t as f64).collect();
+            let times = match &d.times {
+                Some(t) => t.to_vec(),
+                None => d.source.times(sink.buffers).map_err(|m| Error::file(input, m))?,
+            };
+            let track = d.source.read_with_times(sink.buffers, times).map_err(|m| Error::file(input, m))?;
             let path = trajectory(track);
-            let mut baked = bake_at(&path, &d.keys, &d.accels, times, &d.key_index, opts.fps, &opts.model, extras);
-            if baked.times != *d.times {
-                let m = format!("internal error: track {i} baked at other times than planned; nothing was written");
-                return Err(Error::file(output, m));
-            }
+            let grid = d.grid.grid(&opts.model);
+            let mut baked = bake_at(&path, &d.keys, &grid, opts.fps, &opts.model, extras);
+            drop(grid);
+            d.grid.release();
             let data = F32Data::new(std::mem::take(&mut baked.values), 3);
             sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
             let r = TrackReport::of(&baked, detailed, opts.report_times);

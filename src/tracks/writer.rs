@@ -46,34 +46,25 @@ impl TrackWriter {
     }
 
     /// The accessor of these times: one already written with the same times, or a new one.
-    pub(crate) fn times_accessor(&mut self, doc: &mut Document, times: Vec<f32>, hash: u64) -> usize {
-        self.shared_times_accessor(doc, Arc::new(times), hash).0
-    }
-
-    /// [`TrackWriter::times_accessor`], also giving the times as kept (shared by every track
-    /// with the same times).
-    pub(crate) fn shared_times_accessor(
-        &mut self,
-        doc: &mut Document,
-        times: Arc<Vec<f32>>,
-        hash: u64,
-    ) -> (usize, Arc<Vec<f32>>) {
-        let same =
-            |a: &[f32]| a.len() == times.len() && a.iter().zip(times.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
+    pub(crate) fn times_accessor(&mut self, doc: &mut Document, times: Arc<Vec<f32>>, hash: u64) -> usize {
+        let same = |a: &SharedTimes| {
+            Arc::ptr_eq(a, &times)
+                || a.len() == times.len() && a.iter().zip(times.iter()).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
         let list = self.time_accessors.entry(hash).or_default();
-        if let Some((t, i)) = list.iter().find(|(t, _)| same(t)) {
-            return (*i, t.clone());
+        if let Some((_, i)) = list.iter().find(|(t, _)| same(t)) {
+            return *i;
         }
         let i = add_f32_accessor(doc, times.to_vec(), 1);
-        list.push((times.clone(), i));
-        (i, times)
+        list.push((times, i));
+        i
     }
 
     pub(crate) fn write(
         &mut self,
         doc: &mut Document,
         t: &TrackPlan,
-        times: Vec<f32>,
+        times: Arc<Vec<f32>>,
         times_hash: u64,
         values: F32Data,
     ) {
@@ -83,10 +74,9 @@ impl TrackWriter {
     }
 
     /// [`TrackWriter::write`] for a track baked later into the deferred view `id`.
-    pub(crate) fn write_deferred(&mut self, doc: &mut Document, t: &TrackPlan, id: usize, d: &mut DeferredTrack) {
-        let (input, shared) = self.shared_times_accessor(doc, d.times.clone(), d.times_hash);
-        d.times = shared;
-        let output = add_deferred_f32(doc, d.times.len(), 3, id);
+    pub(crate) fn write_deferred(&mut self, doc: &mut Document, t: &TrackPlan, id: usize, d: &DeferredTrack) {
+        let input = self.times_accessor(doc, d.grid.times.clone(), d.grid.times_hash);
+        let output = add_deferred_f32(doc, d.grid.times.len(), 3, id);
         self.point_sampler(doc, t, input, output);
     }
 
@@ -116,7 +106,7 @@ impl TrackWriter {
             old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
         let components = if r.width % components == 0 { components } else { 1 };
         let hash = hash_times(&r.times);
-        let input = self.times_accessor(doc, r.times, hash);
+        let input = self.times_accessor(doc, Arc::new(r.times), hash);
         let output = add_f32_accessor(doc, r.values, components);
         let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
         let others_use_it =
