@@ -241,6 +241,31 @@ impl Path {
         i
     }
 
+    /// [`Path::walk_from`] and [`Line`] evaluation for a polyline, in one loop (the same
+    /// arithmetic: the bake spends most of its time here).
+    fn polyline_points_from(&self, points: &[DVec3], mut i: usize, w: &[f64], out: &mut [DVec3]) -> usize {
+        let n = self.segment_count();
+        if n == 0 {
+            return 0;
+        }
+        let cum = &self.cum[..];
+        let mut last_u = 0.0f64;
+        for (&s, o) in w.iter().zip(out.iter_mut()) {
+            let start = i;
+            while i + 1 < n && cum[i + 1] < s {
+                i += 1;
+            }
+            if i != start {
+                last_u = 0.0;
+            }
+            let len = cum[i + 1] - cum[i];
+            let u = if len > 0.0 { ((s - cum[i]) / len).clamp(0.0, 1.0) } else { 0.0 }.max(last_u);
+            last_u = u;
+            *o = (1.0 - u) * points[i] + u * points[i + 1];
+        }
+        i
+    }
+
     /// A cursor for evaluating the original motion at non-decreasing times.
     pub fn cursor(&self) -> TimeCursor<'_> {
         TimeCursor { path: self, i: 0 }
@@ -259,7 +284,10 @@ impl ArclenCursor<'_> {
     /// [`Path::points_at_arclens_into`] for the next run `w`.
     pub fn points_into(&mut self, w: &[f64], out: &mut [DVec3]) {
         let p = self.path;
-        self.i = p.walk_from(self.i, w, |k, i, u| out[k] = p.eval(i, u));
+        self.i = match &p.shape {
+            Shape::Polyline(points) => p.polyline_points_from(points, self.i, w, out),
+            Shape::Segments(_) => p.walk_from(self.i, w, |k, i, u| out[k] = p.eval(i, u)),
+        };
     }
 }
 
