@@ -345,13 +345,11 @@ pub fn add_f32_data(doc: &mut Document, data: F32Data) -> usize {
 /// [`set_deferred_bounds`]. Until then they hold the longest number text JSON can have, so that
 /// the document's JSON never grows when they are set.
 pub fn add_deferred_f32(doc: &mut Document, count: usize, components: usize, id: usize) -> usize {
+    static WIDEST: std::sync::LazyLock<Value> =
+        std::sync::LazyLock::new(|| serde_json::from_str(WIDEST_F32_TEXT).expect("a JSON number"));
     let view = doc.add_view(ViewBytes::Deferred { id, len: count * components * 4 });
-    let i = push_f32_accessor(doc, view, count, components, &[], &[]);
-    let widest = Value::Array(vec![serde_json::from_str(WIDEST_F32_TEXT).unwrap(); components]);
-    let acc = &mut doc.array_mut("accessors")[i];
-    acc["min"] = widest.clone();
-    acc["max"] = widest;
-    i
+    let widest = || Value::Array(vec![WIDEST.clone(); components]);
+    push_accessor(doc, view, count, components, widest(), widest())
 }
 
 /// The longest text of an f32 widened to f64 as JSON writes it (24 bytes; found by search
@@ -372,6 +370,13 @@ fn push_f32_accessor(
     min: &[f32],
     max: &[f32],
 ) -> usize {
+    // The exact f32 value widened to f64 reads back identically in any parser.
+    let bounds = |b: &[f32]| Value::Array(b.iter().map(|&x| number(x as f64)).collect());
+    push_accessor(doc, view, count, components, bounds(min), bounds(max))
+}
+
+/// Appends a FLOAT accessor with these bounds (JSON arrays); returns its index.
+fn push_accessor(doc: &mut Document, view: usize, count: usize, components: usize, min: Value, max: Value) -> usize {
     let kind = match components {
         1 => "SCALAR",
         2 => "VEC2",
@@ -379,14 +384,13 @@ fn push_f32_accessor(
         4 => "VEC4",
         c => panic!("unsupported component count {c}"),
     };
-    let mut acc = Map::new();
+    let mut acc = Map::with_capacity(6);
     acc.insert("bufferView".into(), Value::from(view));
     acc.insert("componentType".into(), Value::from(FLOAT));
     acc.insert("count".into(), Value::from(count));
     acc.insert("type".into(), Value::from(kind));
-    // The exact f32 value widened to f64 reads back identically in any parser.
-    acc.insert("min".into(), Value::Array(min.iter().map(|&x| number(x as f64)).collect()));
-    acc.insert("max".into(), Value::Array(max.iter().map(|&x| number(x as f64)).collect()));
+    acc.insert("min".into(), min);
+    acc.insert("max".into(), max);
     let accessors = doc.array_mut("accessors");
     accessors.push(Value::Object(acc));
     accessors.len() - 1

@@ -259,7 +259,7 @@ impl Document {
     pub fn add_view(&mut self, bytes: ViewBytes) -> usize {
         let len = bytes.len();
         let views = self.array_mut("bufferViews");
-        let mut view = Map::new();
+        let mut view = Map::with_capacity(3);
         view.insert("buffer".into(), Value::from(0));
         view.insert("byteLength".into(), Value::from(len));
         views.push(Value::Object(view));

@@ -450,9 +450,9 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
         match &f.content {
             Content::Glb { bin } => {
                 let bin_len = bin.map(|i| laid.buffer_len(i));
-                // without deferred views nothing has changed the JSON since its length was taken
-                let len = if deferred.is_empty() { Ok(reserved) } else { json_len(&doc.json) };
-                len.and_then(|len| write_glb_head(&doc.json, len, reserved, bin_len, &mut w))
+                serde_json::to_vec(&doc.json)
+                    .map_err(std::io::Error::from)
+                    .and_then(|text| write_glb_head(&text, reserved, bin_len, &mut w))
             }
             Content::Json => serde_json::to_writer_pretty(&mut w, &doc.json)
                 .map_err(std::io::Error::from)
@@ -481,15 +481,10 @@ fn glb_bin_start(json_len: usize) -> u64 {
     (12 + 8 + ((json_len + 3) & !3) + 8) as u64
 }
 
-/// A GLB's header, JSON chunk (`json`, whose compact text is `json_len` bytes, padded with
-/// spaces to hold `reserved` bytes) and BIN chunk header: everything before the BIN data.
-fn write_glb_head(
-    json: &Value,
-    json_len: usize,
-    reserved: usize,
-    bin_len: Option<usize>,
-    out: &mut impl Write,
-) -> std::io::Result<()> {
+/// A GLB's header, JSON chunk (the compact JSON text `json`, padded with spaces to hold
+/// `reserved` bytes) and BIN chunk header: everything before the BIN data.
+fn write_glb_head(json: &[u8], reserved: usize, bin_len: Option<usize>, out: &mut impl Write) -> std::io::Result<()> {
+    let json_len = json.len();
     if json_len > reserved {
         return Err(std::io::Error::other(format!("the JSON grew from {reserved} to {json_len} bytes")));
     }
@@ -501,7 +496,7 @@ fn write_glb_head(
     out.write_all(&(total as u32).to_le_bytes())?;
     out.write_all(&(json_padded as u32).to_le_bytes())?;
     out.write_all(&0x4E4F_534Au32.to_le_bytes())?;
-    serde_json::to_writer(&mut *out, json)?;
+    out.write_all(json)?;
     out.write_all(&vec![b' '; json_padded - json_len])?;
     if let Some(padded) = padded {
         out.write_all(&(padded as u32).to_le_bytes())?;
