@@ -108,7 +108,8 @@ pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &Spe
     let (times, key_index) = (grid.wide(), grid.key_index());
     assert_eq!(keys.source.len(), keys.output.len(), "as many source as output key-frames");
     assert_eq!(key_index.len(), keys.output.len(), "one index per key-frame");
-    let mut points = vec![DVec3::ZERO; times.len()];
+    // exact size: these values are kept until the file is written
+    let mut values = vec![0.0f32; 3 * times.len()];
     let mut source_times = if with_tau { vec![0.0; times.len()] } else { Vec::new() };
     let mut scratch = Scratch::default();
     // each key-frame's place on the path, found once (a subsequence shares its ends)
@@ -117,12 +118,20 @@ pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &Spe
         keys.source.iter().map(|&t| End { arclen: at_key.arclen_at(t), point: at_key.point_at(t) }).collect();
     // the arc lengths only grow from one subsequence to the next: one walk along the path
     let mut walk = path.arclen_cursor();
+    let mut cursor = path.cursor();
+    let mut subsequences = Vec::with_capacity(key_index.len().saturating_sub(1));
     for (j, pair) in key_index.windows(2).enumerate() {
         let (a, b) = (pair[0], pair[1]);
         let source = (keys.source[j], keys.source[j + 1]);
         scratch.arclens.clear();
         let span = (ends[j], ends[j + 1]);
-        ease_subsequence(&mut walk, span, grid.fractions(a, b), &mut points[a..=b], &mut scratch);
+        let mut points = std::mem::take(&mut scratch.eased);
+        points.resize(b - a + 1, DVec3::ZERO);
+        ease_subsequence(&mut walk, span, grid.fractions(a, b), &mut points, &mut scratch);
+        for (v, p) in values[3 * a..3 * b + 3].chunks_exact_mut(3).zip(&points) {
+            v.copy_from_slice(&[p.x as f32, p.y as f32, p.z as f32]);
+        }
+        scratch.eased = points;
         // The eased arc lengths of the interior samples, when the part moves (left empty when
         // it stands still: τ is linear there).
         if with_tau {
@@ -130,23 +139,10 @@ pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &Spe
             let tau = subsequence_source_times(path, source, &times[a..=b], w);
             source_times[a..=b].copy_from_slice(&tau);
         }
+        let length = span.1.arclen - span.0.arclen;
+        let sub = Sub { source, length, range: (a, b), delta: grid.accels()[j], before: extras.before };
+        subsequences.push(report(&mut cursor, times, grid.weights(a, b), &values, sub, fps, model, &mut scratch));
     }
-    // exact capacity: these values are kept until the file is written
-    let mut values: Vec<f32> = Vec::with_capacity(3 * points.len());
-    values.extend(points.iter().flat_map(|p| [p.x as f32, p.y as f32, p.z as f32]));
-    drop(points);
-    let mut cursor = path.cursor();
-    let subsequences = key_index
-        .windows(2)
-        .enumerate()
-        .map(|(j, pair)| {
-            let source = (keys.source[j], keys.source[j + 1]);
-            let length = ends[j + 1].arclen - ends[j].arclen;
-            let (a, b) = (pair[0], pair[1]);
-            let sub = Sub { source, length, range: (a, b), delta: grid.accels()[j], before: extras.before };
-            report(&mut cursor, times, grid.weights(a, b), &values, sub, fps, model, &mut scratch)
-        })
-        .collect();
     Baked { times: grid.times().clone(), values, source_times, subsequences }
 }
 
@@ -154,6 +150,8 @@ pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &Spe
 #[derive(Default)]
 struct Scratch {
     arclens: Vec<f64>,
+    /// The eased positions of one subsequence.
+    eased: Vec<DVec3>,
     points: Vec<DVec3>,
 }
 
