@@ -5,7 +5,8 @@
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ease_gltf::geometry::Path;
 use ease_gltf::model::spacing::arc_fractions;
-use ease_gltf::retime::{bake, KeySpec, KeyTiming};
+use ease_gltf::retime::grid::Grid;
+use ease_gltf::retime::{bake, bake_at, Extras, KeySpec, KeyTiming};
 use ease_gltf::SpeedModel;
 use glam::DVec3;
 
@@ -86,6 +87,16 @@ fn baking(c: &mut Criterion) {
     let cpath = cubic(2_400);
     g.bench_function("cubic 2400 keys, 0.5 s subsequences", |b| {
         b.iter(|| bake(black_box(&cpath), &timing, &accels, 24.0, 1, &m))
+    });
+    // what each track costs once its grid is shared (a file's tracks with the same times and
+    // Δs): the path walk, the f32 values, the measured Δ
+    let grid = Grid::for_keys(&timing.output, accels.clone(), 24.0, 1, &m);
+    let extras = Extras { tau: false, before: false };
+    g.bench_function("linear 2400 keys on a shared grid", |b| {
+        b.iter(|| bake_at(black_box(&path), &timing, &grid, 24.0, &m, extras))
+    });
+    g.bench_function("grid for 2400 samples, 200 subsequences", |b| {
+        b.iter(|| Grid::for_keys(black_box(&timing.output), accels.clone(), 24.0, 1, &m))
     });
     g.finish();
 }

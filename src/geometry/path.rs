@@ -6,6 +6,7 @@
 //! path length (see [`super::segment::Hermite`] and its tests).
 
 use super::segment::{Hermite, Line, ParamCurve, ParamCurveArclen, Segment};
+use super::steps::for_each_step;
 use glam::DVec3;
 
 /// Relative accuracy requested from segment inverses (of the segment's length).
@@ -42,10 +43,14 @@ impl Path {
         let mut cum = Vec::with_capacity(times.len());
         let mut acc = 0.0;
         cum.push(acc);
-        for p in points.windows(2) {
-            acc += p[0].distance(p[1]);
-            cum.push(acc);
-        }
+        for_each_step(
+            points.len(),
+            |k| points[k],
+            |d| {
+                acc += d;
+                cum.push(acc);
+            },
+        );
         Path { times, shape: Shape::Polyline(points), cum }
     }
 

@@ -7,8 +7,8 @@
 use super::grid::Grid;
 use super::warp::{subsequence_source_times, Warp};
 use crate::geometry::path::{ArclenCursor, TimeCursor};
+use crate::geometry::steps::for_each_step;
 use crate::geometry::Path;
-use crate::model::normalize::accel_from_weighted_steps;
 use crate::model::{Category, SpeedModel};
 use glam::DVec3;
 use serde::Serialize;
@@ -200,6 +200,17 @@ fn is_still(length: f64, from: DVec3, to: DVec3) -> bool {
     length <= STILL_RELATIVE_LENGTH * scale
 }
 
+/// Δ of the `n` points `at(0..n)` with the grid's weights (Σ g_k s_k / Σ s_k over the steps s_k).
+fn weighted_steps(weights: &[f64], n: usize, at: impl Fn(usize) -> DVec3) -> Option<f64> {
+    let (mut length, mut slope, mut k) = (0.0, 0.0, 0);
+    for_each_step(n, at, |s| {
+        length += s;
+        slope += weights[k] * s;
+        k += 1;
+    });
+    (length > 0.0).then_some(slope / length)
+}
+
 /// One subsequence: its key-frames on the input's clock, its samples, its Δ.
 struct Sub {
     source: (f64, f64),
@@ -230,13 +241,13 @@ fn report(
     let still = is_still(length, at(a), at(b));
     // Δ needs N ≥ 3 samples
     let (measured, before) = if !still && b - a >= 2 {
-        let measured = accel_from_weighted_steps(weights, (a..b).map(|i| at(i).distance(at(i + 1))));
+        let measured = weighted_steps(weights, b - a + 1, |k| at(a + k));
         let before = sub.before.then(|| {
             // The input motion at the same relative times of the subsequence.
             let to_source = |t: f64| sub.source.0 + (t - t0) / (t1 - t0) * (sub.source.1 - sub.source.0);
             scratch.points.clear();
             scratch.points.extend(ts.iter().map(|&t| cursor.point_at(to_source(t))));
-            accel_from_weighted_steps(weights, scratch.points.windows(2).map(|p| p[0].distance(p[1])))
+            weighted_steps(weights, scratch.points.len(), |k| scratch.points[k])
         });
         (measured, before.flatten())
     } else {
