@@ -129,9 +129,16 @@ fn accessor_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
 /// Calls `f` on every JSON value that holds a bufferView index.
 fn view_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
     for acc in json.get_mut("accessors").and_then(Value::as_array_mut).into_iter().flatten() {
-        for ptr in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
-            if let Some(v) = acc.pointer_mut(ptr) {
-                f(v);
+        let Some(acc) = acc.as_object_mut() else { continue };
+        if let Some(v) = acc.get_mut("bufferView") {
+            f(v);
+        }
+        // sparse accessors are rare: the general path
+        if let Some(sparse) = acc.get_mut("sparse") {
+            for ptr in ["/indices/bufferView", "/values/bufferView"] {
+                if let Some(v) = sparse.pointer_mut(ptr) {
+                    f(v);
+                }
             }
         }
     }
@@ -161,15 +168,20 @@ fn remap(v: &mut Value, map: &HashMap<usize, usize>) {
 /// Removes the elements of root array `key` at `remove`; returns the old → new index map.
 fn remove_elements(doc: &mut Document, key: &str, remove: &BTreeSet<usize>) -> HashMap<usize, usize> {
     let list = doc.array_mut(key);
-    let mut map = HashMap::new();
+    let mut map = HashMap::with_capacity(list.len() - remove.len().min(list.len()));
     let mut kept = Vec::with_capacity(list.len());
+    let mut gone = Vec::with_capacity(remove.len());
     for (i, v) in std::mem::take(list).into_iter().enumerate() {
-        if !remove.contains(&i) {
+        if remove.contains(&i) {
+            gone.push(v);
+        } else {
             map.insert(i, kept.len());
             kept.push(v);
         }
     }
     *list = kept;
+    // freeing thousands of small JSON values is work the thread pool can do meanwhile
+    rayon::spawn(move || drop(gone));
     map
 }
 
@@ -312,11 +324,9 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
     let mut touched_views = BTreeSet::new();
     for &a in &remove {
         let acc = &doc.array("accessors")[a];
-        for ptr in ["/bufferView", "/sparse/indices/bufferView", "/sparse/values/bufferView"] {
-            if let Some(v) = acc.pointer(ptr).and_then(Value::as_u64) {
-                touched_views.insert(v as usize);
-            }
-        }
+        let sparse = acc.get("sparse");
+        let views = [acc.get("bufferView"), sparse.and_then(|s| s.pointer("/indices/bufferView")), sparse.and_then(|s| s.pointer("/values/bufferView"))];
+        touched_views.extend(views.into_iter().flatten().filter_map(Value::as_u64).map(|v| v as usize));
     }
     let amap = remove_elements(doc, "accessors", &remove);
     accessor_refs(&mut doc.json, |v| remap(v, &amap));
