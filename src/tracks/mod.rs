@@ -82,20 +82,30 @@ pub(crate) fn retime(
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
     let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
+    // Tracks baked later are only planned here (small results): all of them in one pass.
+    let mut planned: Vec<Option<Result<DeferredTrack>>> = match defer {
+        true => plan.tracks.par_iter().map(|t| plan_deferred(doc, t, opts, file, &names, &shared)).collect(),
+        false => plan.tracks.iter().map(|_| None).collect(),
+    };
     for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
-        let done: Vec<Result<Prepared>> = batch
+        let base = b * TRACKS_PER_BATCH;
+        let planned = &mut planned[base..base + batch.len()];
+        // the others are baked now, in parallel per batch (their results are large)
+        let now: Vec<Option<Result<Done>>> = batch
             .par_iter()
-            .map(|t| prepare_track(doc, t, opts, file, &names, detailed, defer.then_some(&shared)))
+            .zip(&*planned)
+            .map(|(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
             .collect();
-        for (k, (t, r)) in batch.iter().zip(done).enumerate() {
-            let d = match r? {
-                Prepared::Now(d) => d,
-                Prepared::Deferred(d) => {
-                    let i = b * TRACKS_PER_BATCH + k;
-                    writer.write_deferred(doc, t, i, &d);
-                    deferred.push((i, d));
+        for (k, (t, r)) in batch.iter().zip(now).enumerate() {
+            let d = match (r, planned[k].take()) {
+                (Some(r), _) => r?,
+                (None, Some(p)) => {
+                    let d = p?;
+                    writer.write_deferred(doc, t, base + k, &d);
+                    deferred.push((base + k, d));
                     continue;
                 }
+                (None, None) => unreachable!("every track is planned or baked"),
             };
             let Done { baked: b, followers, values, times_hash } = d;
             let r = TrackReport::of(&b, detailed, opts.report_times);
@@ -116,12 +126,6 @@ pub(crate) fn retime(
     Ok(Retimed { dropped: writer.finish(), deferred })
 }
 
-/// A track baked now, or one whose bake waits for the output file.
-pub(crate) enum Prepared {
-    Now(Done),
-    Deferred(DeferredTrack),
-}
-
 /// A track to be baked into the output file: where its data is, its key-frames, and its grid
 /// (output times and Δs, known before the bake: they make the accessors).
 pub(crate) struct DeferredTrack {
@@ -138,26 +142,36 @@ pub(crate) struct Shared {
     times: InputTimes,
 }
 
-/// Retimes one track now, or (with `grids` to defer to, nothing follows it, a plain translation
-/// track) finds its key-frames and output grid only.
-pub(crate) fn prepare_track(
+/// Plans a track to be baked into the output file: its key-frames and output grid. `None`
+/// when it must be baked now: other channels follow it (they need its time warp), it is a
+/// world path (it needs its parents' motion), or its accessors are sparse.
+pub(crate) fn plan_deferred(
     doc: &Document,
     t: &TrackPlan,
     opts: &EaseOptions,
     file: &Path,
     names: &Names,
-    detailed: bool,
-    shared: Option<&Shared>,
-) -> Result<Prepared> {
-    // followers need the bake's time warp, world paths the parents' motion: baked now
-    let shared = shared.filter(|_| t.followers.is_empty() && t.world.is_none());
-    let source = match shared {
-        Some(_) => track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))?,
-        None => None,
-    };
-    let (Some(source), Some(shared)) = (source, shared) else {
-        return Ok(Prepared::Now(retime_track(doc, t, opts, file, names, detailed)?));
-    };
+    shared: &Shared,
+) -> Option<Result<DeferredTrack>> {
+    if !t.followers.is_empty() || t.world.is_some() {
+        return None;
+    }
+    match track_source(doc, t.animation, t.sampler) {
+        Ok(source) => source.map(|s| plan_source(doc, t, s, opts, file, names, shared)),
+        Err(m) => Some(Err(Error::file(file, m))),
+    }
+}
+
+/// [`plan_deferred`] for a track whose data is at `source`.
+fn plan_source(
+    doc: &Document,
+    t: &TrackPlan,
+    source: TrackSource,
+    opts: &EaseOptions,
+    file: &Path,
+    names: &Names,
+    shared: &Shared,
+) -> Result<DeferredTrack> {
     let (times, kept) = shared.times.get(&source, &doc.buffers).map_err(|m| Error::file(file, m))?;
     let (keys, accels) = match timing_for(names, t, &opts.timings) {
         Some(timing) => (timing.keys.clone(), timing.accels.clone()),
@@ -173,7 +187,7 @@ pub(crate) fn prepare_track(
         }
     };
     let grid = shared.grids.get(&keys.output, &accels);
-    Ok(Prepared::Deferred(DeferredTrack { source, times: kept.then_some(times), keys, grid }))
+    Ok(DeferredTrack { source, times: kept.then_some(times), keys, grid })
 }
 
 /// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
