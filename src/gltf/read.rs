@@ -104,7 +104,7 @@ fn finish(json: Value, bin: Option<Buffer>, base_dir: &Path, file_backed_min: us
 /// The JSON of a glTF, checked to be a glTF 2.0 asset.
 fn parse_json(json_bytes: &[u8]) -> Result<Value, String> {
     let json_bytes = json_bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json_bytes);
-    let json: Value = serde_json::from_slice(json_bytes).map_err(|e| {
+    let json: Value = super::json::parse(json_bytes).map_err(|e| {
         if e.is_eof() {
             format!("JSON is cut off (line {}, column {})", e.line(), e.column())
         } else {
