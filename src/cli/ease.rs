@@ -111,7 +111,8 @@ struct Cli {
     #[arg(long)]
     json: bool,
 
-    /// Print nothing on stderr but errors.
+    /// Print nothing on stderr but errors. Without --json the report is then not shown, and the
+    /// per-subsequence measures only it would show are skipped
     #[arg(short, long)]
     quiet: bool,
 }
@@ -161,7 +162,8 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         in_place: cli.in_place,
         timings,
         stamp,
-        detail: cli.json.then_some(true),
+        // --json shows every subsequence; -q alone shows nothing, so nothing is measured for it
+        detail: if cli.json { Some(true) } else { cli.quiet.then_some(false) },
         report_times: cli.json,
         ..EaseOptions::default()
     })

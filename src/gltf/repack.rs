@@ -8,6 +8,7 @@
 
 use super::accessor::{component_size, layout};
 use super::document::{get_usize, Document, ViewBytes};
+use rayon::prelude::*;
 use serde_json::{Map, Value};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
@@ -78,7 +79,35 @@ pub fn unknown_extensions(json: &Value) -> BTreeSet<String> {
         }
     }
     let mut names = BTreeSet::new();
-    walk(json, &mut names);
+    match json.as_object() {
+        // the root's long arrays (accessors, nodes, …) are walked on the thread pool
+        Some(root) => {
+            for (k, child) in root {
+                if k == "extensions" {
+                    names.extend(child.as_object().into_iter().flat_map(|e| e.keys().cloned()));
+                }
+                match child.as_array() {
+                    Some(a) if a.len() >= 1024 && k != "extras" => {
+                        let found = a
+                            .par_chunks(256)
+                            .map(|c| {
+                                let mut out = BTreeSet::new();
+                                c.iter().for_each(|v| walk(v, &mut out));
+                                out
+                            })
+                            .reduce(BTreeSet::new, |mut a, b| {
+                                a.extend(b);
+                                a
+                            });
+                        names.extend(found);
+                    }
+                    _ if k != "extras" => walk(child, &mut names),
+                    _ => {}
+                }
+            }
+        }
+        None => walk(json, &mut names),
+    }
     if let Some(used) = json.get("extensionsUsed").and_then(Value::as_array) {
         names.extend(used.iter().filter_map(|v| v.as_str().map(String::from)));
     }
