@@ -291,7 +291,8 @@ mod tests {
 
     #[test]
     fn deep_nesting_is_left_to_serde_json() {
-        let deep = format!("{{\"a\": {}1{}, \"pad\": \"{}\"}}", "[".repeat(200), "]".repeat(200), " ".repeat(PARALLEL_FROM));
+        let deep =
+            format!("{{\"a\": {}1{}, \"pad\": \"{}\"}}", "[".repeat(200), "]".repeat(200), " ".repeat(PARALLEL_FROM));
         assert!(scan_root(deep.as_bytes()).is_none());
         assert_eq!(parse(deep.as_bytes()).is_err(), serde_json::from_str::<Value>(&deep).is_err());
     }

@@ -354,7 +354,11 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
     for &a in &remove {
         let acc = &doc.array("accessors")[a];
         let sparse = acc.get("sparse");
-        let views = [acc.get("bufferView"), sparse.and_then(|s| s.pointer("/indices/bufferView")), sparse.and_then(|s| s.pointer("/values/bufferView"))];
+        let views = [
+            acc.get("bufferView"),
+            sparse.and_then(|s| s.pointer("/indices/bufferView")),
+            sparse.and_then(|s| s.pointer("/values/bufferView")),
+        ];
         touched_views.extend(views.into_iter().flatten().filter_map(Value::as_u64).map(|v| v as usize));
     }
     let amap = remove_elements(doc, "accessors", &remove);
