@@ -27,9 +27,54 @@ pub struct ChannelReport {
     pub subsequences: Vec<Subsequence>,
 }
 
+/// Running count, minimum, maximum and sum of some values; tallies of channels merge into the
+/// tally of a file.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tally {
+    pub n: usize,
+    pub min: f64,
+    pub max: f64,
+    pub sum: f64,
+}
+
+impl Tally {
+    pub fn add(&mut self, x: f64) {
+        self.merge(&Tally { n: 1, min: x, max: x, sum: x });
+    }
+
+    pub fn merge(&mut self, o: &Tally) {
+        if o.n == 0 {
+            return;
+        }
+        if self.n == 0 {
+            *self = *o;
+            return;
+        }
+        self.n += o.n;
+        self.min = self.min.min(o.min);
+        self.max = self.max.max(o.max);
+        self.sum += o.sum;
+    }
+}
+
+/// Δ tallies over a channel's subsequences: kept whatever the report's detail, so that a
+/// batch report has them for files of any size.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DeltaTally {
+    pub requested: Tally,
+    pub measured: Tally,
+    /// The input's Δ at the same times (measured in detailed reports only).
+    pub measured_before: Tally,
+    /// measured − requested.
+    pub error: Tally,
+}
+
 /// Per-channel statistics over its subsequences.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ChannelSummary {
+    /// Not in the JSON report (its subsequences are, in detail).
+    #[serde(skip)]
+    pub delta: DeltaTally,
     pub subsequences: usize,
     pub ease_in: usize,
     pub even: usize,
@@ -54,6 +99,14 @@ impl ChannelSummary {
                 Category::Still => s.still += 1,
             }
             measured.extend(q.measured_accel);
+            s.delta.requested.add(q.accel);
+            if let Some(m) = q.measured_accel {
+                s.delta.measured.add(m);
+                s.delta.error.add(m - q.accel);
+            }
+            if let Some(b) = q.measured_accel_before {
+                s.delta.measured_before.add(b);
+            }
         }
         if !measured.is_empty() {
             s.measured_accel_min = measured.iter().copied().reduce(f64::min);

@@ -248,6 +248,38 @@ fn the_report_has_one_line_per_file_with_counts_delta_sizes_and_time() {
     );
 }
 
+/// A file with more channels than a detailed report lists (256) still gets its counts and Δ
+/// statistics (they come from the channels' summaries); only the input's Δ is not measured.
+#[test]
+fn the_report_counts_and_measures_files_of_many_channels() {
+    let t = tempfile::tempdir().unwrap();
+    let (lib, out, rep) = (t.path().join("lib"), t.path().join("out"), t.path().join("r.jsonl"));
+    std::fs::create_dir_all(&lib).unwrap();
+    let made = Command::new("python3")
+        .arg(repo().join("scripts/make-bench-file"))
+        .args(["--nodes", "300", "--keys", "48"])
+        .arg(lib.join("many.glb"))
+        .output()
+        .expect("python3 runs scripts/make-bench-file");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let o = batch(&[s(&lib), "-o", s(&out), "--report", s(&rep), "--accel", "0.3", "--keys", "0,1", "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let l = &report(&rep)[0];
+    // 48 keys at 24 fps end at 1.958 s: subsequences 0–1 s and 1–1.958 s on each node
+    assert_eq!(
+        (l["nodes"].as_u64(), l["channels"].as_u64(), l["subsequences"].as_u64()),
+        (Some(300), Some(300), Some(600))
+    );
+    let d = &l["delta"];
+    assert_eq!(d["requested"]["n"], 600);
+    assert_eq!(d["measured"]["n"], 600);
+    let measured = d["measured"]["mean"].as_f64().unwrap();
+    assert!(measured > 0.15 && measured < 0.35, "measured Δ {measured}");
+    assert_eq!(d["categories"]["ease-out"], 600);
+    assert!(d["measured_before"].is_null(), "the input is measured in detailed reports only");
+    assert_valid(&[out.join("many.glb")]);
+}
+
 #[test]
 fn up_to_date_outputs_are_skipped_unless_force_or_changed() {
     let t = tempfile::tempdir().unwrap();

@@ -91,14 +91,8 @@ pub struct Stats {
 }
 
 impl Stats {
-    fn of(v: impl IntoIterator<Item = f64>) -> Option<Stats> {
-        let v: Vec<f64> = v.into_iter().collect();
-        if v.is_empty() {
-            return None;
-        }
-        let min = v.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        Some(Stats { n: v.len(), min, mean: v.iter().sum::<f64>() / v.len() as f64, max })
+    fn of(t: &crate::report::Tally) -> Option<Stats> {
+        (t.n > 0).then(|| Stats { n: t.n, min: t.min, mean: t.sum / t.n as f64, max: t.max })
     }
 }
 
@@ -464,14 +458,14 @@ fn rename_temp(e: Error, used: &Path, input: &Path) -> Error {
     }
 }
 
-/// Counts and Δ statistics of the passes' reports.
+/// Counts and Δ statistics of the passes' reports (from each channel's summary, which every
+/// report has, however detailed).
 fn summarize(reports: &[Report], out: &mut FileOutcome) {
     let channels: Vec<_> = reports.iter().flat_map(|r| r.channels.iter()).collect();
     let nodes: HashSet<usize> = channels.iter().map(|c| c.node).collect();
-    let subs: Vec<_> = channels.iter().flat_map(|c| c.subsequences.iter()).collect();
     out.nodes = nodes.len();
     out.channels = channels.len();
-    out.subsequences = subs.len();
+    out.subsequences = channels.iter().map(|c| c.summary.subsequences).sum();
     for r in reports {
         for w in &r.warnings {
             if !out.warnings.contains(w) {
@@ -479,21 +473,34 @@ fn summarize(reports: &[Report], out: &mut FileOutcome) {
             }
         }
     }
-    if subs.is_empty() {
+    if out.subsequences == 0 {
         return;
     }
-    let measured: Vec<_> = subs.iter().filter(|s| s.measured_accel.is_some()).collect();
+    let mut delta = crate::report::DeltaTally::default();
     let mut categories = serde_json::Map::new();
-    for s in &subs {
-        let e = categories.entry(s.category.as_str()).or_insert(Value::from(0));
-        *e = Value::from(e.as_u64().unwrap_or(0) + 1);
+    let mut counts = [0usize; 4];
+    for c in &channels {
+        let d = &c.summary.delta;
+        delta.requested.merge(&d.requested);
+        delta.measured.merge(&d.measured);
+        delta.measured_before.merge(&d.measured_before);
+        delta.error.merge(&d.error);
+        let s = &c.summary;
+        for (n, k) in counts.iter_mut().zip([s.ease_in, s.even, s.ease_out, s.still]) {
+            *n += k;
+        }
+    }
+    for (name, n) in ["ease-in", "even", "ease-out", "still"].into_iter().zip(counts) {
+        if n > 0 {
+            categories.insert(name.into(), Value::from(n));
+        }
     }
     out.delta = Some(DeltaStats {
-        requested: Stats::of(subs.iter().map(|s| s.accel)),
-        measured: Stats::of(measured.iter().filter_map(|s| s.measured_accel)),
-        measured_before: Stats::of(subs.iter().filter_map(|s| s.measured_accel_before)),
-        error: Stats::of(measured.iter().filter_map(|s| Some(s.measured_accel? - s.accel))),
-        unmeasured: subs.len() - measured.len(),
+        requested: Stats::of(&delta.requested),
+        measured: Stats::of(&delta.measured),
+        measured_before: Stats::of(&delta.measured_before),
+        error: Stats::of(&delta.error),
+        unmeasured: out.subsequences - delta.measured.n,
         categories,
     });
 }
