@@ -1,4 +1,4 @@
-//! Parsing a glTF's JSON, the elements of its large top-level arrays in parallel.
+//! Parsing and writing a glTF's JSON, the elements of its large top-level arrays in parallel.
 //!
 //! A large asset's JSON is mostly a few long arrays (`accessors`, `bufferViews`, `nodes`,
 //! `animations`) whose elements are independent. A scan of the text finds the root object's
@@ -6,6 +6,9 @@
 //! decoded); serde_json then parses the pieces on the thread pool, and they are put together in
 //! their order. The value is the one `serde_json::from_slice` gives, key order included (a
 //! repeated root key keeps its first place and its last value, as serde_json does).
+//!
+//! Writing ([`to_vec`]) serializes the elements of the long arrays on the pool and joins them:
+//! the compact text has no whitespace, so the bytes are serde_json's.
 //!
 //! Anything the scan does not expect (invalid or unusual text, nesting deeper than serde_json
 //! allows, an error in a piece) falls back to the plain sequential parse, which then gives its
@@ -36,6 +39,56 @@ pub fn parse(text: &[u8]) -> serde_json::Result<Value> {
         Some(members) => parse_members(text, &members).or_else(|_| serde_json::from_slice(text)),
         None => serde_json::from_slice(text),
     }
+}
+
+/// `serde_json::to_vec` (compact), the elements of the root's long arrays serialized on the
+/// thread pool: the same bytes.
+pub fn to_vec(json: &Value) -> serde_json::Result<Vec<u8>> {
+    let Some(root) = json.as_object().filter(|r| r.values().any(long_array)) else {
+        return serde_json::to_vec(json);
+    };
+    let mut out = Vec::new();
+    out.push(b'{');
+    for (i, (k, v)) in root.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        serde_json::to_writer(&mut out, k)?;
+        out.push(b':');
+        match v.as_array().filter(|_| long_array(v)) {
+            Some(a) => {
+                let pieces: Vec<Vec<u8>> = a
+                    .par_chunks(ELEMENTS_PER_PIECE)
+                    .map(|c| {
+                        let mut b = Vec::new();
+                        for (j, e) in c.iter().enumerate() {
+                            if j > 0 {
+                                b.push(b',');
+                            }
+                            serde_json::to_writer(&mut b, e)?;
+                        }
+                        Ok(b)
+                    })
+                    .collect::<serde_json::Result<_>>()?;
+                out.push(b'[');
+                for (j, p) in pieces.iter().enumerate() {
+                    if j > 0 {
+                        out.push(b',');
+                    }
+                    out.extend_from_slice(p);
+                }
+                out.push(b']');
+            }
+            None => serde_json::to_writer(&mut out, v)?,
+        }
+    }
+    out.push(b'}');
+    Ok(out)
+}
+
+/// Arrays worth serializing in pieces.
+fn long_array(v: &Value) -> bool {
+    v.as_array().is_some_and(|a| a.len() >= 4 * ELEMENTS_PER_PIECE)
 }
 
 /// A root member: its key's text (quotes included) and its value's text, or the element texts
@@ -271,6 +324,14 @@ mod tests {
         let keys = |v: &Value| v.as_object().unwrap().keys().cloned().collect::<Vec<_>>();
         assert_eq!(keys(&got), keys(&want));
         assert_eq!(serde_json::to_string(&got).unwrap(), serde_json::to_string(&want).unwrap());
+    }
+
+    #[test]
+    fn parallel_serialization_gives_the_same_bytes() {
+        let v: Value = serde_json::from_str(&sample(6_000)).unwrap();
+        assert_eq!(to_vec(&v).unwrap(), serde_json::to_vec(&v).unwrap());
+        let small = serde_json::json!({"a": [1, 2], "b": {"c": "d"}});
+        assert_eq!(to_vec(&small).unwrap(), serde_json::to_vec(&small).unwrap());
     }
 
     #[test]

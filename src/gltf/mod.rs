@@ -2,7 +2,7 @@
 //! and only what the tool changes is touched.
 //!
 //! - [`document`]: the in-memory asset: JSON + decoded buffers + data waiting to be written.
-//! - [`json`]: JSON text → values, the elements of large top-level arrays in parallel.
+//! - [`json`]: JSON text ↔ values, the elements of large top-level arrays in parallel.
 //! - [`read`]: bytes → document (GLB container, .gltf, data URIs, external files).
 //! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
 //! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.

@@ -450,7 +450,7 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
         match &f.content {
             Content::Glb { bin } => {
                 let bin_len = bin.map(|i| laid.buffer_len(i));
-                serde_json::to_vec(&doc.json)
+                super::json::to_vec(&doc.json)
                     .map_err(std::io::Error::from)
                     .and_then(|text| write_glb_head(&text, reserved, bin_len, &mut w))
             }
