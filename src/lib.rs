@@ -167,8 +167,13 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
             *input_error.lock().unwrap() = Some(e);
             m
         })?;
-        let bounds = done.iter().map(|(i, _, data)| (*i, data.min.clone(), data.max.clone())).collect();
-        *bakes.lock().unwrap() = done;
+        let mut reports = Vec::with_capacity(done.len());
+        let mut bounds = Vec::with_capacity(done.len());
+        for (i, r, b) in done {
+            reports.push((i, r));
+            bounds.push((i, b.min, b.max));
+        }
+        *bakes.lock().unwrap() = reports;
         Ok(bounds)
     };
     let written = gltf::write::write_with(&mut doc, &dropped, output, container, Box::new(fill));
@@ -176,7 +181,7 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
         return Err(e);
     }
     let (stats, _) = written.map_err(|m| Error::file(output, m))?;
-    for (i, r, _) in bakes.into_inner().unwrap() {
+    for (i, r) in bakes.into_inner().unwrap() {
         let t = &plan.tracks[i];
         warn_if_baked(&r, t, &mut report);
         channel_reports(&doc, t, &r, &mut report);

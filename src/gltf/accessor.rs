@@ -356,10 +356,17 @@ pub fn add_deferred_f32(doc: &mut Document, count: usize, components: usize, id:
 /// over the f32 values).
 const WIDEST_F32_TEXT: &str = "-0.000010003828720073216";
 
-/// Sets the bounds of an accessor made by [`add_deferred_f32`] (its JSON never grows).
-pub fn set_deferred_bounds(accessor: &mut Value, min: &[f32], max: &[f32]) {
-    accessor["min"] = Value::Array(min.iter().map(|&x| number(x as f64)).collect());
-    accessor["max"] = Value::Array(max.iter().map(|&x| number(x as f64)).collect());
+/// Sets the bounds of an accessor made by [`add_deferred_f32`] (its JSON never grows) to the
+/// JSON arrays of [`bounds_json`].
+pub fn set_deferred_bounds(accessor: &mut Value, min: Value, max: Value) {
+    accessor["min"] = min;
+    accessor["max"] = max;
+}
+
+/// Accessor bounds as JSON: each f32 widened exactly to f64, which reads back identically in
+/// any parser.
+pub fn bounds_json(b: &[f32]) -> Value {
+    Value::Array(b.iter().map(|&x| number(x as f64)).collect())
 }
 
 fn push_f32_accessor(
@@ -370,9 +377,7 @@ fn push_f32_accessor(
     min: &[f32],
     max: &[f32],
 ) -> usize {
-    // The exact f32 value widened to f64 reads back identically in any parser.
-    let bounds = |b: &[f32]| Value::Array(b.iter().map(|&x| number(x as f64)).collect());
-    push_accessor(doc, view, count, components, bounds(min), bounds(max))
+    push_accessor(doc, view, count, components, bounds_json(min), bounds_json(max))
 }
 
 /// Appends a FLOAT accessor with these bounds (JSON arrays); returns its index.

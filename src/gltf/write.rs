@@ -65,7 +65,7 @@ pub fn write(
 }
 
 /// Bounds (min, max) of the accessor of each deferred view, by the view's id.
-pub type DeferredBounds = Vec<(usize, Vec<f32>, Vec<f32>)>;
+pub type DeferredBounds = Vec<(usize, Value, Value)>;
 
 /// Produces the bytes of every deferred view (see [`ViewBytes::Deferred`]) into the sink, and
 /// their accessors' bounds.
@@ -517,13 +517,13 @@ fn set_bounds(doc: &mut Document, deferred: &[super::repack::Deferred], bounds: 
             place.get(&at).map(|&id| (v, id))
         })
         .collect();
-    let by_id: HashMap<usize, (Vec<f32>, Vec<f32>)> = bounds.into_iter().map(|(id, lo, hi)| (id, (lo, hi))).collect();
+    let mut by_id: HashMap<usize, (Value, Value)> = bounds.into_iter().map(|(id, lo, hi)| (id, (lo, hi))).collect();
     let mut set = 0;
     for acc in doc.array_mut("accessors") {
         let Some(id) = get_usize(acc, "bufferView").and_then(|v| view_id.get(&v)) else {
             continue;
         };
-        let (lo, hi) = by_id.get(id).ok_or_else(|| format!("deferred view {id} was not written"))?;
+        let (lo, hi) = by_id.remove(id).ok_or_else(|| format!("deferred view {id} was not written"))?;
         super::accessor::set_deferred_bounds(acc, lo, hi);
         set += 1;
     }

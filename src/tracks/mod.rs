@@ -16,7 +16,7 @@ pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, Tr
 use writer::{hash_times, TrackWriter};
 
 use crate::geometry::world::World;
-use crate::gltf::accessor::F32Data;
+use crate::gltf::accessor::{bounds_json, F32Data};
 use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
 use crate::gltf::write::DeferredSink;
 use crate::gltf::Document;
@@ -190,6 +190,12 @@ fn plan_source(
     Ok(DeferredTrack { source, times: kept.then_some(times), keys, grid })
 }
 
+/// A deferred track's accessor bounds, as JSON arrays.
+pub(crate) struct Bounds {
+    pub min: Value,
+    pub max: Value,
+}
+
 /// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
 /// its plan index, its bake (without values) and its values' bounds.
 pub(crate) fn bake_deferred(
@@ -198,7 +204,7 @@ pub(crate) fn bake_deferred(
     opts: &EaseOptions,
     detailed: bool,
     (input, output): (&Path, &Path),
-) -> Result<Vec<(usize, TrackReport, F32Data)>> {
+) -> Result<Vec<(usize, TrackReport, Bounds)>> {
     let extras = Extras { tau: false, before: detailed };
     deferred
         .par_iter()
@@ -216,7 +222,8 @@ pub(crate) fn bake_deferred(
             let data = F32Data::new(std::mem::take(&mut baked.values), 3);
             sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
             let r = TrackReport::of(&baked, detailed, opts.report_times);
-            Ok((*i, r, F32Data { values: Vec::new(), ..data }))
+            // the bounds as JSON here, on the worker, not in the sequential document edit
+            Ok((*i, r, Bounds { min: bounds_json(&data.min), max: bounds_json(&data.max) }))
         })
         .collect()
 }
