@@ -91,11 +91,15 @@ pub(crate) fn retime(
         let base = b * TRACKS_PER_BATCH;
         let planned = &mut planned[base..base + batch.len()];
         // the others are baked now, in parallel per batch (their results are large)
-        let now: Vec<Option<Result<Done>>> = batch
-            .par_iter()
-            .zip(&*planned)
-            .map(|(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
-            .collect();
+        let now: Vec<Option<Result<Done>>> = if planned.iter().all(Option::is_some) {
+            planned.iter().map(|_| None).collect() // nothing to bake now: no trip to the pool
+        } else {
+            batch
+                .par_iter()
+                .zip(&*planned)
+                .map(|(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
+                .collect()
+        };
         for (k, (t, r)) in batch.iter().zip(now).enumerate() {
             let d = match (r, planned[k].take()) {
                 (Some(r), _) => r?,
