@@ -195,9 +195,6 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
             ));
         }
     }
-    // freeing a large document's many small JSON values is work the thread pool can do
-    // while the report is printed
-    rayon::spawn(move || drop(doc));
     Ok(report)
 }
 

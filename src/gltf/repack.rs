@@ -199,18 +199,13 @@ fn remove_elements(doc: &mut Document, key: &str, remove: &BTreeSet<usize>) -> H
     let list = doc.array_mut(key);
     let mut map = HashMap::with_capacity(list.len() - remove.len().min(list.len()));
     let mut kept = Vec::with_capacity(list.len());
-    let mut gone = Vec::with_capacity(remove.len());
     for (i, v) in std::mem::take(list).into_iter().enumerate() {
-        if remove.contains(&i) {
-            gone.push(v);
-        } else {
+        if !remove.contains(&i) {
             map.insert(i, kept.len());
             kept.push(v);
         }
     }
     *list = kept;
-    // freeing thousands of small JSON values is work the thread pool can do meanwhile
-    rayon::spawn(move || drop(gone));
     map
 }
 
