@@ -367,23 +367,19 @@ mod tests {
     }
 
     #[test]
-    fn cursor_equals_point_at_time() {
+    fn cursor_equals_point_at_time_and_arclen_at_time() {
         let p = bent();
         let mut c = p.cursor();
         for i in 0..=60 {
             let t = i as f64 * 0.05;
             assert_eq!(c.point_at(t), p.point_at_time(t), "t = {t}");
+            assert_eq!(c.arclen_at(t), p.arclen_at_time(t), "t = {t}");
         }
     }
 
     #[test]
-    fn cursors_equal_the_searches() {
+    fn arclen_cursor_equals_the_search() {
         let p = bent();
-        let mut c = p.cursor();
-        for i in 0..=60 {
-            let t = i as f64 * 0.05;
-            assert_eq!(c.arclen_at(t), p.arclen_at_time(t), "t = {t}");
-        }
         // runs of arc lengths, each starting where the previous ended (shared ends, still stretch)
         let runs: [&[f64]; 4] = [&[0.0, 1.0, 5.0], &[5.0, 5.0, 9.0], &[17.0, 17.0], &[17.0, 18.0]];
         let mut a = p.arclen_cursor();

@@ -6,6 +6,7 @@
 //! ([`PlannedGrid::grid`]) and gives it back ([`PlannedGrid::release`]). A grid with one user
 //! is built by that track and never kept.
 
+use super::hash::hash_f64s;
 use super::writer::hash_times;
 use crate::model::SpeedModel;
 use crate::retime::grid::Grid;
@@ -42,7 +43,7 @@ impl Grids {
 
     /// The grid for output key-frame times `keys` and Δs `accels`, counting one more user.
     pub(crate) fn get(&self, keys: &[f64], accels: &[f64]) -> Arc<PlannedGrid> {
-        let hash = hash_f64s(keys, hash_f64s(accels, 0));
+        let hash = hash_f64s(keys) ^ hash_f64s(accels).rotate_left(1);
         let same = |g: &PlannedGrid| bits_equal(&g.keys, keys) && bits_equal(&g.accels, accels);
         if let Some(g) = self.by_hash.lock().unwrap().get(&hash).and_then(|list| list.iter().find(|g| same(g))) {
             g.users.fetch_add(1, Ordering::Relaxed);
@@ -92,12 +93,6 @@ impl PlannedGrid {
 
 fn bits_equal(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
-/// A fast hash of f64 values by their bits (candidates are compared in full).
-fn hash_f64s(v: &[f64], seed: u64) -> u64 {
-    const K: u64 = 0x9E37_79B9_7F4A_7C15;
-    v.iter().fold((seed ^ v.len() as u64).wrapping_mul(K), |h, x| (h.rotate_left(23) ^ x.to_bits()).wrapping_mul(K))
 }
 
 #[cfg(test)]

@@ -4,6 +4,7 @@
 //! results into the document; `report` turns them into report rows.
 
 mod grids;
+mod hash;
 mod report;
 mod times;
 mod writer;

@@ -6,6 +6,7 @@
 //! What is kept is bounded ([`KEPT_BYTES`]): past that, times are still read and checked, but
 //! not kept, and the bake reads them again.
 
+use super::hash::hash_bytes;
 use crate::gltf::animation::TrackSource;
 use crate::gltf::document::Buffer;
 use std::collections::HashMap;
@@ -55,16 +56,4 @@ impl InputTimes {
         kept.by_hash.entry(hash).or_default().push((bytes.into_owned(), times.clone()));
         Ok((times, true))
     }
-}
-
-/// A fast hash of bytes, 8 at a time (candidates are compared in full).
-fn hash_bytes(b: &[u8]) -> u64 {
-    const K: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mix = |h: u64, x: u64| (h.rotate_left(23) ^ x).wrapping_mul(K);
-    let mut words = b.chunks_exact(8);
-    let mut h = mix(0, b.len() as u64);
-    for w in &mut words {
-        h = mix(h, u64::from_le_bytes(w.try_into().unwrap()));
-    }
-    words.remainder().iter().fold(h, |h, &x| mix(h, x as u64))
 }

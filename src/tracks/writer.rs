@@ -23,20 +23,9 @@ pub(crate) struct TrackWriter {
 /// Output times, shared by the tracks that have the same.
 pub(crate) type SharedTimes = Arc<Vec<f32>>;
 
-/// A hash of f32 times (by their bits), to find identical time tracks. Not SipHash: it only
-/// groups candidates (equal times are compared in full), so a fast multiplicative mix will do.
+/// The hash of output times, to find identical time tracks.
 pub(crate) fn hash_times(times: &[f32]) -> u64 {
-    const K: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mix = |h: u64, x: u64| (h.rotate_left(23) ^ x).wrapping_mul(K);
-    let mut pairs = times.chunks_exact(2);
-    let mut h = mix(0, times.len() as u64);
-    for p in &mut pairs {
-        h = mix(h, (p[0].to_bits() as u64) << 32 | p[1].to_bits() as u64);
-    }
-    for t in pairs.remainder() {
-        h = mix(h, t.to_bits() as u64);
-    }
-    h
+    super::hash::hash_f32s(times)
 }
 
 impl TrackWriter {
