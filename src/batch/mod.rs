@@ -461,7 +461,8 @@ fn rename_temp(e: Error, used: &Path, input: &Path) -> Error {
 /// Counts and Δ statistics of the passes' reports (from each channel's summary, which every
 /// report has, however detailed).
 fn summarize(reports: &[Report], out: &mut FileOutcome) {
-    let channels: Vec<_> = reports.iter().flat_map(|r| r.channels.iter()).collect();
+    // the reports also list the translation channels they kept (and why): not counted here
+    let channels: Vec<_> = reports.iter().flat_map(|r| r.channels.iter()).filter(|c| c.status == "retimed").collect();
     let nodes: HashSet<usize> = channels.iter().map(|c| c.node).collect();
     out.nodes = nodes.len();
     out.channels = channels.len();
