@@ -55,8 +55,9 @@ pub(crate) fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTim
     })
 }
 
-/// Tracks retimed in parallel per batch, then written into the document: bounds the memory
-/// held by intermediate results on large files.
+/// Tracks baked now are retimed in parallel per batch, then written into the document: bounds
+/// the memory held by their baked samples on large files (tracks baked later hold only their
+/// plans, and are planned all at once).
 pub(crate) const TRACKS_PER_BATCH: usize = 64;
 
 /// What [`retime`] leaves to do.
