@@ -111,8 +111,8 @@ struct Cli {
     #[arg(long)]
     json: bool,
 
-    /// Print nothing on stderr but errors. Without --json the report is then not shown, and the
-    /// per-subsequence measures only it would show are skipped
+    /// Print nothing on stderr but errors. Unless --json prints the report, the per-subsequence
+    /// measures that only the report shows are then skipped
     #[arg(short, long)]
     quiet: bool,
 }
