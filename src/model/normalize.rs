@@ -134,12 +134,32 @@ pub fn accel_weights_into(times: &[f64], out: &mut Vec<f64>) -> bool {
 /// Δ from step lengths `steps` and their [`accel_weights_into`] weights; `None` when the steps
 /// have no length (or one is NaN).
 pub fn accel_from_weighted_steps(weights: &[f64], steps: impl IntoIterator<Item = f64>) -> Option<f64> {
-    let (mut length, mut slope) = (0.0, 0.0);
-    for (g, s) in weights.iter().zip(steps) {
-        length += s;
-        slope += g * s;
+    let mut sums = WeightedSteps::default();
+    for (&g, s) in weights.iter().zip(steps) {
+        sums.add(g, s);
     }
-    (length > 0.0).then_some(slope / length)
+    sums.accel()
+}
+
+/// The running sums Σ s_k and Σ g_k s_k of [`accel_from_weighted_steps`], for callers that
+/// produce the steps one at a time.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WeightedSteps {
+    length: f64,
+    slope: f64,
+}
+
+impl WeightedSteps {
+    /// Step length `s` with weight `g`.
+    pub fn add(&mut self, g: f64, s: f64) {
+        self.length += s;
+        self.slope += g * s;
+    }
+
+    /// Δ of the steps so far; `None` when they have no length (or one is NaN).
+    pub fn accel(&self) -> Option<f64> {
+        (self.length > 0.0).then_some(self.slope / self.length)
+    }
 }
 
 /// Δ of a sampled motion: arc length is the cumulative distance between consecutive positions,

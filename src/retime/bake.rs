@@ -9,6 +9,7 @@ use super::warp::{subsequence_source_times, Warp};
 use crate::geometry::path::{ArclenCursor, TimeCursor};
 use crate::geometry::steps::for_each_step;
 use crate::geometry::Path;
+use crate::model::normalize::WeightedSteps;
 use crate::model::{Category, SpeedModel};
 use glam::DVec3;
 use serde::Serialize;
@@ -202,13 +203,12 @@ fn is_still(length: f64, from: DVec3, to: DVec3) -> bool {
 
 /// Δ of the `n` points `at(0..n)` with the grid's weights (Σ g_k s_k / Σ s_k over the steps s_k).
 fn weighted_steps(weights: &[f64], n: usize, at: impl Fn(usize) -> DVec3) -> Option<f64> {
-    let (mut length, mut slope, mut k) = (0.0, 0.0, 0);
+    let (mut sums, mut k) = (WeightedSteps::default(), 0);
     for_each_step(n, at, |s| {
-        length += s;
-        slope += weights[k] * s;
+        sums.add(weights[k], s);
         k += 1;
     });
-    (length > 0.0).then_some(slope / length)
+    sums.accel()
 }
 
 /// One subsequence: its key-frames on the input's clock, its samples, its Δ.
