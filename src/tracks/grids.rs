@@ -6,8 +6,7 @@
 //! ([`PlannedGrid::grid`]) and gives it back ([`PlannedGrid::release`]). A grid with one user
 //! is built by that track and never kept.
 
-use super::hash::hash_f64s;
-use super::writer::hash_times;
+use super::hash::{hash_f32s, hash_f64s, same_bits};
 use crate::model::SpeedModel;
 use crate::retime::grid::Grid;
 use crate::retime::samples::sample_times;
@@ -44,7 +43,7 @@ impl Grids {
     /// The grid for output key-frame times `keys` and Δs `accels`, counting one more user.
     pub(crate) fn get(&self, keys: &[f64], accels: &[f64]) -> Arc<PlannedGrid> {
         let hash = hash_f64s(keys) ^ hash_f64s(accels).rotate_left(1);
-        let same = |g: &PlannedGrid| bits_equal(&g.keys, keys) && bits_equal(&g.accels, accels);
+        let same = |g: &PlannedGrid| same_bits(&g.keys, keys) && same_bits(&g.accels, accels);
         if let Some(g) = self.by_hash.lock().unwrap().get(&hash).and_then(|list| list.iter().find(|g| same(g))) {
             g.users.fetch_add(1, Ordering::Relaxed);
             return g.clone();
@@ -52,7 +51,7 @@ impl Grids {
         // computed without the lock; another thread may have made the same meanwhile
         let (wide, key_index) = sample_times(keys, self.fps, self.on);
         let times: Vec<f32> = wide.iter().map(|&t| t as f32).collect();
-        let times_hash = hash_times(&times);
+        let times_hash = hash_f32s(&times);
         let mut map = self.by_hash.lock().unwrap();
         let list = map.entry(hash).or_default();
         if let Some(g) = list.iter().find(|g| same(g)) {
@@ -89,10 +88,6 @@ impl PlannedGrid {
             self.built.lock().unwrap().take();
         }
     }
-}
-
-fn bits_equal(a: &[f64], b: &[f64]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 #[cfg(test)]

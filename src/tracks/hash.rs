@@ -1,6 +1,6 @@
-//! A fast hash of bytes, for grouping equal time tracks, key lists and accessors. Not SipHash:
-//! it only groups candidates (equal values are compared in full), so a multiplicative mix of
-//! 8-byte words will do.
+//! A fast hash of bytes, for grouping equal time tracks, key lists and accessors, and the full
+//! comparison of the candidates it groups. Not SipHash: it only groups candidates (equal values
+//! are then compared by their bits), so a multiplicative mix of 8-byte words will do.
 
 /// The hash of `b`.
 pub(crate) fn hash_bytes(b: &[u8]) -> u64 {
@@ -22,4 +22,9 @@ pub(crate) fn hash_f32s(v: &[f32]) -> u64 {
 /// The hash of f64 values (by their bits).
 pub(crate) fn hash_f64s(v: &[f64]) -> u64 {
     hash_bytes(bytemuck::cast_slice(v))
+}
+
+/// Whether `a` and `b` hold the same values, bit for bit (NaN equals itself, −0 is not 0).
+pub(crate) fn same_bits<T: bytemuck::Pod>(a: &[T], b: &[T]) -> bool {
+    bytemuck::cast_slice::<T, u8>(a) == bytemuck::cast_slice::<T, u8>(b)
 }

@@ -12,9 +12,10 @@ mod writer;
 use grids::{Grids, PlannedGrid};
 use times::InputTimes;
 
+use hash::hash_f32s;
 use report::warp_report;
 pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, TrackReport};
-use writer::{hash_times, TrackWriter};
+use writer::TrackWriter;
 
 use crate::geometry::world::World;
 use crate::gltf::accessor::{bounds_json, F32Data};
@@ -255,7 +256,7 @@ pub(crate) fn retime_track(
 ) -> Result<Done> {
     let mut baked = bake_track(doc, t, opts, file, names, detailed)?;
     let values = F32Data::new(std::mem::take(&mut baked.values), 3);
-    let times_hash = hash_times(&baked.times);
+    let times_hash = hash_f32s(&baked.times);
     if t.followers.is_empty() {
         return Ok(Done { baked, followers: Vec::new(), values, times_hash });
     }

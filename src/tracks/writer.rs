@@ -1,6 +1,7 @@
 //! Writing retimed tracks into the document: new accessors (identical time tracks share one),
 //! samplers pointed at them (a copy when channels that are not retimed share the sampler).
 
+use super::hash::{hash_f32s, same_bits};
 use super::DeferredTrack;
 use crate::gltf::accessor::{add_deferred_f32, add_f32_accessor, add_f32_data, layout, F32Data};
 use crate::gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
@@ -23,11 +24,6 @@ pub(crate) struct TrackWriter {
 /// Output times, shared by the tracks that have the same.
 pub(crate) type SharedTimes = Arc<Vec<f32>>;
 
-/// The hash of output times, to find identical time tracks.
-pub(crate) fn hash_times(times: &[f32]) -> u64 {
-    super::hash::hash_f32s(times)
-}
-
 impl TrackWriter {
     pub(crate) fn new(on: u32) -> Self {
         let interpolation = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
@@ -36,10 +32,7 @@ impl TrackWriter {
 
     /// The accessor of these times: one already written with the same times, or a new one.
     pub(crate) fn times_accessor(&mut self, doc: &mut Document, times: Arc<Vec<f32>>, hash: u64) -> usize {
-        let same = |a: &SharedTimes| {
-            Arc::ptr_eq(a, &times)
-                || a.len() == times.len() && a.iter().zip(times.iter()).all(|(x, y)| x.to_bits() == y.to_bits())
-        };
+        let same = |a: &SharedTimes| Arc::ptr_eq(a, &times) || same_bits(a, &times);
         let list = self.time_accessors.entry(hash).or_default();
         if let Some((_, i)) = list.iter().find(|(t, _)| same(t)) {
             return *i;
@@ -94,7 +87,7 @@ impl TrackWriter {
         let components =
             old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
         let components = if r.width % components == 0 { components } else { 1 };
-        let hash = hash_times(&r.times);
+        let hash = hash_f32s(&r.times);
         let input = self.times_accessor(doc, Arc::new(r.times), hash);
         let output = add_f32_accessor(doc, r.values, components);
         let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
