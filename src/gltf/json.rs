@@ -57,12 +57,14 @@ pub fn to_vec(json: &Value) -> serde_json::Result<Vec<u8>> {
         out.push(b':');
         match v.as_array().filter(|_| long_array(v)) {
             Some(a) => {
+                // each element but the array's first comes after a comma
                 let pieces: Vec<Vec<u8>> = a
                     .par_chunks(ELEMENTS_PER_PIECE)
-                    .map(|c| {
+                    .enumerate()
+                    .map(|(p, c)| {
                         let mut b = Vec::new();
                         for (j, e) in c.iter().enumerate() {
-                            if j > 0 {
+                            if p > 0 || j > 0 {
                                 b.push(b',');
                             }
                             serde_json::to_writer(&mut b, e)?;
@@ -71,12 +73,7 @@ pub fn to_vec(json: &Value) -> serde_json::Result<Vec<u8>> {
                     })
                     .collect::<serde_json::Result<_>>()?;
                 out.push(b'[');
-                for (j, p) in pieces.iter().enumerate() {
-                    if j > 0 {
-                        out.push(b',');
-                    }
-                    out.extend_from_slice(p);
-                }
+                pieces.iter().for_each(|p| out.extend_from_slice(p));
                 out.push(b']');
             }
             None => serde_json::to_writer(&mut out, v)?,
