@@ -20,6 +20,7 @@ use writer::TrackWriter;
 use crate::geometry::world::World;
 use crate::gltf::accessor::{bounds_json, F32Data};
 use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
+use crate::gltf::document::get_usize;
 use crate::gltf::write::DeferredSink;
 use crate::gltf::Document;
 use crate::plan::{Plan, TrackPlan};
@@ -61,6 +62,42 @@ pub(crate) fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTim
 /// plans, and are planned all at once).
 pub(crate) const TRACKS_PER_BATCH: usize = 64;
 
+/// Tracks run on the thread pool only from this many keys in all (input keys to plan, output
+/// samples to bake): below it, starting the pool's threads and handing them work costs more
+/// than the second core saves. Measured on two cores, whole runs of `scripts/bench`'s assets of
+/// 2,400 keys per track: 4 tracks 3.4 ms on this thread vs 4.0 ms on the pool, 16 tracks even,
+/// 42 tracks 8.8 vs 8.2 ms.
+pub(crate) const POOL_FROM_KEYS: usize = 1 << 15;
+
+/// Maps `items` in order, on the thread pool when `pool`, else on this thread; collected as
+/// `C` (a `Result` stops at an error either way).
+fn map_on<T: Sync, R: Send, C>(pool: bool, items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> C
+where
+    C: FromIterator<R> + FromParallelIterator<R>,
+{
+    match pool {
+        true => items.par_iter().map(f).collect(),
+        false => items.iter().map(f).collect(),
+    }
+}
+
+/// The input keys of the planned tracks and of their followers, as the accessors declare them;
+/// a world path counts as many (its parents' keys are sampled four times per frame).
+fn input_keys(doc: &Document, plan: &Plan) -> usize {
+    let keys = |a: usize, s: usize| -> Option<usize> {
+        let sampler = doc.array("animations").get(a)?.get("samplers")?.get(s)?;
+        get_usize(doc.array("accessors").get(get_usize(sampler, "input")?)?, "count")
+    };
+    let track = |t: &TrackPlan| match t.world {
+        Some(_) => POOL_FROM_KEYS,
+        None => std::iter::once(t.sampler)
+            .chain(t.followers.iter().map(|f| f.sampler))
+            .map(|s| keys(t.animation, s).unwrap_or(0))
+            .sum(),
+    };
+    plan.tracks.iter().map(track).fold(0, usize::saturating_add)
+}
+
 /// What [`retime`] leaves to do.
 pub(crate) struct Retimed {
     /// Accessors no longer used by the retimed samplers.
@@ -85,9 +122,10 @@ pub(crate) fn retime(
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
     let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
+    let pool = input_keys(doc, plan) >= POOL_FROM_KEYS;
     // Tracks baked later are only planned here (small results): all of them in one pass.
     let mut planned: Vec<Option<Result<DeferredTrack>>> = match defer {
-        true => plan.tracks.par_iter().map(|t| plan_deferred(doc, t, opts, file, &names, &shared)).collect(),
+        true => map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, opts, file, &names, &shared)),
         false => plan.tracks.iter().map(|_| None).collect(),
     };
     for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
@@ -97,11 +135,8 @@ pub(crate) fn retime(
         let now: Vec<Option<Result<Done>>> = if planned.iter().all(Option::is_some) {
             planned.iter().map(|_| None).collect() // nothing to bake now: no trip to the pool
         } else {
-            batch
-                .par_iter()
-                .zip(&*planned)
-                .map(|(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
-                .collect()
+            let todo: Vec<_> = batch.iter().zip(&*planned).collect();
+            map_on(pool, &todo, |(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
         };
         for (k, (t, r)) in batch.iter().zip(now).enumerate() {
             let d = match (r, planned[k].take()) {
@@ -213,26 +248,24 @@ pub(crate) fn bake_deferred(
     (input, output): (&Path, &Path),
 ) -> Result<Vec<(usize, TrackReport, Bounds)>> {
     let extras = Extras { tau: false, before: detailed };
-    deferred
-        .par_iter()
-        .map(|(i, d)| {
-            let times = match &d.times {
-                Some(t) => t.to_vec(),
-                None => d.source.times(sink.buffers).map_err(|m| Error::file(input, m))?,
-            };
-            let track = d.source.read_with_times(sink.buffers, times).map_err(|m| Error::file(input, m))?;
-            let path = trajectory(track);
-            let grid = d.grid.grid(&opts.model);
-            let mut baked = bake_at(&path, &d.keys, &grid, opts.fps, &opts.model, extras);
-            drop(grid);
-            d.grid.release();
-            let data = F32Data::new(std::mem::take(&mut baked.values), 3);
-            sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
-            let r = TrackReport::of(&baked, detailed, opts.report_times);
-            // the bounds as JSON here, on the worker, not in the sequential document edit
-            Ok((*i, r, Bounds { min: bounds_json(&data.min), max: bounds_json(&data.max) }))
-        })
-        .collect()
+    let samples = deferred.iter().map(|(_, d)| d.grid.times.len()).fold(0, usize::saturating_add);
+    map_on(samples >= POOL_FROM_KEYS, deferred, |(i, d)| {
+        let times = match &d.times {
+            Some(t) => t.to_vec(),
+            None => d.source.times(sink.buffers).map_err(|m| Error::file(input, m))?,
+        };
+        let track = d.source.read_with_times(sink.buffers, times).map_err(|m| Error::file(input, m))?;
+        let path = trajectory(track);
+        let grid = d.grid.grid(&opts.model);
+        let mut baked = bake_at(&path, &d.keys, &grid, opts.fps, &opts.model, extras);
+        drop(grid);
+        d.grid.release();
+        let data = F32Data::new(std::mem::take(&mut baked.values), 3);
+        sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
+        let r = TrackReport::of(&baked, detailed, opts.report_times);
+        // the bounds as JSON here, on the worker, not in the sequential document edit
+        Ok((*i, r, Bounds { min: bounds_json(&data.min), max: bounds_json(&data.max) }))
+    })
 }
 
 /// A baked track and its followers resampled through its τ.
