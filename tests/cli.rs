@@ -645,3 +645,49 @@ fn json_report_matches_the_documented_schema() {
     }
     let _unused: Option<PathBuf> = None;
 }
+
+/// SIGKILL while the output is being written leaves nothing beside it: until the rename the
+/// output is an unnamed file (O_TMPFILE). The run is killed once it is seen holding a file of
+/// the output folder open, so the kill lands inside the write.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_run_killed_while_writing_leaves_no_file() {
+    let t = tmp();
+    let input = t.path().join("big.glb");
+    let made = std::process::Command::new("python3")
+        .arg(repo().join("scripts/make-bench-file"))
+        .args(["--nodes", "400"])
+        .arg(&input)
+        .output()
+        .expect("python3 runs scripts/make-bench-file");
+    assert!(made.status.success(), "{}", String::from_utf8_lossy(&made.stderr));
+    let out_dir = t.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    let out_dir = out_dir.canonicalize().unwrap();
+    let keys: Vec<String> = (0..=200).map(|i| format!("{}", i as f64 / 2.0)).collect();
+    let mut child = std::process::Command::new(bin())
+        .arg(&input)
+        .arg("-o")
+        .arg(out_dir.join("out.glb"))
+        .args(["-q", "--keys", &keys.join(",")])
+        .spawn()
+        .unwrap();
+    let fds = PathBuf::from(format!("/proc/{}/fd", child.id()));
+    let writing = || {
+        std::fs::read_dir(&fds)
+            .into_iter()
+            .flatten()
+            .filter_map(|e| std::fs::read_link(e.ok()?.path()).ok())
+            .any(|target| target.starts_with(&out_dir))
+    };
+    let t0 = std::time::Instant::now();
+    while !writing() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it was seen writing");
+        assert!(t0.elapsed().as_secs() < 60, "never seen writing");
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+    child.kill().unwrap(); // SIGKILL
+    assert!(!child.wait().unwrap().success());
+    let left: Vec<_> = std::fs::read_dir(&out_dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(left.is_empty(), "a killed run left {left:?}");
+}

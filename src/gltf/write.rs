@@ -350,19 +350,98 @@ impl Write for Positioned<'_> {
     }
 }
 
-/// A temporary file being written, removed on drop unless kept.
+/// A temporary file being written for `dst`, removed on drop unless kept.
+///
+/// On Linux it has no name while it is written (`O_TMPFILE` in `dst`'s directory), so that a
+/// process killed meanwhile, even by SIGKILL, leaves nothing behind. When done it is linked as
+/// `dst` if nothing is there, else under a hidden sibling name ([`temp_path`]) renamed over
+/// `dst` right away (a kill between the two leaves that sibling, which `batch` removes on its
+/// next run). Elsewhere, and on file systems without unnamed files, it is the hidden sibling
+/// from the start.
 struct Temp {
-    path: PathBuf,
+    /// The hidden sibling, once the file has a name.
+    path: Option<PathBuf>,
     dst: PathBuf,
     file: std::fs::File,
     keep: bool,
 }
 
+impl Temp {
+    fn create(dst: &Path) -> std::io::Result<Temp> {
+        #[cfg(target_os = "linux")]
+        if let Some(file) = unnamed_file_beside(dst) {
+            return Ok(Temp { path: None, dst: dst.to_path_buf(), file, keep: false });
+        }
+        let path = temp_path(dst);
+        let file = std::fs::File::create(&path)?;
+        Ok(Temp { path: Some(path), dst: dst.to_path_buf(), file, keep: false })
+    }
+
+    /// Moves the finished file to `dst` (atomically replacing what was there).
+    fn commit(&mut self) -> std::io::Result<()> {
+        #[cfg(target_os = "linux")]
+        if self.path.is_none() {
+            // nothing at `dst` yet: the file gets that name directly, never having had another
+            match link_unnamed(&self.file, &self.dst) {
+                Ok(()) => {
+                    self.keep = true;
+                    return Ok(());
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
+                Err(e) => return Err(e),
+            }
+            let path = temp_path(&self.dst);
+            link_unnamed(&self.file, &path)?;
+            self.path = Some(path);
+        }
+        std::fs::rename(self.path.as_ref().expect("named when created or above"), &self.dst)?;
+        self.keep = true;
+        Ok(())
+    }
+}
+
 impl Drop for Temp {
     fn drop(&mut self) {
-        if !self.keep {
-            let _ = std::fs::remove_file(&self.path);
+        if let Some(path) = self.path.as_ref().filter(|_| !self.keep) {
+            let _ = std::fs::remove_file(path);
         }
+    }
+}
+
+/// Writes `bytes` to `path` atomically, as the models are written: an interrupted run leaves
+/// the previous file (or none), never part of the new one.
+pub fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut t = Temp::create(path)?;
+    write_all_at(&t.file, bytes, 0)?;
+    t.commit()
+}
+
+/// An unnamed file in `dst`'s directory, or `None` where the file system (or the kernel, or a
+/// missing /proc to name it later) does not allow one.
+#[cfg(target_os = "linux")]
+fn unnamed_file_beside(dst: &Path) -> Option<std::fs::File> {
+    use std::os::unix::fs::OpenOptionsExt;
+    if !Path::new("/proc/self/fd").is_dir() {
+        return None;
+    }
+    let dir = dst.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::OpenOptions::new().read(true).write(true).custom_flags(libc::O_TMPFILE).open(dir).ok()
+}
+
+/// Gives the unnamed `file` the name `path` (linkat through /proc/self/fd, as open(2) shows).
+#[cfg(target_os = "linux")]
+fn link_unnamed(file: &std::fs::File, path: &Path) -> std::io::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    use std::os::unix::io::AsRawFd;
+    let from = std::ffi::CString::new(format!("/proc/self/fd/{}", file.as_raw_fd())).expect("no NUL");
+    let to = std::ffi::CString::new(path.as_os_str().as_bytes())
+        .map_err(|_| std::io::Error::new(std::io::ErrorKind::InvalidInput, "path contains NUL"))?;
+    // SAFETY: both are valid NUL-terminated paths; AT_FDCWD resolves them like open(2) does
+    let r =
+        unsafe { libc::linkat(libc::AT_FDCWD, from.as_ptr(), libc::AT_FDCWD, to.as_ptr(), libc::AT_SYMLINK_FOLLOW) };
+    match r {
+        0 => Ok(()),
+        _ => Err(std::io::Error::last_os_error()),
     }
 }
 
@@ -377,12 +456,10 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
     let mut buffer_at: HashMap<usize, (usize, u64)> = HashMap::new();
     let mut reserved = 0;
     for f in &files {
-        let tmp = temp_path(&f.path);
-        if let Some(dir) = tmp.parent().filter(|d| !d.as_os_str().is_empty()) {
+        if let Some(dir) = f.path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|e| fail(&f.path, e))?;
         }
-        let file = std::fs::File::create(&tmp).map_err(|e| fail(&f.path, e))?;
-        let t = Temp { path: tmp, dst: f.path.clone(), file, keep: false };
+        let t = Temp::create(&f.path).map_err(|e| fail(&f.path, e))?;
         let body = |w: &mut Positioned| -> std::io::Result<()> {
             match &f.content {
                 Content::Buffer(i) => laid.write_buffer_around_deferred(doc, *i, w),
@@ -463,8 +540,7 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
         .map_err(|e| fail(&f.path, e))?;
     }
     for t in &mut temps {
-        std::fs::rename(&t.path, &t.dst).map_err(|e| fail(&t.dst, e))?;
-        t.keep = true;
+        t.commit().map_err(|e| fail(&t.dst, e))?;
     }
     Ok(())
 }
@@ -540,4 +616,56 @@ fn temp_path(path: &Path) -> PathBuf {
     let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     path.with_file_name(format!(".{name}.ease-gltf-{}-{n}.tmp", std::process::id()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut n: Vec<String> =
+            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        n.sort();
+        n
+    }
+
+    #[test]
+    fn a_temporary_file_has_no_name_until_committed_and_is_gone_if_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let dst = dir.path().join("out.glb");
+        std::fs::write(&dst, b"old").unwrap();
+        let mut t = Temp::create(&dst).unwrap();
+        write_all_at(&t.file, b"new bytes", 0).unwrap();
+        #[cfg(target_os = "linux")]
+        assert_eq!(names(dir.path()), ["out.glb"], "unnamed while written");
+        assert_eq!(std::fs::read(&dst).unwrap(), b"old", "the old file until the rename");
+        t.commit().unwrap();
+        drop(t);
+        assert_eq!(names(dir.path()), ["out.glb"]);
+        assert_eq!(std::fs::read(&dst).unwrap(), b"new bytes");
+        // dropped before the commit: nothing left, the old file untouched
+        let t = Temp::create(&dst).unwrap();
+        write_all_at(&t.file, b"abandoned", 0).unwrap();
+        drop(t);
+        assert_eq!(names(dir.path()), ["out.glb"]);
+        assert_eq!(std::fs::read(&dst).unwrap(), b"new bytes");
+        // nothing at the destination yet
+        let fresh = dir.path().join("fresh.glb");
+        write_file(&fresh, b"fresh").unwrap();
+        assert_eq!(names(dir.path()), ["fresh.glb", "out.glb"]);
+        assert_eq!(std::fs::read(&fresh).unwrap(), b"fresh");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn committed_files_get_the_permissions_of_a_created_file() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let plain = dir.path().join("plain");
+        std::fs::File::create(&plain).unwrap();
+        let written = dir.path().join("written");
+        write_file(&written, b"x").unwrap();
+        let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o7777;
+        assert_eq!(mode(&written), mode(&plain));
+    }
 }
