@@ -79,7 +79,8 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
             columns.push((s.file.as_str(), pick(s, &node)?));
         }
         let svg = plot_svg(&columns, &opts.model);
-        std::fs::write(&cli.output, svg).map_err(|e| Error::file(&cli.output, ease_gltf::gltf::read::io_reason(&e)))
+        ease_gltf::gltf::write::write_file(&cli.output, svg.as_bytes())
+            .map_err(|e| Error::file(&cli.output, ease_gltf::gltf::read::io_reason(&e)))
     };
     match run() {
         Ok(()) => ExitCode::SUCCESS,
