@@ -79,7 +79,8 @@ pub struct EaseOptions {
     /// Output times of every channel in the report (for checking a file against its report).
     pub report_times: bool,
     /// Buffers of more than this many bytes are read from their files when needed instead of
-    /// being loaded (default 16 MiB): large assets then cost about the memory of the output.
+    /// being loaded (default 1 MiB, [`gltf::read::FILE_BACKED_MIN`]): large assets then cost about
+    /// the memory of the output.
     pub file_backed_min: usize,
     /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
     /// input's hash and the options there, to skip outputs that are up to date).

@@ -14,8 +14,11 @@ const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
 
 /// Buffers larger than this are not loaded but read from their file when needed, so a large
-/// asset costs the memory of what is written, not of what is read.
-pub const FILE_BACKED_MIN: usize = 16 << 20;
+/// asset costs the memory of what is written, not of what is read. It is also faster: loading
+/// means fresh memory for every byte, read on one thread before any work starts, while the
+/// tracks' own bytes are read by the threads that bake them (whole runs of `scripts/bench`'s
+/// assets on two cores: 1.6 MB 10.7 → 9.4 ms, 16 MB 55 → 44 ms; no difference below 1 MB).
+pub const FILE_BACKED_MIN: usize = 1 << 20;
 
 /// Reads a .glb or .gltf file (the container is recognized by its first bytes, not its name).
 pub fn read(path: &Path) -> Result<Document, String> {
