@@ -51,8 +51,11 @@ pub struct SpeedModel {
 }
 
 impl Default for SpeedModel {
+    /// The built-in table, parsed (and its positive-speed range scanned) once per process:
+    /// option defaults ask for it once per file of a batch.
     fn default() -> Self {
-        Self::from_json(BUILT_IN).expect("built-in coefficient table is valid")
+        static BUILT: std::sync::OnceLock<SpeedModel> = std::sync::OnceLock::new();
+        BUILT.get_or_init(|| Self::from_json(BUILT_IN).expect("built-in coefficient table is valid")).clone()
     }
 }
 
@@ -120,22 +123,25 @@ impl SpeedModel {
     /// min over t̂ ∈ [-1, 1] of δ(t̂, Δ): the cubic's minimum is at an end or a critical point.
     pub fn min_speed(&self, delta: f64) -> f64 {
         let (b, c, d) = (self.d(2, delta), self.d(3, delta), self.d(4, delta));
-        let mut candidates = vec![-1.0, 1.0];
+        // the ends, then the critical points: no allocation, as every model load calls this
+        // about 1,500 times (the positive-speed range's scan)
+        let mut candidates = [-1.0, 1.0, f64::NAN, f64::NAN];
         // δ'(t̂) = b + 2c t̂ + 3d t̂²
         if d.abs() > 1e-300 {
             let disc = 4.0 * c * c - 12.0 * d * b;
             if disc >= 0.0 {
                 let r = disc.sqrt();
-                candidates.push((-2.0 * c + r) / (6.0 * d));
-                candidates.push((-2.0 * c - r) / (6.0 * d));
+                candidates[2] = (-2.0 * c + r) / (6.0 * d);
+                candidates[3] = (-2.0 * c - r) / (6.0 * d);
             }
         } else if c.abs() > 1e-300 {
-            candidates.push(-b / (2.0 * c));
+            candidates[2] = -b / (2.0 * c);
         }
+        let cubic = self.cubic(delta);
         candidates
             .into_iter()
-            .filter(|t| (-1.0..=1.0).contains(t))
-            .map(|t| self.speed(t, delta))
+            .filter(|t| (-1.0..=1.0).contains(t)) // NaN is in no range
+            .map(|t| eval_cubic(&cubic, t))
             .fold(f64::INFINITY, f64::min)
     }
 
