@@ -24,9 +24,11 @@
 //! ```
 //!
 //! Cost of the search: every candidate (a, b) costs O(N) sums plus a fixed scan and
-//! golden-section search over Δ; on a uniform grid the fractions are cached per segment length
-//! and the cost runs on fixed-size arrays (`FractionCache`, no allocation, the same operations
-//! in the same order as the general [`segment_cost_free`], so the same bits). A candidate whose
+//! golden-section search over Δ; on a uniform grid the fractions are cached per segment length,
+//! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
+//! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
+//! the same operations in the same order as the general [`segment_cost_free`], so the same
+//! bits). A candidate whose
 //! total without its cost, best(a) + β, is already no better than the best found for b is
 //! skipped: C ≥ 0 and rounded addition is monotone, so it could not have won (an exact skip).
 //!
@@ -200,11 +202,25 @@ fn cost_with_polys(ws: &[f64], polys: &[Poly], (lo, hi): (f64, f64)) -> f64 {
 /// min over Δ in [lo, hi] of `rss`: the best of a 25-point grid, refined by 30 golden-section
 /// steps in the two cells around it.
 fn min_over_range(rss: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
-    const STEPS: usize = 24;
+    min_over_range_with(|i| rss(grid_point(lo, hi, i)), &rss, lo, hi)
+}
+
+/// Points of [`min_over_range`]'s grid.
+const GRID_STEPS: usize = 24;
+
+/// Grid point `i` of [`min_over_range`] on [lo, hi].
+fn grid_point(lo: f64, hi: f64, i: usize) -> f64 {
+    let h = (hi - lo) / GRID_STEPS as f64;
+    lo + h * i as f64
+}
+
+/// [`min_over_range`], with `rss_at_grid(i)` giving (the same bits as) `rss(grid_point(lo, hi, i))`.
+fn min_over_range_with(rss_at_grid: impl Fn(usize) -> f64, rss: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
+    const STEPS: usize = GRID_STEPS;
     let h = (hi - lo) / STEPS as f64;
     let (mut bi, mut bv) = (0, f64::INFINITY);
     for i in 0..=STEPS {
-        let v = rss(lo + h * i as f64);
+        let v = rss_at_grid(i);
         if v < bv {
             (bi, bv) = (i, v);
         }
@@ -512,11 +528,17 @@ struct FractionCache {
     by_len: Vec<Option<Fractions>>,
 }
 
-/// The fractions of one segment length: as polynomials, and flat (`coefs` per sample, zero
-/// padded; 0 when the polynomials do not have that layout and [`cost_with_polys`] is used).
+/// The fractions of one segment length: as polynomials, and what [`cost_fixed`] needs of them
+/// that does not depend on the arc lengths, computed once (`coefs` coefficients per sample; 0
+/// when the polynomials do not have that layout and [`cost_with_polys`] is used).
 struct Fractions {
     polys: Vec<Poly>,
-    flat: Vec<f64>,
+    /// g_i = f_i - f̄ per sample, `coefs` each (zero padded).
+    centered: Vec<f64>,
+    /// Q(Δ) = Σ (f_i - f̄)², as `2 coefs - 1` coefficients.
+    qq: [f64; 2 * MAX_COEFS],
+    /// Q at the points of [`min_over_range`]'s grid over the model's positive range.
+    q_at_grid: [f64; GRID_STEPS + 1],
     coefs: usize,
 }
 
@@ -524,31 +546,63 @@ struct Fractions {
 const MAX_COEFS: usize = 8;
 
 impl Fractions {
-    fn new(polys: Vec<Poly>) -> Self {
+    /// The fractions `polys` of one segment length, for costs over the Δ range `(lo, hi)`.
+    fn new(polys: Vec<Poly>, (lo, hi): (f64, f64)) -> Self {
         let coefs = polys.iter().map(Vec::len).max().unwrap_or(0);
         // zero padding is what cost_with_polys computes (a missing coefficient counts as 0)
         // when only the first polynomial (ẇ_0 = 0) is shorter: its zeros go into sums still +0
         let fixed = (1..=MAX_COEFS).contains(&coefs) && polys.iter().skip(1).all(|p| p.len() == coefs);
+        let mut f = Fractions {
+            polys,
+            centered: Vec::new(),
+            qq: [0.0; 2 * MAX_COEFS],
+            q_at_grid: [0.0; GRID_STEPS + 1],
+            coefs: 0,
+        };
         if !fixed {
-            return Fractions { polys, flat: Vec::new(), coefs: 0 };
+            return f;
         }
-        let mut flat = vec![0.0; coefs * polys.len()];
-        for (row, p) in flat.chunks_exact_mut(coefs).zip(&polys) {
+        let mut flat = vec![0.0; coefs * f.polys.len()];
+        for (row, p) in flat.chunks_exact_mut(coefs).zip(&f.polys) {
             row[..p.len()].copy_from_slice(p);
         }
-        Fractions { polys, flat, coefs }
+        // cost_with_polys's operations in its order, so its bits
+        let n = f.polys.len() as f64;
+        let mut mean_f = [0.0; MAX_COEFS];
+        for row in flat.chunks_exact(coefs) {
+            for k in 0..coefs {
+                mean_f[k] += row[k] / n;
+            }
+        }
+        for row in flat.chunks_exact_mut(coefs) {
+            for k in 0..coefs {
+                row[k] -= mean_f[k];
+            }
+            for i in 0..coefs {
+                for j in 0..coefs {
+                    f.qq[i + j] += row[i] * row[j];
+                }
+            }
+        }
+        let qq = &f.qq[..2 * coefs - 1];
+        for (i, q) in f.q_at_grid.iter_mut().enumerate() {
+            *q = eval_poly(qq, grid_point(lo, hi, i));
+        }
+        f.centered = flat;
+        f.coefs = coefs;
+        f
     }
 
     fn cost(&self, ws: &[f64], range: (f64, f64)) -> f64 {
         match self.coefs {
-            1 => cost_fixed::<1>(ws, &self.flat, range),
-            2 => cost_fixed::<2>(ws, &self.flat, range),
-            3 => cost_fixed::<3>(ws, &self.flat, range),
-            4 => cost_fixed::<4>(ws, &self.flat, range),
-            5 => cost_fixed::<5>(ws, &self.flat, range),
-            6 => cost_fixed::<6>(ws, &self.flat, range),
-            7 => cost_fixed::<7>(ws, &self.flat, range),
-            8 => cost_fixed::<8>(ws, &self.flat, range),
+            1 => cost_fixed::<1>(ws, self, range),
+            2 => cost_fixed::<2>(ws, self, range),
+            3 => cost_fixed::<3>(ws, self, range),
+            4 => cost_fixed::<4>(ws, self, range),
+            5 => cost_fixed::<5>(ws, self, range),
+            6 => cost_fixed::<6>(ws, self, range),
+            7 => cost_fixed::<7>(ws, self, range),
+            8 => cost_fixed::<8>(ws, self, range),
             _ => cost_with_polys(ws, &self.polys, range),
         }
     }
@@ -572,54 +626,35 @@ impl FractionCache {
         if self.by_len.len() <= len {
             self.by_len.resize_with(len + 1, || None);
         }
-        let fractions =
-            self.by_len[len].get_or_insert_with(|| Fractions::new(model_fraction_polys(model, &times[a..=b])));
+        let fractions = self.by_len[len]
+            .get_or_insert_with(|| Fractions::new(model_fraction_polys(model, &times[a..=b]), model.positive_range));
         fractions.cost(&w[a..=b], model.positive_range)
     }
 }
 
-/// [`cost_with_polys`] for fractions of `D` coefficients each, flat in `flat` (one row of `D`
-/// per sample): the same operations in the same order (so the same bits), on fixed-size arrays
-/// the compiler unrolls, without allocating.
-fn cost_fixed<const D: usize>(ws: &[f64], flat: &[f64], (lo, hi): (f64, f64)) -> f64 {
+/// [`cost_with_polys`] for fractions of `D` coefficients each, with what does not depend on
+/// the arc lengths `ws` taken from `fr` (computed once per segment length): the same operations
+/// in the same order (so the same bits), on fixed-size arrays the compiler unrolls, without
+/// allocating. `range` is the one `fr` was made for.
+fn cost_fixed<const D: usize>(ws: &[f64], fr: &Fractions, (lo, hi): (f64, f64)) -> f64 {
     let n = ws.len() as f64;
     let mean_w = ws.iter().sum::<f64>() / n;
     let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
     if ws.len() <= 2 || sww <= 0.0 {
         return 0.0;
     }
-    let rows = || flat.chunks_exact(D).map(|r| -> &[f64; D] { r.try_into().unwrap() });
-    let mut mean_f = [0.0; D];
-    for p in rows() {
-        for k in 0..D {
-            mean_f[k] += p[k] / n;
-        }
-    }
-    // P(Δ) = Σ (w_i - w̄)(f_i - f̄),  Q(Δ) = Σ (f_i - f̄)²
+    // P(Δ) = Σ (w_i - w̄)(f_i - f̄),  Q(Δ) = Σ (f_i - f̄)² (in `fr`)
     let mut pp = [0.0; D];
-    let mut qq = [0.0; 2 * MAX_COEFS];
-    let mut g = [0.0; D];
-    for (x, p) in ws.iter().zip(rows()) {
+    for (x, g) in ws.iter().zip(fr.centered.chunks_exact(D)) {
         for k in 0..D {
-            g[k] = p[k] - mean_f[k];
             pp[k] += (x - mean_w) * g[k];
         }
-        for i in 0..D {
-            for j in 0..D {
-                qq[i + j] += g[i] * g[j];
-            }
-        }
     }
-    let qq = &qq[..2 * D - 1];
-    let rss = |d: f64| {
-        let (p, q) = (eval_poly(&pp, d), eval_poly(qq, d));
-        if p <= 0.0 || q <= 0.0 {
-            sww
-        } else {
-            (sww - p * p / q).max(0.0)
-        }
-    };
-    min_over_range(rss, lo, hi)
+    let qq = &fr.qq[..2 * D - 1];
+    let rss_of = |p: f64, q: f64| if p <= 0.0 || q <= 0.0 { sww } else { (sww - p * p / q).max(0.0) };
+    let rss = |d: f64| rss_of(eval_poly(&pp, d), eval_poly(qq, d));
+    let rss_at_grid = |i: usize| rss_of(eval_poly(&pp, grid_point(lo, hi, i)), fr.q_at_grid[i]);
+    min_over_range_with(rss_at_grid, rss, lo, hi)
 }
 
 /// One F-test of the baseline scan: (F, p-value) for a key-frame at sample `c` against one
