@@ -69,6 +69,15 @@ pub struct DeltaTally {
     pub error: Tally,
 }
 
+impl DeltaTally {
+    pub fn merge(&mut self, o: &DeltaTally) {
+        self.requested.merge(&o.requested);
+        self.measured.merge(&o.measured);
+        self.measured_before.merge(&o.measured_before);
+        self.error.merge(&o.error);
+    }
+}
+
 /// Per-channel statistics over its subsequences.
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct ChannelSummary {
@@ -90,7 +99,6 @@ impl ChannelSummary {
     /// Summarizes `subs`.
     pub fn of(subs: &[Subsequence]) -> Self {
         let mut s = ChannelSummary { subsequences: subs.len(), ..Default::default() };
-        let mut measured = Vec::new();
         for q in subs {
             match q.category {
                 Category::EaseIn => s.ease_in += 1,
@@ -98,7 +106,6 @@ impl ChannelSummary {
                 Category::EaseOut => s.ease_out += 1,
                 Category::Still => s.still += 1,
             }
-            measured.extend(q.measured_accel);
             s.delta.requested.add(q.accel);
             if let Some(m) = q.measured_accel {
                 s.delta.measured.add(m);
@@ -108,10 +115,10 @@ impl ChannelSummary {
                 s.delta.measured_before.add(b);
             }
         }
-        if !measured.is_empty() {
-            s.measured_accel_min = measured.iter().copied().reduce(f64::min);
-            s.measured_accel_max = measured.iter().copied().reduce(f64::max);
-            s.measured_accel_mean = Some(measured.iter().sum::<f64>() / measured.len() as f64);
+        let m = s.delta.measured;
+        if m.n > 0 {
+            (s.measured_accel_min, s.measured_accel_max) = (Some(m.min), Some(m.max));
+            s.measured_accel_mean = Some(m.sum / m.n as f64);
         }
         s
     }

@@ -481,12 +481,8 @@ fn summarize(reports: &[Report], out: &mut FileOutcome) {
     let mut categories = serde_json::Map::new();
     let mut counts = [0usize; 4];
     for c in &channels {
-        let d = &c.summary.delta;
-        delta.requested.merge(&d.requested);
-        delta.measured.merge(&d.measured);
-        delta.measured_before.merge(&d.measured_before);
-        delta.error.merge(&d.error);
         let s = &c.summary;
+        delta.merge(&s.delta);
         for (n, k) in counts.iter_mut().zip([s.ease_in, s.even, s.ease_out, s.still]) {
             *n += k;
         }
