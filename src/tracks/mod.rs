@@ -62,11 +62,12 @@ pub(crate) fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTim
 /// plans, and are planned all at once).
 pub(crate) const TRACKS_PER_BATCH: usize = 64;
 
-/// Tracks run on the thread pool only from this many keys in all (input keys to plan, output
-/// samples to bake): below it, starting the pool's threads and handing them work costs more
-/// than the second core saves. Measured on two cores, whole runs of `scripts/bench`'s assets of
-/// 2,400 keys per track: 4 tracks 3.4 ms on this thread vs 4.0 ms on the pool, 16 tracks even,
-/// 42 tracks 8.8 vs 8.2 ms.
+/// Tracks run on the thread pool only from this much work in all, in keys (input keys or
+/// output frames, [`work_keys`], to plan and bake now; output samples to bake later): below
+/// it, starting the pool's threads and handing them work costs more than the second core
+/// saves. Measured on two cores, whole runs of `scripts/bench`'s assets of 2,400 keys per
+/// track: 4 tracks 3.4 ms on this thread vs 4.0 ms on the pool, 16 tracks even, 42 tracks 8.8
+/// vs 8.2 ms.
 pub(crate) const POOL_FROM_KEYS: usize = 1 << 15;
 
 /// Maps `items` in order, on the thread pool when `pool`, else on this thread; collected as
@@ -81,12 +82,20 @@ where
     }
 }
 
-/// The input keys of the planned tracks and of their followers, as the accessors declare them;
-/// a world path counts as many (its parents' keys are sampled four times per frame).
-fn input_keys(doc: &Document, plan: &Plan) -> usize {
+/// The work of the planned tracks and of their followers, in keys: per sampler its input keys
+/// or, when more, its output frames at `fps` (the span of its time accessor's `min` and `max`:
+/// a sparsely keyed channel is baked at every frame); a world path counts as many as the pool
+/// needs (its parents' keys are sampled four times per frame).
+fn work_keys(doc: &Document, plan: &Plan, fps: f64) -> usize {
     let keys = |a: usize, s: usize| -> Option<usize> {
         let sampler = doc.array("animations").get(a)?.get("samplers")?.get(s)?;
-        get_usize(doc.array("accessors").get(get_usize(sampler, "input")?)?, "count")
+        let input = doc.array("accessors").get(get_usize(sampler, "input")?)?;
+        let bound = |k: &str| input.get(k)?.get(0)?.as_f64();
+        let frames = match (bound("min"), bound("max")) {
+            (Some(lo), Some(hi)) if hi > lo => ((hi - lo) * fps) as usize, // saturates
+            _ => 0,
+        };
+        Some(get_usize(input, "count")?.max(frames))
     };
     let track = |t: &TrackPlan| match t.world {
         Some(_) => POOL_FROM_KEYS,
@@ -122,7 +131,7 @@ pub(crate) fn retime(
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
     let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
-    let pool = input_keys(doc, plan) >= POOL_FROM_KEYS;
+    let pool = work_keys(doc, plan, opts.fps) >= POOL_FROM_KEYS;
     // Tracks baked later are only planned here (small results): all of them in one pass.
     let mut planned: Vec<Option<Result<DeferredTrack>>> = match defer {
         true => map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, opts, file, &names, &shared)),
@@ -358,5 +367,39 @@ pub(crate) fn accels_for(opts: &EaseOptions, t: &TrackPlan, file: &Path, keys: u
         ))),
         Some(list) => Ok(list.clone()),
         None => Ok(vec![opts.accel; keys - 1]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gltf::animation::Interpolation;
+
+    fn track(sampler: usize) -> TrackPlan {
+        TrackPlan {
+            animation: 0,
+            sampler,
+            channels: vec![(sampler, sampler)],
+            shared: false,
+            interpolation: Interpolation::Linear,
+            followers: Vec::new(),
+            world: None,
+        }
+    }
+
+    #[test]
+    fn work_counts_input_keys_or_output_frames_whichever_is_more() {
+        // sampler 0: 3 keys over 10 s (240 frames at 24 fps); sampler 1: 500 keys over 1 s;
+        // sampler 2: no bounds (its keys only)
+        let text = r#"{"asset":{"version":"2.0"},
+            "accessors":[{"count":3,"min":[0.0],"max":[10.0]},{"count":500,"min":[1.0],"max":[2.0]},{"count":7}],
+            "animations":[{"samplers":[{"input":0,"output":0},{"input":1,"output":1},{"input":2,"output":2}],"channels":[]}]}"#;
+        let doc = crate::gltf::read::parse(text.as_bytes(), Path::new(".")).unwrap();
+        let plan = |tracks| Plan { tracks, kept: Vec::new(), untouched: 0, warnings: Vec::new() };
+        assert_eq!(work_keys(&doc, &plan(vec![track(0)]), 24.0), 240);
+        assert_eq!(work_keys(&doc, &plan(vec![track(1)]), 24.0), 500);
+        assert_eq!(work_keys(&doc, &plan(vec![track(0), track(1), track(2)]), 24.0), 747);
+        let world = TrackPlan { world: Some(0), ..track(2) };
+        assert_eq!(work_keys(&doc, &plan(vec![world]), 24.0), POOL_FROM_KEYS);
     }
 }
