@@ -28,9 +28,9 @@
 //! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
 //! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
 //! the same operations in the same order as the general [`segment_cost_free`], so the same
-//! bits). A candidate whose
-//! total without its cost, best(a) + β, is already no better than the best found for b is
-//! skipped: C ≥ 0 and rounded addition is monotone, so it could not have won (an exact skip).
+//! bits). A candidate whose total without its cost, best(a) + β, is already no better than the
+//! best found for b is skipped: C ≥ 0 and rounded addition is monotone, so it could not have
+//! won (an exact skip).
 //!
 //! The second term (mBIC's Σ ln(n / n_j), from integrating the likelihood over where the
 //! change-points may fall) makes a short subsequence, whose three fitted parameters follow the
@@ -216,10 +216,9 @@ fn grid_point(lo: f64, hi: f64, i: usize) -> f64 {
 
 /// [`min_over_range`], with `rss_at_grid(i)` giving (the same bits as) `rss(grid_point(lo, hi, i))`.
 fn min_over_range_with(rss_at_grid: impl Fn(usize) -> f64, rss: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
-    const STEPS: usize = GRID_STEPS;
-    let h = (hi - lo) / STEPS as f64;
+    let h = (hi - lo) / GRID_STEPS as f64;
     let (mut bi, mut bv) = (0, f64::INFINITY);
-    for i in 0..=STEPS {
+    for i in 0..=GRID_STEPS {
         let v = rss_at_grid(i);
         if v < bv {
             (bi, bv) = (i, v);
@@ -537,9 +536,11 @@ struct Fractions {
     centered: Vec<f64>,
     /// Q(Δ) = Σ (f_i - f̄)², as `2 coefs - 1` coefficients.
     qq: [f64; 2 * MAX_COEFS],
-    /// Q at the points of [`min_over_range`]'s grid over the model's positive range.
+    /// Q at the points of [`min_over_range`]'s grid over `range`.
     q_at_grid: [f64; GRID_STEPS + 1],
     coefs: usize,
+    /// The Δ range the cost is minimized over (the model's positive range).
+    range: (f64, f64),
 }
 
 /// Most coefficients per fraction [`cost_fixed`] is instantiated for.
@@ -547,7 +548,7 @@ const MAX_COEFS: usize = 8;
 
 impl Fractions {
     /// The fractions `polys` of one segment length, for costs over the Δ range `(lo, hi)`.
-    fn new(polys: Vec<Poly>, (lo, hi): (f64, f64)) -> Self {
+    fn new(polys: Vec<Poly>, range: (f64, f64)) -> Self {
         let coefs = polys.iter().map(Vec::len).max().unwrap_or(0);
         // zero padding is what cost_with_polys computes (a missing coefficient counts as 0)
         // when only the first polynomial (ẇ_0 = 0) is shorter: its zeros go into sums still +0
@@ -558,6 +559,7 @@ impl Fractions {
             qq: [0.0; 2 * MAX_COEFS],
             q_at_grid: [0.0; GRID_STEPS + 1],
             coefs: 0,
+            range,
         };
         if !fixed {
             return f;
@@ -586,24 +588,24 @@ impl Fractions {
         }
         let qq = &f.qq[..2 * coefs - 1];
         for (i, q) in f.q_at_grid.iter_mut().enumerate() {
-            *q = eval_poly(qq, grid_point(lo, hi, i));
+            *q = eval_poly(qq, grid_point(range.0, range.1, i));
         }
         f.centered = flat;
         f.coefs = coefs;
         f
     }
 
-    fn cost(&self, ws: &[f64], range: (f64, f64)) -> f64 {
+    fn cost(&self, ws: &[f64]) -> f64 {
         match self.coefs {
-            1 => cost_fixed::<1>(ws, self, range),
-            2 => cost_fixed::<2>(ws, self, range),
-            3 => cost_fixed::<3>(ws, self, range),
-            4 => cost_fixed::<4>(ws, self, range),
-            5 => cost_fixed::<5>(ws, self, range),
-            6 => cost_fixed::<6>(ws, self, range),
-            7 => cost_fixed::<7>(ws, self, range),
-            8 => cost_fixed::<8>(ws, self, range),
-            _ => cost_with_polys(ws, &self.polys, range),
+            1 => cost_fixed::<1>(ws, self),
+            2 => cost_fixed::<2>(ws, self),
+            3 => cost_fixed::<3>(ws, self),
+            4 => cost_fixed::<4>(ws, self),
+            5 => cost_fixed::<5>(ws, self),
+            6 => cost_fixed::<6>(ws, self),
+            7 => cost_fixed::<7>(ws, self),
+            8 => cost_fixed::<8>(ws, self),
+            _ => cost_with_polys(ws, &self.polys, self.range),
         }
     }
 }
@@ -628,15 +630,16 @@ impl FractionCache {
         }
         let fractions = self.by_len[len]
             .get_or_insert_with(|| Fractions::new(model_fraction_polys(model, &times[a..=b]), model.positive_range));
-        fractions.cost(&w[a..=b], model.positive_range)
+        fractions.cost(&w[a..=b])
     }
 }
 
 /// [`cost_with_polys`] for fractions of `D` coefficients each, with what does not depend on
 /// the arc lengths `ws` taken from `fr` (computed once per segment length): the same operations
 /// in the same order (so the same bits), on fixed-size arrays the compiler unrolls, without
-/// allocating. `range` is the one `fr` was made for.
-fn cost_fixed<const D: usize>(ws: &[f64], fr: &Fractions, (lo, hi): (f64, f64)) -> f64 {
+/// allocating, minimized over `fr`'s Δ range.
+fn cost_fixed<const D: usize>(ws: &[f64], fr: &Fractions) -> f64 {
+    let (lo, hi) = fr.range;
     let n = ws.len() as f64;
     let mean_w = ws.iter().sum::<f64>() / n;
     let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
