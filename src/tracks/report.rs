@@ -97,7 +97,7 @@ pub(crate) fn warp_report(
             node_name.as_deref().unwrap_or(&node.to_string()),
         ));
     }
-    let channel_nodes = doc.array("animations")[t.animation]["channels"].as_array().cloned().unwrap_or_default();
+    let channel_nodes = doc.array("animations")[t.animation]["channels"].as_array().map_or(&[][..], Vec::as_slice);
     let mut list = Vec::new();
     for (f, r) in t.followers.iter().zip(followers) {
         for (c, target) in &f.channels {

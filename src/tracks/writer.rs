@@ -18,6 +18,11 @@ pub(crate) struct TrackWriter {
     interpolation: Interpolation,
     /// Time accessors written so far, by the hash of their times (with the times, to compare).
     time_accessors: HashMap<u64, Vec<(SharedTimes, usize)>>,
+    /// Per animation (read from the document on first use, then kept up to date here) the
+    /// sampler of each channel: whether other channels share a follower's sampler is asked
+    /// once per follower, and a scan of the channels' JSON each time made files with many
+    /// channels quadratic.
+    channel_samplers: HashMap<usize, Vec<Option<usize>>>,
     dropped: Vec<usize>,
 }
 
@@ -27,7 +32,12 @@ pub(crate) type SharedTimes = Arc<Vec<f32>>;
 impl TrackWriter {
     pub(crate) fn new(on: u32) -> Self {
         let interpolation = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
-        TrackWriter { interpolation, time_accessors: HashMap::new(), dropped: Vec::new() }
+        TrackWriter {
+            interpolation,
+            time_accessors: HashMap::new(),
+            channel_samplers: HashMap::new(),
+            dropped: Vec::new(),
+        }
     }
 
     /// The accessor of these times: one already written with the same times, or a new one.
@@ -67,7 +77,7 @@ impl TrackWriter {
         let sampler = if t.shared {
             let s = duplicate_sampler(doc, t.animation, t.sampler);
             for &(c, _) in &t.channels {
-                set_channel_sampler(doc, t.animation, c, s);
+                self.set_channel_sampler(doc, t.animation, c, s);
             }
             s
         } else {
@@ -92,13 +102,11 @@ impl TrackWriter {
         let output = add_f32_accessor(doc, r.values, components);
         let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
         let others_use_it =
-            doc.array("animations")[a]["channels"].as_array().into_iter().flatten().enumerate().any(|(c, ch)| {
-                ch.get("sampler").and_then(Value::as_u64) == Some(f.sampler as u64) && !ours.contains(&c)
-            });
+            self.channel_samplers(doc, a).iter().enumerate().any(|(c, &s)| s == Some(f.sampler) && !ours.contains(&c));
         let sampler = if others_use_it {
             let s = duplicate_sampler(doc, a, f.sampler);
             for &c in &ours {
-                set_channel_sampler(doc, a, c, s);
+                self.set_channel_sampler(doc, a, c, s);
             }
             s
         } else {
@@ -107,6 +115,26 @@ impl TrackWriter {
         let old = set_sampler(doc, a, sampler, input, output, r.interpolation);
         if !others_use_it {
             self.dropped.extend(old);
+        }
+    }
+
+    /// The sampler of each channel of animation `a`.
+    fn channel_samplers(&mut self, doc: &Document, a: usize) -> &[Option<usize>] {
+        self.channel_samplers.entry(a).or_insert_with(|| {
+            let channels = doc.array("animations").get(a).and_then(|an| an.get("channels")).and_then(Value::as_array);
+            channels
+                .into_iter()
+                .flatten()
+                .map(|ch| ch.get("sampler").and_then(Value::as_u64).map(|s| s as usize))
+                .collect()
+        })
+    }
+
+    /// Points channel `c` of animation `a` at sampler `s`, in the document and in the cache.
+    fn set_channel_sampler(&mut self, doc: &mut Document, a: usize, c: usize, s: usize) {
+        set_channel_sampler(doc, a, c, s);
+        if let Some(slot) = self.channel_samplers.get_mut(&a).and_then(|list| list.get_mut(c)) {
+            *slot = Some(s);
         }
     }
 
