@@ -15,6 +15,7 @@
 
 pub mod config;
 pub mod discover;
+pub mod outline;
 pub mod settings;
 pub mod shard;
 pub mod stamp;
@@ -26,6 +27,7 @@ pub use shard::Shard;
 pub use stamp::Stamp;
 
 use crate::{ease_file, Error, Report};
+use outline::Outline;
 use serde::Serialize;
 use serde_json::Value;
 use std::collections::HashSet;
@@ -161,17 +163,10 @@ pub struct FilePlan {
 }
 
 /// Nodes targeted by a translation channel, in index order.
-fn translated_nodes(json: &Value) -> Vec<usize> {
-    let mut nodes: Vec<usize> = json
-        .get("animations")
-        .and_then(Value::as_array)
-        .into_iter()
-        .flatten()
-        .flat_map(|a| a.get("channels").and_then(Value::as_array).into_iter().flatten())
-        .filter_map(|c| {
-            let t = c.get("target")?;
-            (t.get("path")?.as_str()? == "translation").then(|| t.get("node")?.as_u64().map(|n| n as usize))?
-        })
+fn translated_nodes(json: &Outline) -> Vec<usize> {
+    let mut nodes: Vec<usize> = (json.targets.iter())
+        .filter(|(_, path)| path.as_deref() == Some("translation"))
+        .filter_map(|&(node, _)| node.map(|n| n as usize))
         .collect();
     nodes.sort_unstable();
     nodes.dedup();
@@ -213,7 +208,7 @@ impl Batch {
 
     /// The plan for the file at `rel` whose glTF JSON is `json` (`None`: unreadable; one pass, and
     /// `ease_file` says what is wrong).
-    pub fn plan(&self, rel: &str, json: Option<&Value>) -> FilePlan {
+    pub fn plan(&self, rel: &str, json: Option<&Outline>) -> FilePlan {
         let file = self.config.file_settings(&self.base, rel);
         let mut plan = FilePlan {
             excluded: file.skip == Some(true),
@@ -226,8 +221,7 @@ impl Batch {
             plan.passes.push((file.pass(), None));
             return plan;
         };
-        let nodes = json.get("nodes").and_then(Value::as_array).map(Vec::as_slice).unwrap_or_default();
-        let names: Vec<Option<&str>> = nodes.iter().map(|n| n.get("name").and_then(Value::as_str)).collect();
+        let names: Vec<Option<&str>> = json.node_names.iter().map(Option::as_deref).collect();
         let animated = translated_nodes(json);
         let mut groups: Vec<(Pass, Vec<String>)> = Vec::new();
         let mut left = 0;
@@ -343,12 +337,8 @@ impl Batch {
         let _guard = (!ext.eq_ignore_ascii_case("glb") && !plan.embed).then(|| {
             let out_dir = job.output.parent().unwrap_or(Path::new(""));
             let images = json
-                .as_ref()
-                .and_then(|j| j.get("images"))
-                .and_then(Value::as_array)
-                .into_iter()
-                .flatten()
-                .filter_map(|i| i.get("uri").and_then(Value::as_str))
+                .iter()
+                .flat_map(|j| j.image_uris.iter().flatten())
                 .filter(|u| !u.starts_with("data:"))
                 .map(|u| {
                     let rel = PathBuf::from(stamp::percent_decode(u));

@@ -3,6 +3,7 @@
 //! bytes (the file and every external file it refers to), the options and the tool version is
 //! skipped. Reading the stamp back parses only the JSON (the GLB's first chunk).
 
+use super::outline::Outline;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::io::Read;
@@ -40,8 +41,8 @@ impl Stamp {
     }
 }
 
-/// The glTF JSON of a .glb (its first chunk) or .gltf file, from its bytes.
-pub fn json_of(bytes: &[u8]) -> Option<Value> {
+/// The outline of the glTF JSON of a .glb (its first chunk) or .gltf file, from its bytes.
+pub fn json_of(bytes: &[u8]) -> Option<Outline> {
     let json = if bytes.starts_with(b"glTF") {
         let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
         bytes.get(20..20 + len)?
@@ -49,11 +50,11 @@ pub fn json_of(bytes: &[u8]) -> Option<Value> {
         bytes
     };
     let json = json.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(json);
-    serde_json::from_slice(json).ok()
+    Outline::parse(json)
 }
 
-/// Reads only the JSON of a glTF file (for a .glb: the 20-byte header and the JSON chunk).
-pub fn read_json(path: &Path) -> Option<Value> {
+/// Reads the outline of a glTF file's JSON (for a .glb: the 20-byte header and the JSON chunk).
+pub fn read_json(path: &Path) -> Option<Outline> {
     let mut f = std::fs::File::open(path).ok()?;
     let mut head = [0u8; 20];
     let n = read_up_to(&mut f, &mut head).ok()?;
@@ -61,7 +62,7 @@ pub fn read_json(path: &Path) -> Option<Value> {
         let len = u32::from_le_bytes(head[12..16].try_into().ok()?) as usize;
         let mut json = vec![0u8; len];
         f.read_exact(&mut json).ok()?;
-        return serde_json::from_slice(&json).ok();
+        return Outline::parse(&json);
     }
     let mut rest = head[..n].to_vec();
     f.read_to_end(&mut rest).ok()?;
@@ -101,23 +102,14 @@ pub fn percent_decode(s: &str) -> String {
 
 /// The external files (buffers and images, not data URIs) a glTF JSON refers to, as decoded
 /// relative paths, in order.
-pub fn external_uris(json: &Value) -> Vec<String> {
-    let mut out = Vec::new();
-    for key in ["buffers", "images"] {
-        for item in json.get(key).and_then(Value::as_array).into_iter().flatten() {
-            if let Some(uri) = item.get("uri").and_then(Value::as_str) {
-                if !uri.starts_with("data:") {
-                    out.push(percent_decode(uri));
-                }
-            }
-        }
-    }
-    out
+pub fn external_uris(json: &Outline) -> Vec<String> {
+    let uris = json.buffer_uris.iter().chain(&json.image_uris).flatten();
+    uris.filter(|uri| !uri.starts_with("data:")).map(|uri| percent_decode(uri)).collect()
 }
 
 /// sha256 over the file's bytes and every external file it refers to (name and bytes), and the
 /// total size of those files.
-pub fn hash_input(bytes: &[u8], json: Option<&Value>, dir: &Path) -> (String, u64) {
+pub fn hash_input(bytes: &[u8], json: Option<&Outline>, dir: &Path) -> (String, u64) {
     let mut h = Sha256::new();
     h.update(bytes);
     let mut size = bytes.len() as u64;
@@ -151,7 +143,7 @@ pub fn read_stamp(output: &Path) -> Option<Stamp> {
     if !external_uris(&json).iter().all(|u| dir.join(u).is_file()) {
         return None;
     }
-    Stamp::from_json(json.get("asset")?.get("extras")?.get("ease-gltf")?)
+    Stamp::from_json(json.stamp.as_ref()?)
 }
 
 /// The output file and the external files its JSON refers to, with their total size.
@@ -182,14 +174,14 @@ mod tests {
 
     #[test]
     fn json_of_glb_reads_the_first_chunk() {
-        let json = br#"{"asset":{"version":"2.0"}}"#;
+        let json = br#"{"asset":{"version":"2.0"},"nodes":[{"name":"n"}]}"#;
         let mut glb = b"glTF".to_vec();
         glb.extend(2u32.to_le_bytes());
         glb.extend(((20 + json.len()) as u32).to_le_bytes());
         glb.extend((json.len() as u32).to_le_bytes());
         glb.extend(0x4E4F_534Au32.to_le_bytes());
         glb.extend(json);
-        assert_eq!(json_of(&glb).unwrap()["asset"]["version"], "2.0");
+        assert_eq!(json_of(&glb).unwrap().node_names, [Some("n".to_string())]);
         assert!(json_of(&glb[..22]).is_none());
     }
 }
