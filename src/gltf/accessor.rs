@@ -47,6 +47,11 @@ pub struct Layout {
 /// Reads the layout of accessor `index`.
 pub fn layout(doc: &Document, index: usize) -> Result<Layout, String> {
     let acc = doc.get("accessors", index).ok_or_else(|| format!("accessor {index} does not exist"))?;
+    layout_of(acc, index)
+}
+
+/// [`layout`] of accessor `acc`, which is accessor `index` (for the messages).
+pub fn layout_of(acc: &Value, index: usize) -> Result<Layout, String> {
     let count = get_usize(acc, "count").ok_or_else(|| format!("accessor {index} has no count"))?;
     let kind = acc.get("type").and_then(Value::as_str).unwrap_or("");
     let components = components_of(kind).ok_or_else(|| format!("accessor {index} has unknown type '{kind}'"))?;

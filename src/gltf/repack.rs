@@ -6,7 +6,7 @@
 //! it may refer to accessors, views or buffers in ways we cannot see, so nothing is removed or
 //! moved: the new data is appended to buffer 0 and a warning says the old data was kept.
 
-use super::accessor::{component_size, layout};
+use super::accessor::{component_size, layout_of};
 use super::document::{get_usize, Document, ViewBytes};
 use rayon::prelude::*;
 use serde_json::{Map, Value};
@@ -187,26 +187,45 @@ fn view_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
 
 /// Rewrites index values through `map` (old → new); indices not in the map are left alone.
 fn remap(v: &mut Value, map: &HashMap<usize, usize>) {
-    if let Some(old) = v.as_u64() {
-        if let Some(&new) = map.get(&(old as usize)) {
-            *v = Value::from(new);
-        }
+    remap_with(v, |old| map.get(&old).copied())
+}
+
+/// Rewrites an index value to `new(old)`, or leaves it alone where that is `None`.
+fn remap_with(v: &mut Value, new: impl Fn(usize) -> Option<usize>) {
+    if let Some(new) = v.as_u64().and_then(|old| new(old as usize)) {
+        *v = Value::from(new);
     }
 }
 
-/// Removes the elements of root array `key` at `remove`; returns the old → new index map.
-fn remove_elements(doc: &mut Document, key: &str, remove: &BTreeSet<usize>) -> HashMap<usize, usize> {
+/// Old → new indices of a root array after a removal: `None` for a removed element.
+struct Renumbering(Vec<Option<usize>>);
+
+impl Renumbering {
+    /// The new index of old index `i` (`None` if removed or out of range: left alone).
+    fn get(&self, i: usize) -> Option<usize> {
+        self.0.get(i).copied().flatten()
+    }
+
+    fn apply(&self, v: &mut Value) {
+        remap_with(v, |i| self.get(i))
+    }
+}
+
+/// Removes the elements of root array `key` at `remove`; returns the renumbering.
+fn remove_elements(doc: &mut Document, key: &str, remove: &BTreeSet<usize>) -> Renumbering {
     let list = doc.array_mut(key);
-    let mut map = HashMap::with_capacity(list.len() - remove.len().min(list.len()));
+    let mut gone = vec![false; list.len()];
+    remove.range(..list.len()).for_each(|&i| gone[i] = true);
+    let mut map = Vec::with_capacity(list.len());
     let mut kept = Vec::with_capacity(list.len());
-    for (i, v) in std::mem::take(list).into_iter().enumerate() {
-        if !remove.contains(&i) {
-            map.insert(i, kept.len());
+    for (v, gone) in std::mem::take(list).into_iter().zip(gone) {
+        map.push((!gone).then_some(kept.len()));
+        if !gone {
             kept.push(v);
         }
     }
     *list = kept;
-    map
+    Renumbering(map)
 }
 
 /// One use of a bufferView: a byte range, or "all of it".
@@ -346,8 +365,9 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
     let remove: BTreeSet<usize> = dropped.iter().copied().filter(|i| !referenced.contains(i)).collect();
     // Views those accessors used: candidates for removal or compaction.
     let mut touched_views = BTreeSet::new();
+    let accessors = doc.array("accessors");
     for &a in &remove {
-        let acc = &doc.array("accessors")[a];
+        let acc = &accessors[a];
         let sparse = acc.get("sparse");
         let views = [
             acc.get("bufferView"),
@@ -357,7 +377,7 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
         touched_views.extend(views.into_iter().flatten().filter_map(Value::as_u64).map(|v| v as usize));
     }
     let amap = remove_elements(doc, "accessors", &remove);
-    accessor_refs(&mut doc.json, |v| remap(v, &amap));
+    accessor_refs(&mut doc.json, |v| amap.apply(v));
     stats.accessors_removed = remove.len();
 
     // 2. Uses of every view by what remains.
@@ -368,7 +388,7 @@ pub fn repack(doc: &mut Document, dropped: &[usize], opts: RepackOptions) -> Res
     // 3. Lay out the bytes.
     let laid = layout_buffers(doc, &uses, &touched_views, &remove_views, opts)?;
     let vmap = remove_elements(doc, "bufferViews", &remove_views);
-    view_refs(&mut doc.json, |v| remap(v, &vmap));
+    view_refs(&mut doc.json, |v| vmap.apply(v));
     stats.views_removed = remove_views.len();
     drop_empty_arrays(doc);
     Ok((stats, laid))
@@ -388,11 +408,12 @@ fn drop_empty_arrays(doc: &mut Document) {
 /// The byte ranges each bufferView is used for.
 fn view_uses(doc: &Document) -> Result<BTreeMap<usize, Vec<Use>>, String> {
     let mut uses: BTreeMap<usize, Vec<Use>> = BTreeMap::new();
+    let views = doc.array("bufferViews");
     for (i, acc) in doc.array("accessors").iter().enumerate() {
-        let l = layout(doc, i)?;
+        let l = layout_of(acc, i)?;
         let elem = component_size(l.component_type).unwrap() * l.components;
         if let Some(v) = get_usize(acc, "bufferView") {
-            let stride = doc.get("bufferViews", v).and_then(|bv| get_usize(bv, "byteStride"));
+            let stride = views.get(v).and_then(|bv| get_usize(bv, "byteStride"));
             let off = get_usize(acc, "byteOffset").unwrap_or(0);
             let u = match stride {
                 Some(_) => Use::Whole,
@@ -456,7 +477,12 @@ fn align4(x: usize) -> usize {
 
 fn set(obj: &mut Value, key: &str, v: usize) {
     if let Some(m) = obj.as_object_mut() {
-        m.insert(key.into(), Value::from(v));
+        match m.get_mut(key) {
+            Some(old) => *old = Value::from(v),
+            None => {
+                m.insert(key.into(), Value::from(v));
+            }
+        }
     }
 }
 
@@ -543,6 +569,9 @@ fn layout_buffers(
 
 /// New byteOffsets for accessors inside compacted views.
 fn shift_accessor_offsets(doc: &mut Document, shifts: &HashMap<usize, Vec<(usize, usize, usize)>>) {
+    if shifts.is_empty() {
+        return;
+    }
     let moved = |view: Option<usize>, off: usize| -> Option<usize> {
         let map = shifts.get(&view?)?;
         map.iter().find(|(a, b, _)| off >= *a && off < (*b).max(*a + 1)).map(|(a, _, at)| at + (off - a))
