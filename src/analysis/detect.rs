@@ -425,23 +425,34 @@ pub fn detect_keys_with_noise(
     let mut best = vec![f64::INFINITY; n];
     let mut from = vec![usize::MAX; n];
     best[0] = 0.0;
+    // candidates for the key-frame before b, by their cost-free total: C ≥ 0 and rounding is
+    // monotone, so once that total is no better than best[b] no later candidate can win, and
+    // their costs are not computed; equal totals go to the latest a (the first one a scan from
+    // b back would have kept)
+    let mut candidates: Vec<(f64, usize)> = Vec::new();
     for b in opts.min_steps..n {
+        candidates.clear();
         let mut a = b - opts.min_steps;
         loop {
             let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
-            // C ≥ 0 and rounding is monotone, so a candidate whose cost-free total is no
-            // better than best[b] cannot win: its cost is not computed
-            if best[a].is_finite() && long_enough && best[a] + beta + by_steps[b - a] < best[b] {
-                let c = best[a] + fractions.cost(model, times, w, a, b) + beta + by_steps[b - a];
-                if c < best[b] {
-                    best[b] = c;
-                    from[b] = a;
-                }
+            if best[a].is_finite() && long_enough {
+                candidates.push((best[a] + beta + by_steps[b - a], a));
             }
             if a == 0 || times[b] - times[a - 1] > opts.max_duration + 1e-9 {
                 break;
             }
             a -= 1;
+        }
+        candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
+        for &(bound, a) in &candidates {
+            if bound > best[b] || bound == best[b] && a < from[b] {
+                break;
+            }
+            let c = best[a] + fractions.cost(model, times, w, a, b) + beta + by_steps[b - a];
+            if c < best[b] || c == best[b] && a > from[b] {
+                best[b] = c;
+                from[b] = a;
+            }
         }
     }
     if !best[last].is_finite() {
