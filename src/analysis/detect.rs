@@ -227,12 +227,19 @@ fn min_over_range_with(rss_at_grid: impl Fn(usize) -> f64, rss: impl Fn(f64) -> 
     // golden-section search in the two cells around the best grid point
     let (mut x0, mut x1) = (lo + h * bi.saturating_sub(1) as f64, (lo + h * (bi + 1) as f64).min(hi));
     let r = 0.5 * (5f64.sqrt() - 1.0);
+    // each step keeps one of its two points (c becomes the next d, or d the next c) and its
+    // value: one new evaluation per step
+    let (mut c, mut d) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
+    let (mut fc, mut fd) = (rss(c), rss(d));
     for _ in 0..30 {
-        let (c, d) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
-        if rss(c) < rss(d) {
-            x1 = d;
+        if fc < fd {
+            (x1, d, fd) = (d, c, fc);
+            c = x1 - r * (x1 - x0);
+            fc = rss(c);
         } else {
-            x0 = c;
+            (x0, c, fc) = (c, d, fd);
+            d = x0 + r * (x1 - x0);
+            fd = rss(d);
         }
     }
     bv.min(rss(0.5 * (x0 + x1)))
