@@ -456,7 +456,8 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
     let mut buffer_at: HashMap<usize, (usize, u64)> = HashMap::new();
     let mut reserved = 0;
     for f in &files {
-        if let Some(dir) = f.path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        // (a batch writes many files into folders that exist: one stat, not mkdir and stat)
+        if let Some(dir) = f.path.parent().filter(|d| !d.as_os_str().is_empty() && !d.is_dir()) {
             std::fs::create_dir_all(dir).map_err(|e| fail(&f.path, e))?;
         }
         let t = Temp::create(&f.path).map_err(|e| fail(&f.path, e))?;

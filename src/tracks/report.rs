@@ -105,7 +105,7 @@ pub(crate) fn warp_report(
                 channel: *c,
                 node: channel_nodes
                     .get(*c)
-                    .and_then(|ch| ch.pointer("/target/node"))
+                    .and_then(|ch| ch.get("target")?.get("node"))
                     .and_then(Value::as_u64)
                     .map(|n| n as usize),
                 target: target.clone(),
