@@ -145,10 +145,27 @@ impl EaseOptions {
 /// Eases `input` into `output` (.glb or .gltf by extension). The input is never modified
 /// (unless `in_place` and `output` is the input); nothing is written when an error occurs.
 pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Report> {
+    ease_with(input, output, opts, || gltf::read::read_with(input, opts.file_backed_min))
+}
+
+/// [`ease_file`] for an input whose bytes were read already (`bytes`: the whole file at
+/// `input`; its external files are read from beside it). A batch reads each input to hash it
+/// first: this eases what was hashed, and reads it once.
+pub fn ease_read(input: &Path, bytes: Vec<u8>, output: &Path, opts: &EaseOptions) -> Result<Report> {
+    let base = input.parent().unwrap_or(Path::new(""));
+    ease_with(input, output, opts, || gltf::read::parse_owned(bytes, base, opts.file_backed_min))
+}
+
+fn ease_with(
+    input: &Path,
+    output: &Path,
+    opts: &EaseOptions,
+    read: impl FnOnce() -> std::result::Result<Document, String>,
+) -> Result<Report> {
     opts.validate()?;
     let container = Container::for_path(output, opts.embed)
         .ok_or_else(|| Error::Usage(format!("{}: output must end in .glb or .gltf", output.display())))?;
-    let mut doc = gltf::read::read_with(input, opts.file_backed_min).map_err(|m| Error::file(input, m))?;
+    let mut doc = read().map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let mut report = new_report(input, output, opts);

@@ -1,9 +1,10 @@
 //! Buffers read from their files on demand (large assets) give byte-identical outputs to
-//! buffers loaded into memory.
+//! buffers loaded into memory, and so does an input whose bytes were read already
+//! (`ease_read`, as a batch does).
 
 mod common;
 use common::*;
-use ease_gltf::{ease_file, EaseOptions, KeySpec};
+use ease_gltf::{ease_file, ease_read, EaseOptions, KeySpec};
 
 fn both_ways(input: &std::path::Path, name: &str, opts: EaseOptions) {
     let dir = tempfile::tempdir().unwrap();
@@ -46,5 +47,33 @@ fn an_input_changed_while_processing_is_not_written() {
     let out = dir.path().join("out.glb");
     let err = ease_gltf::gltf::write::write(&mut doc, &[], &out, ease_gltf::gltf::write::Container::Glb).unwrap_err();
     assert!(err.contains("changed"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn an_input_read_already_gives_what_the_file_gives() {
+    let dir = tempfile::tempdir().unwrap();
+    let opts = EaseOptions { accel: 0.2, ..EaseOptions::default() };
+    // a .gltf's external buffers are still read from beside it (and a .gltf output names its
+    // .bin after itself: the same name in two folders)
+    let (da, db) = (dir.path().join("file"), dir.path().join("read"));
+    for name in ["bouncing_ball.glb", "baked.glb", "bent_linear.gltf", "space name.gltf"] {
+        let input = fixture(name);
+        let (a, b) = (da.join(name), db.join(name));
+        let ra = ease_file(&input, &a, &opts).unwrap();
+        let rb = ease_read(&input, std::fs::read(&input).unwrap(), &b, &opts).unwrap();
+        let same = |p: &std::path::Path, q: &std::path::Path| std::fs::read(p).unwrap() == std::fs::read(q).unwrap();
+        assert!(same(&a, &b), "{name}: outputs differ");
+        let bin = |p: &std::path::Path| p.with_extension("bin");
+        assert_eq!(bin(&a).exists(), name.ends_with(".gltf"), "{name}");
+        assert!(!bin(&a).exists() || same(&bin(&a), &bin(&b)), "{name}: buffers differ");
+        assert_eq!(serde_json::to_value(&ra.channels).unwrap(), serde_json::to_value(&rb.channels).unwrap());
+    }
+    // bad bytes: the same one-line error, naming the file, and nothing written
+    let input = fixture("bouncing_ball.glb");
+    let cut = std::fs::read(&input).unwrap()[..300].to_vec();
+    let out = dir.path().join("cut.glb");
+    let err = ease_read(&input, cut, &out, &opts).unwrap_err().to_string();
+    assert!(err.starts_with(&input.display().to_string()) && err.contains("truncated"), "{err}");
     assert!(!out.exists());
 }

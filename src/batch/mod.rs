@@ -26,7 +26,7 @@ pub use settings::{Models, Pass, Settings};
 pub use shard::Shard;
 pub use stamp::Stamp;
 
-use crate::{ease_file, Error, Report};
+use crate::{ease_file, ease_read, Error, Report};
 use outline::Outline;
 use serde::Serialize;
 use serde_json::Value;
@@ -310,7 +310,7 @@ impl Batch {
         let json = stamp::json_of(&bytes);
         let dir = job.input.parent().unwrap_or(Path::new(""));
         let (input_sha, input_bytes) = stamp::hash_input(&bytes, json.as_ref(), dir);
-        drop(bytes);
+        let mut bytes = Some(bytes);
         out.input_bytes = input_bytes;
         let plan = self.plan(&job.rel, json.as_ref());
         out.warnings.extend(plan.warnings.iter().cloned());
@@ -348,7 +348,7 @@ impl Batch {
                 .collect();
             self.locks.lock(images)
         });
-        let reports = self.run_passes(job, &plan, &ext, stamp.to_json())?;
+        let reports = self.run_passes(job, &plan, &ext, stamp.to_json(), bytes.take())?;
         out.passes = plan.passes.len();
         summarize(&reports, out);
         out.status = "eased";
@@ -356,7 +356,17 @@ impl Batch {
         Ok(())
     }
 
-    fn run_passes(&self, job: &Job, plan: &FilePlan, ext: &str, stamp: Value) -> Result<Vec<Report>, Error> {
+    /// Eases the file in its passes; the first from `bytes` (the input's, as hashed) where
+    /// `ease_file` would read the whole file too: all but a large GLB, whose buffer it leaves in
+    /// the file.
+    fn run_passes(
+        &self,
+        job: &Job,
+        plan: &FilePlan,
+        ext: &str,
+        stamp: Value,
+        mut bytes: Option<Vec<u8>>,
+    ) -> Result<Vec<Report>, Error> {
         let last = plan.passes.len() - 1;
         let temp = if last > 0 {
             Some(
@@ -379,7 +389,12 @@ impl Batch {
             if k == last {
                 opts.stamp = Some(stamp.clone());
             }
-            let mut report = ease_file(&input, &output, &opts).map_err(|e| rename_temp(e, &input, &job.input))?;
+            let whole = |b: &Vec<u8>| !b.starts_with(b"glTF") || b.len() <= opts.file_backed_min;
+            let eased = match bytes.take().filter(whole) {
+                Some(b) => ease_read(&input, b, &output, &opts),
+                None => ease_file(&input, &output, &opts),
+            };
+            let mut report = eased.map_err(|e| rename_temp(e, &input, &job.input))?;
             report.channels.retain(|c| c.status == "retimed");
             reports.push(report);
             input = output;

@@ -80,6 +80,12 @@ pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
 }
 
 /// [`parse`], keeping a GLB's BIN chunk inside `bytes` instead of copying it.
+/// [`parse`] of bytes the document may keep (a GLB's BIN chunk is not copied); external
+/// buffers of more than `file_backed_min` bytes are left in their files.
+pub fn parse_owned(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
+    parse_owned_with(bytes, base_dir, file_backed_min)
+}
+
 fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
     if bytes.starts_with(GLB_MAGIC) {
         let read = |at: usize, len: usize| -> Result<Cow<'_, [u8]>, String> {
