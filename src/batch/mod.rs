@@ -163,8 +163,8 @@ pub struct FilePlan {
 }
 
 /// Nodes targeted by a translation channel, in index order.
-fn translated_nodes(json: &Outline) -> Vec<usize> {
-    let mut nodes: Vec<usize> = (json.targets.iter())
+fn translated_nodes(outline: &Outline) -> Vec<usize> {
+    let mut nodes: Vec<usize> = (outline.targets.iter())
         .filter(|(_, path)| path.as_deref() == Some("translation"))
         .filter_map(|&(node, _)| node.map(|n| n as usize))
         .collect();
@@ -206,9 +206,9 @@ impl Batch {
         Ok(())
     }
 
-    /// The plan for the file at `rel` whose glTF JSON is `json` (`None`: unreadable; one pass, and
-    /// `ease_file` says what is wrong).
-    pub fn plan(&self, rel: &str, json: Option<&Outline>) -> FilePlan {
+    /// The plan for the file at `rel` whose glTF JSON has the outline `outline` (`None`:
+    /// unreadable; one pass, and `ease_file` says what is wrong).
+    pub fn plan(&self, rel: &str, outline: Option<&Outline>) -> FilePlan {
         let file = self.config.file_settings(&self.base, rel);
         let mut plan = FilePlan {
             excluded: file.skip == Some(true),
@@ -217,12 +217,12 @@ impl Batch {
             warnings: Vec::new(),
         };
         let per_node = self.nodes.is_some() || self.config.has_node_rules_for(rel);
-        let Some(json) = json.filter(|_| per_node && !plan.excluded) else {
+        let Some(outline) = outline.filter(|_| per_node && !plan.excluded) else {
             plan.passes.push((file.pass(), None));
             return plan;
         };
-        let names: Vec<Option<&str>> = json.node_names.iter().map(Option::as_deref).collect();
-        let animated = translated_nodes(json);
+        let names: Vec<Option<&str>> = outline.node_names.iter().map(Option::as_deref).collect();
+        let animated = translated_nodes(outline);
         let mut groups: Vec<(Pass, Vec<String>)> = Vec::new();
         let mut left = 0;
         for &n in &animated {
@@ -307,12 +307,12 @@ impl Batch {
     fn process_inner(&self, job: &Job, out: &mut FileOutcome) -> Result<(), Error> {
         let bytes = std::fs::read(&job.input)
             .map_err(|e| Error::file(&job.input, format!("cannot read: {}", io_reason(&e))))?;
-        let json = stamp::json_of(&bytes);
+        let outline = stamp::outline_of(&bytes);
         let dir = job.input.parent().unwrap_or(Path::new(""));
-        let (input_sha, input_bytes) = stamp::hash_input(&bytes, json.as_ref(), dir);
+        let (input_sha, input_bytes) = stamp::hash_input(&bytes, outline.as_ref(), dir);
         let mut bytes = Some(bytes);
         out.input_bytes = input_bytes;
-        let plan = self.plan(&job.rel, json.as_ref());
+        let plan = self.plan(&job.rel, outline.as_ref());
         out.warnings.extend(plan.warnings.iter().cloned());
         if plan.excluded {
             out.status = "excluded";
@@ -336,9 +336,9 @@ impl Batch {
         // images copied beside a .gltf output: one writer at a time per destination
         let _guard = (!ext.eq_ignore_ascii_case("glb") && !plan.embed).then(|| {
             let out_dir = job.output.parent().unwrap_or(Path::new(""));
-            let images = json
+            let images = outline
                 .iter()
-                .flat_map(|j| j.image_uris.iter().flatten())
+                .flat_map(|o| o.image_uris.iter().flatten())
                 .filter(|u| !u.starts_with("data:"))
                 .map(|u| {
                     let rel = PathBuf::from(stamp::percent_decode(u));

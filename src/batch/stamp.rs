@@ -42,7 +42,7 @@ impl Stamp {
 }
 
 /// The outline of the glTF JSON of a .glb (its first chunk) or .gltf file, from its bytes.
-pub fn json_of(bytes: &[u8]) -> Option<Outline> {
+pub fn outline_of(bytes: &[u8]) -> Option<Outline> {
     let json = if bytes.starts_with(b"glTF") {
         let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
         bytes.get(20..20 + len)?
@@ -54,7 +54,7 @@ pub fn json_of(bytes: &[u8]) -> Option<Outline> {
 }
 
 /// Reads the outline of a glTF file's JSON (for a .glb: the 20-byte header and the JSON chunk).
-pub fn read_json(path: &Path) -> Option<Outline> {
+pub fn read_outline(path: &Path) -> Option<Outline> {
     let mut f = std::fs::File::open(path).ok()?;
     let mut head = [0u8; 20];
     let n = read_up_to(&mut f, &mut head).ok()?;
@@ -66,7 +66,7 @@ pub fn read_json(path: &Path) -> Option<Outline> {
     }
     let mut rest = head[..n].to_vec();
     f.read_to_end(&mut rest).ok()?;
-    json_of(&rest)
+    outline_of(&rest)
 }
 
 fn read_up_to(f: &mut std::fs::File, buf: &mut [u8]) -> std::io::Result<usize> {
@@ -102,18 +102,18 @@ pub fn percent_decode(s: &str) -> String {
 
 /// The external files (buffers and images, not data URIs) a glTF JSON refers to, as decoded
 /// relative paths, in order.
-pub fn external_uris(json: &Outline) -> Vec<String> {
-    let uris = json.buffer_uris.iter().chain(&json.image_uris).flatten();
+pub fn external_uris(outline: &Outline) -> Vec<String> {
+    let uris = outline.buffer_uris.iter().chain(&outline.image_uris).flatten();
     uris.filter(|uri| !uri.starts_with("data:")).map(|uri| percent_decode(uri)).collect()
 }
 
 /// sha256 over the file's bytes and every external file it refers to (name and bytes), and the
 /// total size of those files.
-pub fn hash_input(bytes: &[u8], json: Option<&Outline>, dir: &Path) -> (String, u64) {
+pub fn hash_input(bytes: &[u8], outline: Option<&Outline>, dir: &Path) -> (String, u64) {
     let mut h = Sha256::new();
     h.update(bytes);
     let mut size = bytes.len() as u64;
-    for uri in json.map(external_uris).unwrap_or_default() {
+    for uri in outline.map(external_uris).unwrap_or_default() {
         h.update(b"\0");
         h.update(uri.as_bytes());
         h.update(b"\0");
@@ -138,12 +138,12 @@ pub fn hash_input(bytes: &[u8], json: Option<&Outline>, dir: &Path) -> (String, 
 
 /// The stamp of an existing output, when it exists with every external file it refers to.
 pub fn read_stamp(output: &Path) -> Option<Stamp> {
-    let json = read_json(output)?;
+    let outline = read_outline(output)?;
     let dir = output.parent().unwrap_or(Path::new(""));
-    if !external_uris(&json).iter().all(|u| dir.join(u).is_file()) {
+    if !external_uris(&outline).iter().all(|u| dir.join(u).is_file()) {
         return None;
     }
-    Stamp::from_json(json.stamp.as_ref()?)
+    Stamp::from_json(outline.stamp.as_ref()?)
 }
 
 /// The output file and the external files its JSON refers to, with their total size.
@@ -152,8 +152,8 @@ pub fn output_files(output: &Path) -> (Vec<PathBuf>, u64) {
     let is_gltf = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
     if is_gltf {
         let dir = output.parent().unwrap_or(Path::new(""));
-        if let Some(json) = read_json(output) {
-            files.extend(external_uris(&json).into_iter().map(|u| dir.join(u)));
+        if let Some(outline) = read_outline(output) {
+            files.extend(external_uris(&outline).into_iter().map(|u| dir.join(u)));
         }
     }
     let size = files.iter().filter_map(|f| std::fs::metadata(f).ok()).map(|m| m.len()).sum();
@@ -173,7 +173,7 @@ mod tests {
     }
 
     #[test]
-    fn json_of_glb_reads_the_first_chunk() {
+    fn the_outline_of_a_glb_is_read_from_its_first_chunk() {
         let json = br#"{"asset":{"version":"2.0"},"nodes":[{"name":"n"}]}"#;
         let mut glb = b"glTF".to_vec();
         glb.extend(2u32.to_le_bytes());
@@ -181,7 +181,7 @@ mod tests {
         glb.extend((json.len() as u32).to_le_bytes());
         glb.extend(0x4E4F_534Au32.to_le_bytes());
         glb.extend(json);
-        assert_eq!(json_of(&glb).unwrap().node_names, [Some("n".to_string())]);
-        assert!(json_of(&glb[..22]).is_none());
+        assert_eq!(outline_of(&glb).unwrap().node_names, [Some("n".to_string())]);
+        assert!(outline_of(&glb[..22]).is_none());
     }
 }
