@@ -150,10 +150,10 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
 
 /// [`ease_file`] for an input whose bytes were read already (`bytes`: the whole file at
 /// `input`; its external files are read from beside it). A batch reads each input to hash it
-/// first: this eases what was hashed, and reads it once.
+/// first: this eases what was hashed, and reads it once (a large GLB excepted, whose buffer is
+/// read from its file as [`ease_file`] reads it: [`gltf::read::read_from`]).
 pub fn ease_read(input: &Path, bytes: Vec<u8>, output: &Path, opts: &EaseOptions) -> Result<Report> {
-    let base = input.parent().unwrap_or(Path::new(""));
-    ease_with(input, output, opts, || gltf::read::parse_owned(bytes, base, opts.file_backed_min))
+    ease_with(input, output, opts, || gltf::read::read_from(input, bytes, opts.file_backed_min))
 }
 
 fn ease_with(

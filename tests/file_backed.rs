@@ -69,6 +69,13 @@ fn an_input_read_already_gives_what_the_file_gives() {
         assert!(!bin(&a).exists() || same(&bin(&a), &bin(&b)), "{name}: buffers differ");
         assert_eq!(serde_json::to_value(&ra.channels).unwrap(), serde_json::to_value(&rb.channels).unwrap());
     }
+    // a GLB over file_backed_min is read from its file, as ease_file reads it
+    let input = fixture("bouncing_ball.glb");
+    let backed = EaseOptions { file_backed_min: 0, ..opts.clone() };
+    let (a, b) = (da.join("backed.glb"), db.join("backed.glb"));
+    ease_file(&input, &a, &backed).unwrap();
+    ease_read(&input, std::fs::read(&input).unwrap(), &b, &backed).unwrap();
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "file-backed: outputs differ");
     // bad bytes: the same one-line error, naming the file, and nothing written
     let input = fixture("bouncing_ball.glb");
     let cut = std::fs::read(&input).unwrap()[..300].to_vec();

@@ -356,9 +356,7 @@ impl Batch {
         Ok(())
     }
 
-    /// Eases the file in its passes; the first from `bytes` (the input's, as hashed) where
-    /// `ease_file` would read the whole file too: all but a large GLB, whose buffer it leaves in
-    /// the file.
+    /// Eases the file in its passes, the first from `bytes` (the input's, as hashed).
     fn run_passes(
         &self,
         job: &Job,
@@ -389,8 +387,7 @@ impl Batch {
             if k == last {
                 opts.stamp = Some(stamp.clone());
             }
-            let whole = |b: &Vec<u8>| !b.starts_with(b"glTF") || b.len() <= opts.file_backed_min;
-            let eased = match bytes.take().filter(whole) {
+            let eased = match bytes.take() {
                 Some(b) => ease_read(&input, b, &output, &opts),
                 None => ease_file(&input, &output, &opts),
             };

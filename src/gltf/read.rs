@@ -25,6 +25,24 @@ pub fn read(path: &Path) -> Result<Document, String> {
     read_with(path, FILE_BACKED_MIN)
 }
 
+/// Whether [`read_with`] loads a file of `len` bytes whole: all but a GLB over
+/// `file_backed_min`, whose BIN chunk is left in the file.
+fn loaded_whole(is_glb: bool, len: u64, file_backed_min: usize) -> bool {
+    !is_glb || len <= file_backed_min as u64
+}
+
+/// [`read_with`] for a file whose `bytes` were read already (a batch reads them to hash them):
+/// they are parsed where `read_with` would have loaded the file whole; a large GLB is read
+/// again the way `read_with` reads it, its BIN chunk left in the file.
+pub fn read_from(path: &Path, bytes: Vec<u8>, file_backed_min: usize) -> Result<Document, String> {
+    if !loaded_whole(bytes.starts_with(GLB_MAGIC), bytes.len() as u64, file_backed_min) {
+        drop(bytes);
+        return read_with(path, file_backed_min);
+    }
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse_owned_with(bytes, &base, file_backed_min)
+}
+
 /// [`read`], with buffers of more than `file_backed_min` bytes left in their files.
 pub fn read_with(path: &Path, file_backed_min: usize) -> Result<Document, String> {
     let cannot = |e: std::io::Error| format!("cannot read: {}", io_reason(&e));
@@ -32,7 +50,7 @@ pub fn read_with(path: &Path, file_backed_min: usize) -> Result<Document, String
     let source = open_source(path).map_err(cannot)?;
     let mut magic = [0u8; 4];
     let is_glb = source.len >= 4 && read_at(&source, 0, &mut magic).is_ok() && &magic == GLB_MAGIC;
-    if !is_glb || source.len as usize <= file_backed_min {
+    if loaded_whole(is_glb, source.len, file_backed_min) {
         let bytes = std::fs::read(path).map_err(cannot)?;
         return parse_owned_with(bytes, &base, file_backed_min);
     }
@@ -80,12 +98,6 @@ pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
 }
 
 /// [`parse`], keeping a GLB's BIN chunk inside `bytes` instead of copying it.
-/// [`parse`] of bytes the document may keep (a GLB's BIN chunk is not copied); external
-/// buffers of more than `file_backed_min` bytes are left in their files.
-pub fn parse_owned(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
-    parse_owned_with(bytes, base_dir, file_backed_min)
-}
-
 fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
     if bytes.starts_with(GLB_MAGIC) {
         let read = |at: usize, len: usize| -> Result<Cow<'_, [u8]>, String> {
