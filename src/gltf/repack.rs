@@ -185,18 +185,6 @@ fn view_refs(json: &mut Value, mut f: impl FnMut(&mut Value)) {
     }
 }
 
-/// Rewrites index values through `map` (old → new); indices not in the map are left alone.
-fn remap(v: &mut Value, map: &HashMap<usize, usize>) {
-    remap_with(v, |old| map.get(&old).copied())
-}
-
-/// Rewrites an index value to `new(old)`, or leaves it alone where that is `None`.
-fn remap_with(v: &mut Value, new: impl Fn(usize) -> Option<usize>) {
-    if let Some(new) = v.as_u64().and_then(|old| new(old as usize)) {
-        *v = Value::from(new);
-    }
-}
-
 /// Old → new indices of a root array after a removal: `None` for a removed element.
 struct Renumbering(Vec<Option<usize>>);
 
@@ -206,8 +194,11 @@ impl Renumbering {
         self.0.get(i).copied().flatten()
     }
 
+    /// Rewrites an index value to its new index; removed and unknown indices are left alone.
     fn apply(&self, v: &mut Value) {
-        remap_with(v, |i| self.get(i))
+        if let Some(new) = v.as_u64().and_then(|old| self.get(old as usize)) {
+            *v = Value::from(new);
+        }
     }
 }
 
@@ -611,21 +602,22 @@ fn finish_buffers(doc: &mut Document, pieces: Vec<Vec<Piece>>, lens: &[usize], o
     if opts.merge_buffers {
         objs.truncate(1);
     }
-    let mut map = HashMap::new();
+    let mut map = Vec::new();
     let mut kept_objs = Vec::new();
     let mut kept_pieces = Vec::new();
     for (i, (mut obj, p)) in objs.into_iter().zip(pieces).enumerate() {
+        map.push((lens[i] > 0).then_some(kept_objs.len()));
         if lens[i] == 0 {
             continue;
         }
-        map.insert(i, kept_objs.len());
         set(&mut obj, "byteLength", lens[i]);
         kept_objs.push(obj);
         kept_pieces.push(p);
     }
+    let map = Renumbering(map);
     for v in doc.array_mut("bufferViews").iter_mut() {
         if let Some(b) = v.get_mut("buffer") {
-            remap(b, &map);
+            map.apply(b);
         }
     }
     *doc.array_mut("buffers") = kept_objs;
