@@ -28,9 +28,9 @@
 //! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
 //! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
 //! the same operations in the same order as the general [`segment_cost_free`], so the same
-//! bits). A candidate whose total without its cost, best(a) + β, is already no better than the
-//! best found for b is skipped: C ≥ 0 and rounded addition is monotone, so it could not have
-//! won (an exact skip).
+//! bits). The candidates a for b are tried in order of their total without the cost,
+//! best(a) + β; once that total is no better than the best found for b the rest are skipped:
+//! C ≥ 0 and rounded addition is monotone, so they could not have won (an exact skip).
 //!
 //! The second term (mBIC's Σ ln(n / n_j), from integrating the likelihood over where the
 //! change-points may fall) makes a short subsequence, whose three fitted parameters follow the
