@@ -1,4 +1,4 @@
-//! The tool over every file of `../shared/corpus` (real animated assets): a valid input gives an
+//! The tool over every file of `tests/corpus` (real animated assets): a valid input gives an
 //! output with zero validator errors; an invalid input either processes without adding errors
 //! or fails with one clear line; nothing panics. Writes the table to target/corpus-table.md.
 

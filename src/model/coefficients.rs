@@ -1,4 +1,4 @@
-//! The coefficient table of Eq. 3 (paper's Table 2, reconstructed in `shared/model/MODEL.md`).
+//! The coefficient table of Eq. 3 (paper's Table 2, reconstructed in `docs/MODEL.md`).
 //!
 //! δ(t̂, Δ) = Σ_c d_c(Δ) t̂^(c-1),  d_c(Δ) = Σ_i a_{c,i} Δ^i,  c = 1..4.
 
@@ -60,7 +60,7 @@ impl Default for SpeedModel {
 }
 
 impl SpeedModel {
-    /// Parses a table in the form of `shared/model/coefficients.json`.
+    /// Parses a table in the form of `src/model/coefficients.json` (the built-in one).
     ///
     /// The positive-speed range is always computed from the coefficients (a stated
     /// `positive_speed_range` must agree with it to 0.005), so a custom table cannot
@@ -228,7 +228,7 @@ mod tests {
         assert!((hi - 0.694).abs() < 1e-3, "hi {hi}");
         assert!(m.min_speed(lo + 1e-6) > 0.0 && m.min_speed(lo - 1e-3) <= 0.0);
         assert!(m.min_speed(hi - 1e-6) > 0.0 && m.min_speed(hi + 1e-3) <= 0.0);
-        // MODEL.md's 0.694 is rounded up: at 0.694 the speed already dips below zero.
+        // the 0.694 sometimes quoted is rounded up: at 0.694 the speed already dips below zero.
         assert!(m.min_speed(0.694) < 0.0);
         assert_eq!(m.printed_range(), (-0.682, 0.693));
     }

@@ -1,5 +1,5 @@
 //! The speed model of Nowicki, Cowan & Mann, "Analysis of Speed in Traditional Animation",
-//! as specified in `shared/model/MODEL.md`.
+//! as specified in `docs/MODEL.md`.
 //!
 //! - [`normalize`]: Eq. 1-2 (normalized speed δ, normalized time t̂) and Δ, the least-squares
 //!   slope of δ over t̂ (the *average normalized acceleration*).

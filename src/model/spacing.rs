@@ -4,7 +4,7 @@
 //!
 //!   s_k = (δ_k - c) Δt_k / T,   c chosen so that Σ s_k = 1,   ẇ_i = Σ_{k<i} s_k.
 //!
-//! On a uniform grid this is MODEL.md's Eq. 4, s_k = (δ_k - (mean δ - 1))/(N-1): the shift
+//! On a uniform grid this is the paper's Eq. 4 (`docs/MODEL.md`), s_k = (δ_k - (mean δ - 1))/(N-1): the shift
 //! keeps the slope. If a step still comes out negative, the guard uses max(δ_k, 0),
 //! time-weighted and renormalized. ẇ_1 = 0 and ẇ_N = 1 exactly, and ẇ never decreases.
 
@@ -87,7 +87,7 @@ mod tests {
         (0..n).map(|k| k as f64 / 12.0).collect()
     }
 
-    /// MODEL.md's reference values (an independent implementation), to 1e-6.
+    /// The reference values of `docs/MODEL.md` (an independent implementation), to 1e-6.
     #[test]
     fn reference_values() {
         let m = SpeedModel::default();
@@ -135,7 +135,7 @@ mod tests {
         }
     }
 
-    /// MODEL.md: on a 24 fps grid Δ = 0.2 measures 0.18 and Δ = 0.4 measures 0.30.
+    /// `docs/MODEL.md`: on a 24 fps grid Δ = 0.2 measures 0.18 and Δ = 0.4 measures 0.30.
     #[test]
     fn measured_accel_on_24fps_grid() {
         let m = SpeedModel::default();

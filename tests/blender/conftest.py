@@ -6,7 +6,7 @@ Run from the repository root:
 
 Environment:
     EASE_GLTF_BIN     the ease-gltf binary (default <repo>/target/release/ease-gltf)
-    EASE_GLTF_CORPUS  the read-only corpus of real glTF files (default <repo>/../shared/corpus)
+    EASE_GLTF_CORPUS  the read-only corpus of real glTF files (default <repo>/tests/corpus)
 
 Missing binary or corpus make the tests that need them FAIL with a clear message (never skip).
 
@@ -66,7 +66,7 @@ except ImportError as e:  # pragma: no cover
         f"(pip install -r tests/blender/requirements.txt)") from e
 
 DEFAULT_BIN = REPO / "target" / "release" / "ease-gltf"
-DEFAULT_CORPUS = REPO.parent / "shared" / "corpus"
+DEFAULT_CORPUS = REPO / "tests" / "corpus"
 FIXTURES = REPO / "fixtures"
 
 # VNode types of the Blender glTF importer (io_scene_gltf2/blender/imp/vnode.py)

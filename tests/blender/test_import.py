@@ -1018,7 +1018,7 @@ def test_gltf_read_slerp_and_measure():
     assert np.allclose(q, [0, math.sin(math.pi / 8), 0, math.cos(math.pi / 8)])
     # the shortest arc is taken for antipodal input
     assert np.allclose(gltf_read.quat_slerp(q0, -q1, 0.5), q)
-    # MODEL.md reference: N=5, Δ=0.3 spacing measures 0.2719
+    # docs/MODEL.md reference: N=5, Δ=0.3 spacing measures 0.2719
     w = [0.000000, 0.203725, 0.413567, 0.656125, 1.000000]
     m = measured_accel(np.arange(5) / 12, np.array([[x, 0, 0] for x in w]))
     assert abs(m - 0.2719) < 1e-4, m

@@ -14,8 +14,7 @@ pub fn fixture(name: &str) -> PathBuf {
 }
 
 pub fn corpus_dir() -> PathBuf {
-    let dir =
-        std::env::var_os("EASE_GLTF_CORPUS").map(PathBuf::from).unwrap_or_else(|| repo().join("../shared/corpus"));
+    let dir = std::env::var_os("EASE_GLTF_CORPUS").map(PathBuf::from).unwrap_or_else(|| repo().join("tests/corpus"));
     assert!(dir.is_dir(), "corpus folder {} is missing (set EASE_GLTF_CORPUS)", dir.display());
     dir
 }
