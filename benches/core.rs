@@ -6,7 +6,7 @@ use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criteri
 use ease_gltf::geometry::Path;
 use ease_gltf::model::spacing::arc_fractions;
 use ease_gltf::retime::grid::Grid;
-use ease_gltf::retime::{bake, bake_at, Extras, KeySpec, KeyTiming};
+use ease_gltf::retime::{bake, bake_at, listed_key_times, Extras, KeyTiming};
 use ease_gltf::SpeedModel;
 use glam::DVec3;
 
@@ -74,8 +74,7 @@ fn baking(c: &mut Criterion) {
     let mut g = c.benchmark_group("bake");
     let (times, points) = motion(2_400);
     let path = Path::linear(times, &points);
-    let keys =
-        KeySpec::Times((0..=200).map(|i| i as f64 * 0.5).collect()).key_times(&path, 24.0, &SpeedModel::default());
+    let keys = listed_key_times(path.times(), &(0..=200).map(|i| i as f64 * 0.5).collect::<Vec<_>>(), 24.0);
     let timing = KeyTiming::same(keys.clone());
     let accels = vec![0.2; keys.len() - 1];
     let samples = bake(&path, &timing, &accels, 24.0, 1, &m).times.len();

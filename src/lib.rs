@@ -21,6 +21,7 @@ pub mod error;
 pub mod geometry;
 pub mod gltf;
 pub mod model;
+pub mod options;
 pub mod plan;
 pub mod report;
 pub mod retime;
@@ -28,119 +29,21 @@ mod tracks;
 
 pub use error::{Error, Result};
 pub use model::SpeedModel;
+pub use options::{EaseOptions, KeySpec, NodeTiming};
 pub use report::Report;
-pub use retime::{KeySpec, KeyTiming};
+pub use retime::KeyTiming;
 
 use geometry::Path as Trajectory;
-use glam::DVec3;
 use gltf::animation::Interpolation;
-use gltf::write::{planned_paths, Container, DeferredSink};
+use gltf::write::{planned_paths, Container, DeferredSink, WriteError};
 use gltf::Document;
 pub use plan::Coherence;
-use plan::Selection;
-use retime::Baked;
 use serde_json::Value;
 use std::path::Path;
 use tracks::{bake_deferred, channel_reports, kept_channel_reports, retime, warn_if_baked, Retimed};
 
 /// Above this many retimed tracks the report keeps per-channel summaries only (unless asked).
 pub(crate) const DETAIL_LIMIT: usize = 256;
-
-/// Options of one easing run. Defaults: Δ 0, speed key-frames `auto` (the input keyframes, or detected ones where keys are one frame apart), 24 fps,
-/// every frame (on ones), all nodes, all animations, the built-in coefficient table.
-#[derive(Clone, Debug)]
-pub struct EaseOptions {
-    /// Δ for every subsequence.
-    pub accel: f64,
-    /// One Δ per subsequence (overrides `accel`); the count must match every retimed channel.
-    pub accels: Option<Vec<f64>>,
-    /// Speed key-frames.
-    pub keys: KeySpec,
-    /// Output frame rate.
-    pub fps: f64,
-    /// 1: every frame, LINEAR; 2 or 3: a drawing every 2 or 3 frames, held (STEP).
-    pub on: u32,
-    /// Which nodes and animations.
-    pub selection: Selection,
-    /// How the other channels keep in step: `--warp node` (default), `--warp none`,
-    /// `--driver NODE [--space world]`.
-    pub coherence: Coherence,
-    /// The coefficient table.
-    pub model: SpeedModel,
-    /// `.gltf` output: embed buffers and images as data URIs.
-    pub embed: bool,
-    /// Allow writing over the input.
-    pub in_place: bool,
-    /// Per-node timing that overrides `keys`/`accel` (the spacing chart's F and A).
-    pub timings: Vec<NodeTiming>,
-    /// Per-subsequence rows in the report: `Some(true)` always, `Some(false)` never (only the
-    /// per-channel summary), `None`: when the file has at most 256 retimed tracks.
-    pub detail: Option<bool>,
-    /// Output times of every channel in the report (for checking a file against its report).
-    pub report_times: bool,
-    /// Buffers of more than this many bytes are read from their files when needed instead of
-    /// being loaded (default 1 MiB, [`gltf::read::FILE_BACKED_MIN`]): large assets then cost about
-    /// the memory of the output.
-    pub file_backed_min: usize,
-    /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
-    /// input's hash and the options there, to skip outputs that are up to date).
-    pub stamp: Option<Value>,
-}
-
-/// The timing of one node's translation, as the spacing chart states it: its key-frames on the
-/// input's clock, when they happen in the output, and one Δ per subsequence.
-#[derive(Clone, Debug, PartialEq)]
-pub struct NodeTiming {
-    /// Node name or index.
-    pub node: String,
-    /// Animation name or index; `None`: every animation that moves the node.
-    pub animation: Option<String>,
-    pub keys: KeyTiming,
-    pub accels: Vec<f64>,
-}
-
-impl Default for EaseOptions {
-    fn default() -> Self {
-        EaseOptions {
-            accel: 0.0,
-            accels: None,
-            keys: KeySpec::default(),
-            fps: 24.0,
-            on: 1,
-            selection: Selection::default(),
-            coherence: Coherence::default(),
-            model: SpeedModel::default(),
-            embed: false,
-            in_place: false,
-            timings: Vec::new(),
-            detail: None,
-            report_times: false,
-            file_backed_min: gltf::read::FILE_BACKED_MIN,
-            stamp: None,
-        }
-    }
-}
-
-impl EaseOptions {
-    /// Checks the options (usage errors).
-    pub fn validate(&self) -> Result<()> {
-        let usage = |m: String| Err(Error::Usage(m));
-        self.model.check_accel(self.accel).map_err(|e| Error::Usage(format!("--accel: {e}")))?;
-        for a in self.accels.iter().flatten() {
-            self.model.check_accel(*a).map_err(|e| Error::Usage(format!("--accels: {e}")))?;
-        }
-        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
-            return usage(format!("--fps {} must be a frame rate in (0, 1000]", self.fps));
-        }
-        if !(1..=3).contains(&self.on) {
-            return usage(format!("--on {} must be 1, 2 or 3", self.on));
-        }
-        if matches!(self.coherence, Coherence::Driver { .. }) && self.selection.nodes.is_some() {
-            return usage("--driver retimes every node of the animation: it cannot be combined with --nodes".into());
-        }
-        Ok(())
-    }
-}
 
 /// Eases `input` into `output` (.glb or .gltf by extension). The input is never modified
 /// (unless `in_place` and `output` is the input); nothing is written when an error occurs.
@@ -177,29 +80,13 @@ fn ease_with(
         stamp_asset(&mut doc, stamp.clone());
     }
     let detailed = report.detailed;
-    let input_error = std::sync::Mutex::new(None);
-    let bakes = std::sync::Mutex::new(Vec::new());
-    let fill = |sink: &DeferredSink| {
-        let done = bake_deferred(&deferred, sink, opts, detailed, (input, output)).map_err(|e| {
-            let m = e.to_string();
-            *input_error.lock().unwrap() = Some(e);
-            m
+    let fill = |sink: &DeferredSink| bake_deferred(deferred, sink, opts, detailed, (input, output));
+    let (stats, _, baked_later) =
+        gltf::write::write_with(&mut doc, &dropped, output, container, fill).map_err(|e| match e {
+            WriteError::Output(m) => Error::file(output, m),
+            WriteError::Fill(e) => e,
         })?;
-        let mut reports = Vec::with_capacity(done.len());
-        let mut bounds = Vec::with_capacity(done.len());
-        for (i, r, b) in done {
-            reports.push((i, r));
-            bounds.push((i, b.min, b.max));
-        }
-        *bakes.lock().unwrap() = reports;
-        Ok(bounds)
-    };
-    let written = gltf::write::write_with(&mut doc, &dropped, output, container, Box::new(fill));
-    if let Some(e) = input_error.into_inner().unwrap() {
-        return Err(e);
-    }
-    let (stats, _) = written.map_err(|m| Error::file(output, m))?;
-    for (i, r) in bakes.into_inner().unwrap() {
+    for (i, r) in baked_later {
         let t = &plan.tracks[i];
         warn_if_baked(&r, t, &mut report);
         channel_reports(&doc, t, &r, &mut report);
@@ -256,11 +143,7 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
         fps: opts.fps,
         on: opts.on,
         accel: opts.accel,
-        keys: match &opts.keys {
-            KeySpec::Input => Value::from("input"),
-            KeySpec::Auto => Value::from("auto"),
-            KeySpec::Times(t) => Value::from(t.clone()),
-        },
+        keys: opts.keys.to_json(),
         channels: Vec::new(),
         warps: Vec::new(),
         detailed: true,
@@ -289,9 +172,4 @@ fn stamp_asset(doc: &mut Document, stamp: Value) {
             extras.insert("ease-gltf".into(), stamp);
         }
     }
-}
-
-/// Positions of a baked track as f64 points (for tests and analysis).
-pub fn baked_points(b: &Baked) -> Vec<DVec3> {
-    b.values.chunks_exact(3).map(|c| DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)).collect()
 }

@@ -3,6 +3,7 @@
 use crate::error::Error;
 use crate::geometry::world::World;
 use crate::gltf::animation::{channels, interpolation, key_count, target_of, Channel, Interpolation};
+use crate::gltf::names::NameList;
 use crate::gltf::Document;
 use crate::retime::resample::Kind;
 use serde_json::Value;
@@ -108,37 +109,13 @@ pub struct Plan {
     pub warnings: Vec<String>,
 }
 
-fn find_by_name_or_index(list: &[Value], what: &str, key: &str) -> Option<usize> {
-    if let Some(i) = list.iter().position(|v| v.get("name").and_then(Value::as_str) == Some(key)) {
-        return Some(i);
-    }
-    key.parse::<usize>().ok().filter(|&i| i < list.len()).or_else(|| {
-        let _ = what;
-        None
-    })
-}
-
-fn names(list: &[Value]) -> String {
-    let n: Vec<String> = list
-        .iter()
-        .enumerate()
-        .map(|(i, v)| v.get("name").and_then(Value::as_str).map_or(i.to_string(), |s| format!("'{s}'")))
-        .take(12)
-        .collect();
-    if n.is_empty() {
-        "none".into()
-    } else {
-        n.join(", ")
-    }
-}
-
 /// The animations `sel` names (all when it names none).
 fn selected_animations(doc: &Document, sel: &Selection, file: &std::path::Path) -> Result<Vec<usize>, Error> {
-    let anims = doc.array("animations");
+    let anims = NameList::of(doc, "animations");
     Ok(match &sel.animation {
         None => (0..anims.len()).collect(),
-        Some(a) => vec![find_by_name_or_index(anims, "animation", a).ok_or_else(|| {
-            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), names(anims)))
+        Some(a) => vec![anims.find(a).ok_or_else(|| {
+            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), anims.listing()))
         })?],
     })
 }
@@ -149,18 +126,17 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
         return plan_driver(doc, sel, node, *world, file);
     }
     let selected_anims = selected_animations(doc, sel, file)?;
-    let nodes = doc.array("nodes");
     let selected_nodes: Option<Vec<usize>> = match &sel.nodes {
         None => None,
-        Some(list) => Some(
-            list.iter()
-                .map(|n| {
-                    find_by_name_or_index(nodes, "node", n).ok_or_else(|| {
-                        Error::Usage(format!("{}: no node '{n}' (nodes: {})", file.display(), names(nodes)))
-                    })
+        Some(list) => {
+            let nodes = NameList::of(doc, "nodes");
+            let find = |n: &String| {
+                nodes.find(n).ok_or_else(|| {
+                    Error::Usage(format!("{}: no node '{n}' (nodes: {})", file.display(), nodes.listing()))
                 })
-                .collect::<Result<_, _>>()?,
-        ),
+            };
+            Some(list.iter().map(find).collect::<Result<_, _>>()?)
+        }
     };
     let file_err = |m: String| Error::file(file, m);
     let mut out = Plan::default();
@@ -307,9 +283,9 @@ fn plan_driver(
     file: &std::path::Path,
 ) -> Result<Plan, Error> {
     let selected_anims = selected_animations(doc, sel, file)?;
-    let nodes = doc.array("nodes");
-    let node = find_by_name_or_index(nodes, "node", driver).ok_or_else(|| {
-        Error::Usage(format!("{}: --driver: no node '{driver}' (nodes: {})", file.display(), names(nodes)))
+    let nodes = NameList::of(doc, "nodes");
+    let node = nodes.find(driver).ok_or_else(|| {
+        Error::Usage(format!("{}: --driver: no node '{driver}' (nodes: {})", file.display(), nodes.listing()))
     })?;
     let file_err = |m: String| Error::file(file, m);
     let name_of = |a: usize| {

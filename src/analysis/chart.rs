@@ -8,6 +8,7 @@
 //! written as two that meet there) splits a subsequence.
 
 use super::{AnalyzeOptions, FileAnalysis};
+pub use crate::gltf::names::{NameOrIndex, Names};
 use crate::gltf::Document;
 use crate::retime::KeyTiming;
 use crate::{Error, NodeTiming, SpeedModel};
@@ -40,14 +41,6 @@ pub struct ChartNode {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub animation: Option<NameOrIndex>,
     pub subsequences: Vec<ChartSubsequence>,
-}
-
-/// A name or an index.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-#[serde(untagged)]
-pub enum NameOrIndex {
-    Index(u64),
-    Name(String),
 }
 
 /// One subsequence: its key-frames on the input's clock, F and A; the other fields are
@@ -85,8 +78,8 @@ pub fn chart_of(analysis: &FileAnalysis, names: &Names) -> Chart {
         .channels
         .iter()
         .map(|c| ChartNode {
-            node: names.node_ref(c.node),
-            animation: Some(names.animation_ref(c.animation)),
+            node: names.nodes.reference(c.node),
+            animation: Some(names.animations.reference(c.animation)),
             subsequences: c
                 .subsequences
                 .iter()
@@ -111,58 +104,6 @@ pub fn chart_of(analysis: &FileAnalysis, names: &Names) -> Chart {
     }
 }
 
-/// Node and animation names of a document: references by name where the name is unique.
-pub struct Names {
-    nodes: Vec<Option<String>>,
-    animations: Vec<Option<String>>,
-}
-
-impl Names {
-    pub fn of(doc: &Document) -> Self {
-        let names =
-            |key| doc.array(key).iter().map(|v| v.get("name").and_then(Value::as_str).map(String::from)).collect();
-        Names { nodes: names("nodes"), animations: names("animations") }
-    }
-
-    fn reference(list: &[Option<String>], i: usize) -> NameOrIndex {
-        match &list[i] {
-            Some(n) if list.iter().filter(|m| m.as_deref() == Some(n)).count() == 1 && n.parse::<u64>().is_err() => {
-                NameOrIndex::Name(n.clone())
-            }
-            _ => NameOrIndex::Index(i as u64),
-        }
-    }
-
-    pub fn node_ref(&self, i: usize) -> NameOrIndex {
-        Self::reference(&self.nodes, i)
-    }
-
-    pub fn animation_ref(&self, i: usize) -> NameOrIndex {
-        Self::reference(&self.animations, i)
-    }
-
-    fn find(list: &[Option<String>], r: &NameOrIndex) -> Option<usize> {
-        match r {
-            NameOrIndex::Index(i) => (*i < list.len() as u64).then_some(*i as usize),
-            NameOrIndex::Name(n) => list.iter().position(|m| m.as_deref() == Some(n.as_str())),
-        }
-    }
-
-    fn list(list: &[Option<String>]) -> String {
-        let v: Vec<String> = list
-            .iter()
-            .enumerate()
-            .take(12)
-            .map(|(i, n)| n.as_ref().map_or(i.to_string(), |n| format!("'{n}'")))
-            .collect();
-        if v.is_empty() {
-            "none".into()
-        } else {
-            v.join(", ")
-        }
-    }
-}
-
 /// The timings an edited chart asks for, checked against the input document, and the value to
 /// record in the output's `asset.extras["ease-gltf"]` (the output key-frame times, so that the
 /// chart of the output has exactly these key-frames). Errors are usage errors naming the chart.
@@ -182,9 +123,7 @@ pub fn timings_from_chart(
         )));
     }
     let fps = chart.fps;
-    if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
-        return Err(err(format!("fps {fps} must be a frame rate in (0, 1000]")));
-    }
+    crate::options::check_fps(fps).map_err(|e| err(format!("fps {e}")))?;
     let names = Names::of(doc);
     let analysis = super::analyze_document(
         doc,
@@ -197,17 +136,18 @@ pub fn timings_from_chart(
     for cn in &chart.nodes {
         let who = format!("node {}", serde_json::to_string(&cn.node).unwrap());
         let err = |m: String| err(format!("{who}: {m}"));
-        let node = Names::find(&names.nodes, &cn.node).ok_or_else(|| {
-            err(format!("no such node in {} (nodes: {})", input.display(), Names::list(&names.nodes)))
-        })?;
+        let node = names
+            .nodes
+            .find_ref(&cn.node)
+            .ok_or_else(|| err(format!("no such node in {} (nodes: {})", input.display(), names.nodes.listing())))?;
         let anim = match &cn.animation {
             None => None,
-            Some(a) => Some(Names::find(&names.animations, a).ok_or_else(|| {
+            Some(a) => Some(names.animations.find_ref(a).ok_or_else(|| {
                 err(format!(
                     "no animation {} in {} (animations: {})",
                     serde_json::to_string(a).unwrap(),
                     input.display(),
-                    Names::list(&names.animations)
+                    names.animations.listing()
                 ))
             })?),
         };
@@ -272,7 +212,7 @@ pub fn timings_from_chart(
         let mut listed: Vec<f64> = subs.iter().map(|q| q.start).collect();
         listed.push(subs.last().unwrap().end);
         for c in &channels {
-            let source = crate::KeySpec::Times(listed.clone()).key_times(&c.path, fps, model);
+            let source = crate::retime::listed_key_times(c.path.times(), &listed, fps);
             if source.len() != listed.len() {
                 return Err(err("two key-frames are closer than 1/1000 frame".into()));
             }

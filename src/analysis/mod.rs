@@ -17,6 +17,7 @@
 pub mod chart;
 pub mod detect;
 pub mod fit;
+pub mod keys;
 pub mod plot;
 pub mod synth;
 
@@ -26,7 +27,7 @@ use crate::model::normalize::measure_accel;
 use crate::model::{Category, SpeedModel};
 use crate::plan::Selection;
 use crate::retime::samples::sample_times;
-use crate::retime::KeySpec;
+use crate::KeySpec;
 use glam::DVec3;
 use serde::Serialize;
 use serde_json::Value;
@@ -263,14 +264,8 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         let baked = keys_one_frame_apart(traj.times());
         for &(c, node) in &t.channels {
             let rec = recorded.iter().find(|r| r.0 == t.animation && r.1 == node).map(|r| r.2.clone());
-            let (keys_from, keys) = match (&opts.keys, rec) {
-                (KeySpec::Auto, Some(k)) => ("recorded", KeySpec::Times(k).key_times(&traj, opts.fps, &opts.model)),
-                (KeySpec::Auto, None) if baked => ("detected", auto_keys(&traj, opts.fps, &opts.model)),
-                (KeySpec::Auto | KeySpec::Input, _) => {
-                    ("input", KeySpec::Input.key_times(&traj, opts.fps, &opts.model))
-                }
-                (KeySpec::Times(_), _) => ("listed", opts.keys.key_times(&traj, opts.fps, &opts.model)),
-            };
+            let (from, keys) = keys::key_frames(&opts.keys, &traj, rec.as_deref(), opts.fps, &opts.model);
+            let keys_from = from.as_str();
             let (samples, key_index) = Samples::of_path(&traj, opts.fps).with_keys(&traj, &keys, opts.fps);
             let subsequences = analyze_samples(&samples, &key_index, opts.fps, &opts.model);
             channels.push(ChannelAnalysis {
@@ -304,11 +299,7 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         version: env!("CARGO_PKG_VERSION"),
         file: path.display().to_string(),
         fps: opts.fps,
-        keys: match &opts.keys {
-            KeySpec::Input => Value::from("input"),
-            KeySpec::Auto => Value::from("auto"),
-            KeySpec::Times(t) => Value::from(t.clone()),
-        },
+        keys: opts.keys.to_json(),
         channels,
         skipped,
     })

@@ -24,6 +24,7 @@
 //! order: a later rule overrides what an earlier one set. Unknown keys are errors.
 
 use super::settings::{Models, Settings};
+use crate::gltf::names::NameOrIndex;
 use crate::{Error, KeySpec};
 use globset::{Glob, GlobBuilder, GlobMatcher};
 use serde::Deserialize;
@@ -60,13 +61,6 @@ enum KeysValue {
 }
 
 #[derive(Deserialize)]
-#[serde(untagged)]
-enum NameOrIndex {
-    Name(String),
-    Index(u64),
-}
-
-#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RuleFile {
     path: Option<OneOrMany>,
@@ -83,15 +77,6 @@ struct RuleFile {
     driver: Option<NameOrIndex>,
     space: Option<String>,
     skip: Option<bool>,
-}
-
-impl NameOrIndex {
-    fn into_string(self) -> String {
-        match self {
-            NameOrIndex::Name(s) => s,
-            NameOrIndex::Index(i) => i.to_string(),
-        }
-    }
 }
 
 /// Node-name patterns.
@@ -217,11 +202,11 @@ impl Config {
                 keys,
                 fps: r.fps,
                 on: r.on,
-                animation: r.animation.map(NameOrIndex::into_string),
+                animation: r.animation.map(NameOrIndex::into_key),
                 model,
                 embed: r.embed,
                 warp_none,
-                driver: r.driver.map(NameOrIndex::into_string),
+                driver: r.driver.map(NameOrIndex::into_key),
                 world,
                 skip: r.skip,
             };

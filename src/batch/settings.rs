@@ -112,10 +112,7 @@ impl Models {
         if self.tables.contains_key(path) {
             return Ok(());
         }
-        let bytes = std::fs::read(path)
-            .map_err(|e| Error::Usage(format!("{}: cannot read the coefficient table: {e}", path.display())))?;
-        let text = String::from_utf8_lossy(&bytes);
-        let model = SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+        let (model, bytes) = SpeedModel::read(path).map_err(Error::Usage)?;
         self.tables.insert(path.to_path_buf(), (model, super::stamp::sha256_hex(&bytes)));
         Ok(())
     }
@@ -159,11 +156,7 @@ impl Pass {
             animation: self.animation.as_deref(),
             accel: self.accel,
             accels: self.accels.as_deref(),
-            keys: match &self.keys {
-                KeySpec::Input => "input".into(),
-                KeySpec::Auto => "auto".into(),
-                KeySpec::Times(t) => t.clone().into(),
-            },
+            keys: self.keys.to_json(),
             fps: self.fps,
             on: self.on,
             model: models.get(self.model.as_deref()).1,

@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
+use ease_gltf::options::check_fps;
 use ease_gltf::plan::Selection;
 use ease_gltf::{Error, KeySpec, SpeedModel};
 use std::path::PathBuf;
@@ -35,9 +36,7 @@ pub struct Common {
 impl Common {
     /// The analysis options these flags give (the built-in model; see [`load_model`]).
     pub fn options(&self) -> Result<AnalyzeOptions, Error> {
-        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 1000.0) {
-            return Err(Error::Usage(format!("--fps {} must be a frame rate in (0, 1000]", self.fps)));
-        }
+        check_fps(self.fps).map_err(|e| Error::Usage(format!("--fps {e}")))?;
         Ok(AnalyzeOptions {
             keys: KeySpec::parse(&self.keys).map_err(Error::Usage)?,
             fps: self.fps,
@@ -51,12 +50,7 @@ impl Common {
 pub fn load_model(path: &Option<PathBuf>) -> Result<SpeedModel, Error> {
     match path {
         None => Ok(SpeedModel::default()),
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                Error::Usage(format!("{}: cannot read --model: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
-            })?;
-            SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))
-        }
+        Some(p) => Ok(SpeedModel::read(p).map_err(Error::Usage)?.0),
     }
 }
 

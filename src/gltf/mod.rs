@@ -5,6 +5,7 @@
 //! - [`json`]: JSON text ↔ values, the elements of large top-level arrays in parallel.
 //! - [`read`]: bytes → document (GLB container, .gltf, data URIs, external files).
 //! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
+//! - [`names`]: node and animation names, and how a user's reference (name or index) finds one.
 //! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.
 //! - [`repack`]: drop what the edit made unreferenced and lay out the buffers again.
 //! - [`write`]: document → .glb / .gltf (+ .bin, images), written atomically.
@@ -13,6 +14,7 @@ pub mod accessor;
 pub mod animation;
 pub mod document;
 pub mod json;
+pub mod names;
 pub mod read;
 pub mod repack;
 pub mod uri;

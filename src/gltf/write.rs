@@ -61,37 +61,51 @@ pub fn write(
     path: &Path,
     container: Container,
 ) -> Result<(RepackStats, Vec<PathBuf>), String> {
-    write_with(doc, dropped, path, container, Box::new(|_| Ok(Vec::new())))
+    let nothing_deferred = |_: &DeferredSink| Ok::<_, std::convert::Infallible>((Vec::new(), ()));
+    write_with(doc, dropped, path, container, nothing_deferred).map(|(stats, paths, ())| (stats, paths)).map_err(|e| {
+        match e {
+            WriteError::Output(m) => m,
+            WriteError::Fill(never) => match never {},
+        }
+    })
 }
 
 /// Bounds (min, max) of the accessor of each deferred view, by the view's id.
 pub type DeferredBounds = Vec<(usize, Value, Value)>;
 
-/// Produces the bytes of every deferred view (see [`ViewBytes::Deferred`]) into the sink, and
-/// their accessors' bounds.
-pub type Fill<'a> = Box<dyn FnOnce(&DeferredSink) -> Result<DeferredBounds, String> + 'a>;
+/// Why [`write_with`] wrote nothing: the output could not be written, or `fill` failed (with
+/// its own error).
+#[derive(Debug)]
+pub enum WriteError<E> {
+    Output(String),
+    Fill(E),
+}
 
 /// [`write`] for a document with deferred views (accessors made by
 /// [`super::accessor::add_deferred_f32`]): the output files are laid out and written with holes
 /// where those views go, `fill` writes them (from any threads: the writes are positional), then
 /// the accessors get their bounds and the JSON is written. The views' bytes are never all in
-/// memory at once, and the writing overlaps with producing them.
+/// memory at once, and the writing overlaps with producing them. `fill` returns the views'
+/// bounds and a value of its own (`R`), handed back with the statistics and the paths written.
+/// Nothing is written unless everything succeeds.
 ///
 /// A GLB's JSON chunk must come before its BIN chunk, so its length is reserved from the JSON
 /// with the widest bounds text; the real bounds are never longer, and the chunk is padded with
 /// spaces (as the GLB format pads JSON chunks; about 10 bytes per bound).
-pub fn write_with(
+pub fn write_with<R, E>(
     doc: &mut Document,
     dropped: &[usize],
     path: &Path,
     container: Container,
-    fill: Fill<'_>,
-) -> Result<(RepackStats, Vec<PathBuf>), String> {
+    fill: impl FnOnce(&DeferredSink) -> Result<(DeferredBounds, R), E>,
+) -> Result<(RepackStats, Vec<PathBuf>, R), WriteError<E>> {
+    let output = WriteError::Output;
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut files = place_images(doc, &out_dir, container)?;
-    let (stats, laid) = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
+    let mut files = place_images(doc, &out_dir, container).map_err(output)?;
+    let (stats, laid) =
+        repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb }).map_err(output)?;
     let main = match container {
-        Container::Glb => glb_content(doc, &laid)?,
+        Container::Glb => glb_content(doc, &laid).map_err(output)?,
         Container::Gltf { embed } => {
             files.extend(place_buffers(doc, &laid, path, embed));
             Content::Json
@@ -99,12 +113,14 @@ pub fn write_with(
     };
     files.push(Output { path: path.to_path_buf(), content: main });
     if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
-        return Err("the input changed while it was being processed; nothing was written".into());
+        return Err(output(INPUT_CHANGED.into()));
     }
     let written = files.iter().map(|f| f.path.clone()).collect();
-    commit(doc, &laid, files, fill)?;
-    Ok((stats, written))
+    let filled = commit(doc, &laid, files, fill)?;
+    Ok((stats, written, filled))
 }
+
+const INPUT_CHANGED: &str = "the input changed while it was being processed; nothing was written";
 
 /// Every file the written output would consist of (for refusing to overwrite the input).
 pub fn planned_paths(doc: &Document, path: &Path, container: Container) -> Vec<PathBuf> {
@@ -448,9 +464,16 @@ fn link_unnamed(file: &std::fs::File, path: &Path) -> std::io::Result<()> {
 /// Writes every file to a temporary sibling, then renames them into place, main file last.
 /// Deferred views (see [`write_with`]) are left as holes, filled by `fill`, then the JSON is
 /// written.
-fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>) -> Result<(), String> {
+fn commit<R, E>(
+    doc: &mut Document,
+    laid: &LaidOut,
+    files: Vec<Output>,
+    fill: impl FnOnce(&DeferredSink) -> Result<(DeferredBounds, R), E>,
+) -> Result<R, WriteError<E>> {
     let deferred = &laid.deferred()[..];
-    let fail = |path: &Path, e: std::io::Error| format!("cannot write '{}': {}", path.display(), io_reason(&e));
+    let fail = |path: &Path, e: std::io::Error| {
+        WriteError::Output(format!("cannot write '{}': {}", path.display(), io_reason(&e)))
+    };
     let mut temps = Vec::new();
     // Where each output buffer starts in which file (deferred views sit in buffers).
     let mut buffer_at: HashMap<usize, (usize, u64)> = HashMap::new();
@@ -495,7 +518,9 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
     }
     let mut places = HashMap::new();
     for d in deferred {
-        let &(file, start) = buffer_at.get(&d.buffer).ok_or_else(|| format!("deferred view {} is in no file", d.id))?;
+        let &(file, start) = buffer_at
+            .get(&d.buffer)
+            .ok_or_else(|| WriteError::Output(format!("deferred view {} is in no file", d.id)))?;
         places.insert(d.id, (&temps[file].file, start + d.offset as u64, d.len));
     }
     // the bake runs on the workers while another thread keeps starting the writeback of what they
@@ -503,7 +528,7 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
     let baked = std::sync::atomic::AtomicBool::new(false);
     let open: Vec<&std::fs::File> = temps.iter().map(|t| &t.file).collect();
     let large = deferred.iter().map(|d| d.len).sum::<usize>() >= WRITEBACK_FROM;
-    let bounds = std::thread::scope(|scope| {
+    let (bounds, filled) = std::thread::scope(|scope| {
         let writeback = large.then(|| scope.spawn(|| write_back_until(&open, &baked)));
         // set when the bake ends, also by unwinding: the writeback thread must stop for the scope to end
         struct Done<'a>(&'a std::sync::atomic::AtomicBool, Option<&'a std::thread::Thread>);
@@ -517,11 +542,12 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
         }
         let _done = Done(&baked, writeback.as_ref().map(|h| h.thread()));
         fill(&DeferredSink { buffers: &doc.buffers, places })
-    })?;
+    })
+    .map_err(WriteError::Fill)?;
     if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
-        return Err("the input changed while it was being processed; nothing was written".into());
+        return Err(WriteError::Output(INPUT_CHANGED.into()));
     }
-    set_bounds(doc, deferred, bounds)?;
+    set_bounds(doc, deferred, bounds).map_err(WriteError::Output)?;
     // the JSON, now final
     for (f, t) in files.iter().zip(&temps) {
         let mut w = Positioned::new(&t.file, 0);
@@ -543,7 +569,7 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
     for t in &mut temps {
         t.commit().map_err(|e| fail(&t.dst, e))?;
     }
-    Ok(())
+    Ok(filled)
 }
 
 /// Byte length of the compact JSON.

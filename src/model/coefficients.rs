@@ -60,6 +60,17 @@ impl Default for SpeedModel {
 }
 
 impl SpeedModel {
+    /// Reads the table in the file at `path` (`--model`, a batch config's `model`), and returns
+    /// it with the file's bytes (a batch stamps their hash). The error names the file.
+    pub fn read(path: &std::path::Path) -> Result<(Self, Vec<u8>), String> {
+        let bytes = std::fs::read(path).map_err(|e| {
+            format!("{}: cannot read the coefficient table: {}", path.display(), crate::gltf::read::io_reason(&e))
+        })?;
+        let model =
+            Self::from_json(&String::from_utf8_lossy(&bytes)).map_err(|e| format!("{}: {e}", path.display()))?;
+        Ok((model, bytes))
+    }
+
     /// Parses a table in the form of `src/model/coefficients.json` (the built-in one).
     ///
     /// The positive-speed range is always computed from the coefficients (a stated

@@ -12,7 +12,7 @@ pub mod normalize;
 pub mod spacing;
 
 pub use coefficients::SpeedModel;
-pub use normalize::{measure_accel, measure_accel_from_positions};
+pub use normalize::measure_accel;
 pub use spacing::arc_fractions;
 
 use serde::Serialize;

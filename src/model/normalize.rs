@@ -10,8 +10,6 @@
 //!
 //!   h_k = t_k - mean(t_1..t_{N-1}),   t̂_k = h_k / max_k |h_k|        (Eq. 2)
 
-use glam::DVec3;
-
 /// Eq. 2: t̂_1..t̂_{N-1} for the N sample times `times`. Needs N ≥ 3 (else empty).
 pub fn normalized_time(times: &[f64]) -> Vec<f64> {
     if times.len() < 3 {
@@ -160,16 +158,6 @@ impl WeightedSteps {
     pub fn accel(&self) -> Option<f64> {
         (self.length > 0.0).then_some(self.slope / self.length)
     }
-}
-
-/// Δ of a sampled motion: arc length is the cumulative distance between consecutive positions,
-/// which is what any reader of a baked LINEAR/STEP track sees between its samples.
-pub fn measure_accel_from_positions(times: &[f64], positions: &[DVec3]) -> Option<f64> {
-    if positions.len() != times.len() {
-        return None;
-    }
-    let steps: Vec<f64> = positions.windows(2).map(|p| p[0].distance(p[1])).collect();
-    accel_from_steps(times, &steps)
 }
 
 #[cfg(test)]

@@ -375,9 +375,6 @@ mod tests {
             let mut last_w = 0.0f64;
             for i in 0..baked.times.len() {
                 let q = DVec3::new(baked.values[3*i] as f64, baked.values[3*i+1] as f64, baked.values[3*i+2] as f64);
-                let t = baked.times[i] as f64;
-                let w_expected = p.arclen_at_time(t);
-                let _ = w_expected;
                 // nearest point on the polyline near the previous arc length
                 let (mut best, mut best_w) = (f64::INFINITY, 0.0);
                 for s in 0..points.len() - 1 {

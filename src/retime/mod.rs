@@ -1,6 +1,7 @@
-//! Retiming: which speed key-frames, which output times, and the eased positions.
+//! Retiming, given the key-frames and Δs: the output times and the eased positions. Pure:
+//! which key-frames a channel gets is decided before ([`crate::analysis::keys`]).
 //!
-//! - [`keyframes`]: `--keys input` or an explicit list of times → key-frame times per channel.
+//! - [`keyframes`]: listed key-frame times on a channel's clock (snapped to its keys).
 //! - [`samples`]: every output frame (or drawing, `--on N`) plus every key-frame time exactly.
 //! - [`grid`]: the output times, key-frames and Δs of a bake, with what depends on them alone
 //!   (the model's arc-length fractions, the weights that measure Δ), shared by tracks.
@@ -16,4 +17,4 @@ pub mod samples;
 pub mod warp;
 
 pub use bake::{bake, bake_at, bake_with, Baked, Extras, KeyTiming, Subsequence};
-pub use keyframes::KeySpec;
+pub use keyframes::listed_key_times;

@@ -17,43 +17,27 @@ use report::warp_report;
 pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, TrackReport};
 use writer::TrackWriter;
 
+use crate::analysis::{auto_keys, keys};
 use crate::geometry::world::World;
 use crate::gltf::accessor::{bounds_json, F32Data};
 use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
 use crate::gltf::document::get_usize;
-use crate::gltf::write::DeferredSink;
+use crate::gltf::names::Names;
+use crate::gltf::write::{DeferredBounds, DeferredSink};
 use crate::gltf::Document;
 use crate::plan::{Plan, TrackPlan};
 use crate::retime::resample::{resample, Resampled};
-use crate::retime::{bake_at, bake_with, Baked, Extras, KeySpec, KeyTiming};
-use crate::{trajectory, EaseOptions, Error, NodeTiming, Report, Result, DETAIL_LIMIT};
+use crate::retime::{bake_at, bake_with, Baked, Extras, KeyTiming};
+use crate::{trajectory, EaseOptions, Error, KeySpec, NodeTiming, Report, Result, Trajectory, DETAIL_LIMIT};
 use rayon::prelude::*;
-use serde_json::Value;
+use std::borrow::Borrow;
 use std::path::Path;
 use std::sync::Arc;
 
-/// Names of nodes and animations, for matching timings.
-pub(crate) struct Names {
-    nodes: Vec<Option<String>>,
-    animations: Vec<Option<String>>,
-}
-
-impl Names {
-    fn of(doc: &Document) -> Self {
-        let names =
-            |key| doc.array(key).iter().map(|v| v.get("name").and_then(Value::as_str).map(String::from)).collect();
-        Names { nodes: names("nodes"), animations: names("animations") }
-    }
-}
-
-pub(crate) fn matches(name: &str, index: usize, names: &[Option<String>]) -> bool {
-    names.get(index).and_then(|n| n.as_deref()) == Some(name) || name.parse::<usize>() == Ok(index)
-}
-
 pub(crate) fn timing_for<'a>(names: &Names, t: &TrackPlan, timings: &'a [NodeTiming]) -> Option<&'a NodeTiming> {
     timings.iter().find(|timing| {
-        t.channels.iter().map(|&(_, node)| node).chain(t.world).any(|node| matches(&timing.node, node, &names.nodes))
-            && timing.animation.as_ref().is_none_or(|a| matches(a, t.animation, &names.animations))
+        t.channels.iter().map(|&(_, node)| node).chain(t.world).any(|node| names.nodes.is(&timing.node, node))
+            && timing.animation.as_ref().is_none_or(|a| names.animations.is(a, t.animation))
     })
 }
 
@@ -115,6 +99,15 @@ pub(crate) struct Retimed {
     pub deferred: Vec<(usize, DeferredTrack)>,
 }
 
+/// What planning decided for a track: baked now, or planned now and baked into the output file.
+// Most tracks are `Later` (the default run defers every track nothing follows): boxing it would
+// only add an allocation per track.
+#[allow(clippy::large_enum_variant)]
+enum Todo {
+    Now,
+    Later(DeferredTrack),
+}
+
 /// Retimes every planned track (in parallel) and writes the results into the document and the
 /// report. With `defer`, tracks that nothing follows get their samplers and accessors now but
 /// are baked later, straight into the output file ([`bake_deferred`]).
@@ -130,33 +123,35 @@ pub(crate) fn retime(
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
-    let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
     let pool = work_keys(doc, plan, opts.fps) >= POOL_FROM_KEYS;
-    // Tracks baked later are only planned here (small results): all of them in one pass.
-    let mut planned: Vec<Option<Result<DeferredTrack>>> = match defer {
-        true => map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, opts, file, &names, &shared)),
-        false => plan.tracks.iter().map(|_| None).collect(),
+    // Tracks baked later are only planned here (small results): all of them in one pass. Their
+    // errors are raised in track order, with those of the tracks baked now.
+    let todo: Vec<Result<Todo>> = match defer {
+        true => {
+            let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
+            map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, opts, file, &names, &shared))
+        }
+        false => plan.tracks.iter().map(|_| Ok(Todo::Now)).collect(),
     };
+    let now: Vec<bool> = todo.iter().map(|d| matches!(d, Ok(Todo::Now))).collect();
+    let mut todo = todo.into_iter();
     for (b, batch) in plan.tracks.chunks(TRACKS_PER_BATCH).enumerate() {
         let base = b * TRACKS_PER_BATCH;
-        let planned = &mut planned[base..base + batch.len()];
         // the others are baked now, in parallel per batch (their results are large)
-        let now: Vec<Option<Result<Done>>> = if planned.iter().all(Option::is_some) {
-            planned.iter().map(|_| None).collect() // nothing to bake now: no trip to the pool
-        } else {
-            let todo: Vec<_> = batch.iter().zip(&*planned).collect();
-            map_on(pool, &todo, |(t, p)| p.is_none().then(|| retime_track(doc, t, opts, file, &names, detailed)))
-        };
-        for (k, (t, r)) in batch.iter().zip(now).enumerate() {
-            let d = match (r, planned[k].take()) {
-                (Some(r), _) => r?,
-                (None, Some(p)) => {
-                    let d = p?;
+        let baked_now: Vec<&TrackPlan> = batch.iter().zip(&now[base..]).filter(|(_, &n)| n).map(|(t, _)| t).collect();
+        let mut done = match baked_now.is_empty() {
+            true => Vec::new(), // nothing to bake now: no trip to the pool
+            false => map_on(pool, &baked_now, |t| retime_track(doc, t, opts, file, &names, detailed)),
+        }
+        .into_iter();
+        for (k, t) in batch.iter().enumerate() {
+            let d = match todo.next().expect("a decision per track")? {
+                Todo::Later(d) => {
                     writer.write_deferred(doc, t, base + k, &d);
                     deferred.push((base + k, d));
                     continue;
                 }
-                (None, None) => unreachable!("every track is planned or baked"),
+                Todo::Now => done.next().expect("a bake per track baked now")?,
             };
             let Done { baked: b, followers, values, times_hash } = d;
             let r = TrackReport::of(&b, detailed, opts.report_times);
@@ -193,23 +188,23 @@ pub(crate) struct Shared {
     times: InputTimes,
 }
 
-/// Plans a track to be baked into the output file: its key-frames and output grid. `None`
-/// when it must be baked now: other channels follow it (they need its time warp), it is a
-/// world path (it needs its parents' motion), or its accessors are sparse.
-pub(crate) fn plan_deferred(
+/// Plans a track to be baked into the output file: its key-frames and output grid. Baked now
+/// instead when other channels follow it (they need its time warp), it is a world path (it
+/// needs its parents' motion), or its accessors are sparse.
+fn plan_deferred(
     doc: &Document,
     t: &TrackPlan,
     opts: &EaseOptions,
     file: &Path,
     names: &Names,
     shared: &Shared,
-) -> Option<Result<DeferredTrack>> {
+) -> Result<Todo> {
     if !t.followers.is_empty() || t.world.is_some() {
-        return None;
+        return Ok(Todo::Now);
     }
-    match track_source(doc, t.animation, t.sampler) {
-        Ok(source) => source.map(|s| plan_source(doc, t, s, opts, file, names, shared)),
-        Err(m) => Some(Err(Error::file(file, m))),
+    match track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? {
+        Some(source) => Ok(Todo::Later(plan_source(doc, t, source, opts, file, names, shared)?)),
+        None => Ok(Todo::Now),
     }
 }
 
@@ -224,57 +219,47 @@ fn plan_source(
     shared: &Shared,
 ) -> Result<DeferredTrack> {
     let (times, kept) = shared.times.get(&source, &doc.buffers).map_err(|m| Error::file(file, m))?;
-    let (keys, accels) = match timing_for(names, t, &opts.timings) {
-        Some(timing) => (timing.keys.clone(), timing.accels.clone()),
-        None => {
-            let keys = if opts.keys.needs_positions(&times) {
-                let track = source.read_with_times(&doc.buffers, times.to_vec()).map_err(|m| Error::file(file, m))?;
-                opts.keys.key_times(&trajectory(track), opts.fps, &opts.model)
-            } else {
-                opts.keys.key_times_of(&times, opts.fps)
-            };
-            let accels = accels_for(opts, t, file, keys.len())?;
-            (KeyTiming::same(keys), accels)
-        }
+    let path = || -> Result<Trajectory> {
+        let track = source.read_with_times(&doc.buffers, times.to_vec()).map_err(|m| Error::file(file, m))?;
+        Ok(trajectory(track))
     };
+    let (keys, accels) = track_timing(t, names, opts, file, &times, None, path)?;
     let grid = shared.grids.get(&keys.output, &accels);
     Ok(DeferredTrack { source, times: kept.then_some(times), keys, grid })
 }
 
-/// A deferred track's accessor bounds, as JSON arrays.
-pub(crate) struct Bounds {
-    pub min: Value,
-    pub max: Value,
-}
-
-/// Bakes the deferred tracks (in parallel) into their views of the output; returns per track
-/// its plan index, its bake (without values) and its values' bounds.
+/// Bakes the deferred tracks (in parallel) into their views of the output; returns the bounds
+/// of each view's accessor and each track's report (by plan index). Each track is dropped once
+/// baked, and with the last track baked on a grid, the grid.
 pub(crate) fn bake_deferred(
-    deferred: &[(usize, DeferredTrack)],
+    deferred: Vec<(usize, DeferredTrack)>,
     sink: &DeferredSink,
     opts: &EaseOptions,
     detailed: bool,
     (input, output): (&Path, &Path),
-) -> Result<Vec<(usize, TrackReport, Bounds)>> {
+) -> Result<(DeferredBounds, Vec<(usize, TrackReport)>)> {
     let extras = Extras { tau: false, before: detailed };
     let samples = deferred.iter().map(|(_, d)| d.grid.times.len()).fold(0, usize::saturating_add);
-    map_on(samples >= POOL_FROM_KEYS, deferred, |(i, d)| {
+    let bake = |(i, d): (usize, DeferredTrack)| {
         let times = match &d.times {
             Some(t) => t.to_vec(),
             None => d.source.times(sink.buffers).map_err(|m| Error::file(input, m))?,
         };
         let track = d.source.read_with_times(sink.buffers, times).map_err(|m| Error::file(input, m))?;
         let path = trajectory(track);
-        let grid = d.grid.grid(&opts.model);
-        let mut baked = bake_at(&path, &d.keys, &grid, opts.fps, &opts.model, extras);
-        drop(grid);
-        d.grid.release();
+        let mut baked = bake_at(&path, &d.keys, d.grid.grid(&opts.model), opts.fps, &opts.model, extras);
+        drop(d);
         let data = F32Data::new(std::mem::take(&mut baked.values), 3);
-        sink.write_f32(*i, &data.values).map_err(|m| Error::file(output, m))?;
+        sink.write_f32(i, &data.values).map_err(|m| Error::file(output, m))?;
         let r = TrackReport::of(&baked, detailed, opts.report_times);
         // the bounds as JSON here, on the worker, not in the sequential document edit
-        Ok((*i, r, Bounds { min: bounds_json(&data.min), max: bounds_json(&data.max) }))
-    })
+        Ok(((i, bounds_json(&data.min), bounds_json(&data.max)), (i, r)))
+    };
+    let done: Vec<_> = match samples >= POOL_FROM_KEYS {
+        true => deferred.into_par_iter().map(bake).collect::<Result<_>>()?,
+        false => deferred.into_iter().map(bake).collect::<Result<_>>()?,
+    };
+    Ok(done.into_iter().unzip())
 }
 
 /// A baked track and its followers resampled through its τ.
@@ -342,16 +327,37 @@ pub(crate) fn bake_track(
     };
     // τ is needed where other channels follow this one; the input's Δ for detailed reports
     let extras = Extras { tau: !t.followers.is_empty(), before: detailed };
+    let (keys, accels) = track_timing(t, names, opts, file, path.times(), world_keys, || Ok(&path))?;
+    Ok(bake_with(&path, &keys, &accels, opts.fps, opts.on, &opts.model, extras))
+}
+
+/// A track's key-frames and the Δ of each subsequence, decided once for planning and baking
+/// alike: the spacing chart's timing for its node, else the key-frames of `opts.keys`
+/// ([`keys::from_times`] on its key `times`, else found in the motion of `path`, which is read
+/// only then) with `--accels` / `--accel`. `world_keys`: for a world-space path, the key times
+/// of the channels that move the node (what `--keys input` means there, not the polyline's
+/// samples).
+fn track_timing<P: Borrow<Trajectory>>(
+    t: &TrackPlan,
+    names: &Names,
+    opts: &EaseOptions,
+    file: &Path,
+    times: &[f64],
+    world_keys: Option<Vec<f64>>,
+    path: impl FnOnce() -> Result<P>,
+) -> Result<(KeyTiming, Vec<f64>)> {
     if let Some(timing) = timing_for(names, t, &opts.timings) {
-        return Ok(bake_with(&path, &timing.keys, &timing.accels, opts.fps, opts.on, &opts.model, extras));
+        return Ok((timing.keys.clone(), timing.accels.clone()));
     }
     let keys = match (&opts.keys, world_keys) {
-        // The key times of the channels that move the node, not the polyline's samples.
         (KeySpec::Input, Some(keys)) => keys,
-        _ => opts.keys.key_times(&path, opts.fps, &opts.model),
+        _ => match keys::from_times(&opts.keys, times, None, opts.fps) {
+            Some((_, keys)) => keys,
+            None => auto_keys(path()?.borrow(), opts.fps, &opts.model),
+        },
     };
     let accels = accels_for(opts, t, file, keys.len())?;
-    Ok(bake_with(&path, &KeyTiming::same(keys), &accels, opts.fps, opts.on, &opts.model, extras))
+    Ok((KeyTiming::same(keys), accels))
 }
 
 /// The Δ of each of the subsequences between `keys` key-frames (`--accels`, else `--accel`).
