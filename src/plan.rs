@@ -1,11 +1,11 @@
 //! Planning: which channels to retime, grouped by the sampler they share, and which to leave.
 
 use crate::error::Error;
-use crate::geometry::world::World;
 use crate::gltf::animation::{channels, interpolation, key_count, target_of, Channel, Interpolation};
 use crate::gltf::names::NameList;
+use crate::gltf::sampling::Kind;
+use crate::gltf::scene::World;
 use crate::gltf::Document;
-use crate::retime::resample::Kind;
 use serde_json::Value;
 use std::collections::HashMap;
 

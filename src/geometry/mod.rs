@@ -1,17 +1,16 @@
-//! Geometry of trajectories: the curve a `translation` channel traces, and its arc length.
+//! Geometry of trajectories (maths only, no glTF): the curve a `translation` channel traces,
+//! and its arc length.
 //!
 //! - [`segment`]: one piece between two keys: a line (LINEAR) or the glTF cubic Hermite
 //!   (CUBICSPLINE), with the [`ParamCurveArclen`] trait (explicit `accuracy`, as in kurbo).
 //! - [`gauss_legendre`]: the quadrature rule used for Hermite lengths.
 //! - [`steps`]: distances between consecutive points (two square roots at a time).
 //! - [`path`]: a whole channel: segments, a cumulative arc-length table, time ↔ arc length.
-//! - [`world`]: the node hierarchy; world transforms under an animation; world-space paths.
 
 pub mod gauss_legendre;
 pub mod path;
 pub mod segment;
 pub mod steps;
-pub mod world;
 
 pub use path::Path;
 pub use segment::{Hermite, Line, ParamCurve, ParamCurveArclen, Segment};

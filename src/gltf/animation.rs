@@ -2,6 +2,7 @@
 
 use super::accessor::{placed, read_f64, Layout, Placed, FLOAT};
 use super::document::{get_usize, Buffer, Document};
+use crate::geometry::Path;
 use glam::DVec3;
 use serde_json::{Map, Value};
 use std::borrow::Cow;
@@ -325,4 +326,11 @@ pub fn pointer_node_trs(pointer: &str) -> Option<(usize, &str)> {
     let (n, prop) = rest.split_once('/')?;
     let n = n.parse().ok()?;
     matches!(prop, "translation" | "rotation" | "scale").then_some((n, prop))
+}
+/// The trajectory a track traces.
+pub fn trajectory(track: Track) -> Path {
+    match track.interpolation {
+        Interpolation::CubicSpline => Path::cubic(track.times, &track.in_tangents, &track.values, &track.out_tangents),
+        _ => Path::polyline(track.times, track.values),
+    }
 }

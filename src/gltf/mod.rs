@@ -7,6 +7,8 @@
 //! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
 //! - [`names`]: node and animation names, and how a user's reference (name or index) finds one.
 //! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.
+//! - [`sampling`]: any channel's value at any time, as glTF defines it (STEP, LINEAR, slerp, CUBICSPLINE).
+//! - [`scene`]: the node hierarchy and world space under an animation.
 //! - [`repack`]: drop what the edit made unreferenced and lay out the buffers again.
 //! - [`write`]: document → .glb / .gltf (+ .bin, images), written atomically.
 
@@ -17,6 +19,8 @@ pub mod json;
 pub mod names;
 pub mod read;
 pub mod repack;
+pub mod sampling;
+pub mod scene;
 pub mod uri;
 pub mod write;
 

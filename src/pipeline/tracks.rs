@@ -3,32 +3,26 @@
 //! now and baked later straight into the output file ([`bake_deferred`]). The writer puts the
 //! results into the document; `report` turns them into report rows.
 
-mod grids;
-mod hash;
-mod report;
-mod times;
-mod writer;
+use super::grids::{Grids, PlannedGrid};
+use super::hash::hash_f32s;
+use super::report::{channel_reports, warn_if_baked, warp_report, TrackReport};
+use super::times::InputTimes;
+use super::writer::TrackWriter;
 
-use grids::{Grids, PlannedGrid};
-use times::InputTimes;
-
-use hash::hash_f32s;
-use report::warp_report;
-pub(crate) use report::{channel_reports, kept_channel_reports, warn_if_baked, TrackReport};
-use writer::TrackWriter;
-
+use super::DETAIL_LIMIT;
 use crate::analysis::{auto_keys, keys};
-use crate::geometry::world::World;
 use crate::gltf::accessor::{bounds_json, F32Data};
+use crate::gltf::animation::trajectory;
 use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
 use crate::gltf::document::get_usize;
 use crate::gltf::names::Names;
+use crate::gltf::scene::World;
 use crate::gltf::write::{DeferredBounds, DeferredSink};
 use crate::gltf::Document;
 use crate::plan::{Plan, TrackPlan};
 use crate::retime::resample::{resample, Resampled};
 use crate::retime::{bake_at, bake_with, Baked, Extras, KeyTiming};
-use crate::{trajectory, EaseOptions, Error, KeySpec, NodeTiming, Report, Result, Trajectory, DETAIL_LIMIT};
+use crate::{EaseOptions, Error, KeySpec, NodeTiming, Report, Result, Trajectory};
 use rayon::prelude::*;
 use std::borrow::Borrow;
 use std::path::Path;
@@ -111,7 +105,7 @@ enum Todo {
 /// Retimes every planned track (in parallel) and writes the results into the document and the
 /// report. With `defer`, tracks that nothing follows get their samplers and accessors now but
 /// are baked later, straight into the output file ([`bake_deferred`]).
-pub(crate) fn retime(
+pub(crate) fn retime_tracks(
     doc: &mut Document,
     plan: &Plan,
     opts: &EaseOptions,
@@ -179,7 +173,7 @@ pub(crate) struct DeferredTrack {
     /// The input key times, when kept from planning (else read again for the bake).
     times: Option<Arc<Vec<f64>>>,
     keys: KeyTiming,
-    grid: Arc<PlannedGrid>,
+    pub(super) grid: Arc<PlannedGrid>,
 }
 
 /// What the tracks planned for a deferred bake share: output grids and input times.

@@ -6,10 +6,10 @@
 //! channel at all: they move because their ancestors rotate. [`World::world_path`] gives their
 //! trajectory in world space, sampled densely enough for an arc-length table.
 
-use super::Path;
-use crate::gltf::animation::{channels, pointer_node_trs, read_keys, target_of, Keys};
-use crate::gltf::Document;
-use crate::retime::resample::{sample, Kind};
+use super::animation::{channels, pointer_node_trs, read_keys, target_of, Keys};
+use super::sampling::{sample, Kind};
+use super::Document;
+use crate::geometry::Path;
 use glam::{DMat4, DQuat, DVec3};
 use serde_json::Value;
 

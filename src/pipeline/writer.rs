@@ -2,7 +2,7 @@
 //! samplers pointed at them (a copy when channels that are not retimed share the sampler).
 
 use super::hash::{hash_f32s, same_bits};
-use super::DeferredTrack;
+use super::tracks::DeferredTrack;
 use crate::gltf::accessor::{add_deferred_f32, add_f32_accessor, add_f32_data, layout, F32Data};
 use crate::gltf::animation::{duplicate_sampler, set_channel_sampler, set_sampler, Interpolation};
 use crate::gltf::Document;
