@@ -18,6 +18,7 @@ fn main() -> ExitCode {
         Some("chart") => cli::chart::main(args),
         Some("plot") => cli::plot::main(args),
         Some("batch") => cli::batch::main(args),
+        Some("model") => cli::model::main(args),
         _ => cli::ease::main(args),
     }
 }

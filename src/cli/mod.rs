@@ -6,4 +6,5 @@ pub mod batch;
 pub mod chart;
 mod common;
 pub mod ease;
+pub mod model;
 pub mod plot;
