@@ -1,9 +1,12 @@
-"""The Apply pipeline.
+"""The Apply pipeline, Blender side: reads keys from bpy and writes the result back to it.
 
     selected objects -> location keys (of the source action) -> one proxy empty per object
     -> temporary .glb (Blender's glTF exporter) -> ease-gltf (one run per distinct setting)
     -> the eased translation channels read back from ease-gltf's .glb
     -> a new action "<source>.eased" on each original object (location eased, the rest copied)
+
+What happens between reading and writing (frames F, the time map, frames <-> seconds, the
+command, the report, the baked samples as keys) is decided in core.py, which has no bpy.
 
 Why proxies: a proxy is a parentless empty that carries only copies of the object's location
 F-curves. Its glTF node translation is then exactly the object's `location` (in glTF's Y-up
@@ -22,53 +25,64 @@ glTF (x, y, z) -> Blender (x, -z, y).
 import json
 import os
 import shutil
-import struct
-import subprocess
 import tempfile
 
 import bpy
 
+from . import core
+from .core import EaseError
 from .glb import Glb, GlbError
-
-ACCEL_MIN = -0.68
-ACCEL_MAX = 0.69
-EASE_IN_BELOW = -0.10
-EASE_OUT_ABOVE = 0.11
 
 SOURCE_KEY = "ease_gltf_source"      # custom property on an eased action: name of its source
 EASED_SUFFIX = ".eased"
 PROXY_PREFIX = "ease_gltf_proxy_"
 TMP_SCENE_NAME = "ease_gltf_tmp"
-KEY_MERGE = 1e-4                     # frames: keys of x/y/z F-curves closer than this are one key
-FRAME_SNAP = 1e-3                    # frames: eased sample times this close to a whole frame snap to it
-BINARY_NAME = "ease-gltf"
-BINARY_ENV = "EASE_GLTF_BIN"
-RUN_TIMEOUT = 600.0                  # seconds for one ease-gltf run
-
-# The last Apply's summary (also stored as JSON in WindowManager.ease_gltf_last_report).
-LAST_RESULT = {}
-
-
-class EaseError(Exception):
-    """An error shown to the user with Operator.report({'ERROR'}, str(error))."""
-
-
-def f32(x):
-    return struct.unpack("<f", struct.pack("<f", float(x)))[0]
-
-
-def category(accel):
-    if accel is None:
-        return "still"
-    if accel < EASE_IN_BELOW:
-        return "ease-in"
-    if accel > EASE_OUT_ABOVE:
-        return "ease-out"
-    return "even"
 
 
 def scene_fps(scene):
     return scene.render.fps / scene.render.fps_base
+
+
+# --------------------------------------------------------------------------------------------
+# The program and its model
+
+def find_binary(pref_path):
+    """core.find_binary with Blender's `//` (blend-relative) paths resolved."""
+    return core.find_binary(pref_path, bpy.path.abspath)
+
+
+def preferred_binary(context=None):
+    """The program the add-on runs (the preference, $EASE_GLTF_BIN, PATH); raises EaseError."""
+    from .prefs import preferences
+    prefs = preferences(context)
+    return find_binary(prefs.binary_path if prefs is not None else "")
+
+
+def current_model(context=None):
+    """(the model of the program the add-on runs, None) or (None, why there is none)."""
+    try:
+        return core.model_of(preferred_binary(context)), None
+    except EaseError as exc:
+        return None, str(exc)
+
+
+# --------------------------------------------------------------------------------------------
+# The last result: kept once, as JSON in WindowManager.ease_gltf_last_report (for scripts)
+
+_parsed = ("", {})   # the JSON last parsed and its value: drawing a panel must not re-parse
+
+
+def last_result(context=None):
+    """The summary of the last Apply ({} before the first)."""
+    global _parsed
+    wm = (context or bpy.context).window_manager
+    text = getattr(wm, "ease_gltf_last_report", "") if wm is not None else ""
+    if text != _parsed[0]:
+        try:
+            _parsed = (text, json.loads(text) if text else {})
+        except ValueError:
+            _parsed = (text, {})
+    return _parsed[1]
 
 
 # --------------------------------------------------------------------------------------------
@@ -125,17 +139,6 @@ def source_action(obj):
     return src, ident, current
 
 
-def key_frames(fcurves):
-    """Sorted union of the key frames of the F-curves (keys closer than KEY_MERGE merged)."""
-    frames = sorted(kp.co[0] for fc in fcurves for kp in fc.keyframe_points)
-    out = []
-    for f in frames:
-        if out and f - out[-1] < KEY_MERGE:
-            continue
-        out.append(f)
-    return out
-
-
 def object_keys(obj):
     """(source action, slot identifier, location F-curves, key frames); raises EaseError."""
     src, ident, _current = source_action(obj)
@@ -144,147 +147,26 @@ def object_keys(obj):
     fcs = location_fcurves(src, slot_in(src, ident))
     if not fcs:
         raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys")
-    keys = key_frames(fcs)
+    keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
     if len(keys) < 2:
         raise EaseError(f"'{obj.name}': action '{src.name}' has fewer than 2 location keys")
     return src, ident, fcs, keys
-
-
-# --------------------------------------------------------------------------------------------
-# Per-subsequence frames F
-
-def row_gap(row, old_gap):
-    """Frames of a subsequence after the user's F: an unchanged F keeps a fractional gap."""
-    if row.frames == round(old_gap):
-        return old_gap
-    return float(row.frames)
-
-
-def new_key_frames(keys, rows):
-    """Key frames after the rows' F: the first key stays, the others are cumulative sums of F."""
-    out = [keys[0]]
-    for i, row in enumerate(rows):
-        out.append(out[-1] + row_gap(row, keys[i + 1] - keys[i]))
-    return out
-
-
-def check_rows(obj, keys):
-    rows = obj.ease_gltf.subsequences
-    if len(rows) != len(keys) - 1 or any(abs(r.start - k) > FRAME_SNAP for r, k in zip(rows, keys)):
-        raise EaseError(
-            f"'{obj.name}': the per-subsequence list does not match its {len(keys)} location keys "
-            f"(press 'Refresh from Keys')")
-    return rows
 
 
 def fill_rows(obj, accel):
     """Fill the object's per-subsequence list from its location keys (keeps A if the count matches)."""
     _src, _ident, _fcs, keys = object_keys(obj)
     settings = obj.ease_gltf
-    old = [r.accel for r in settings.subsequences]
+    rows = core.subsequence_rows(keys, [r.accel for r in settings.subsequences], accel)
     settings.subsequences.clear()
-    for i in range(len(keys) - 1):
+    for start, orig_frames, frames, row_accel in rows:
         row = settings.subsequences.add()
-        row.start = keys[i]
-        row.orig_frames = keys[i + 1] - keys[i]
-        row.frames = max(1, int(round(keys[i + 1] - keys[i])))
-        row.accel = old[i] if len(old) == len(keys) - 1 else accel
+        row.start = start
+        row.orig_frames = orig_frames
+        row.frames = frames
+        row.accel = row_accel
     settings.active_index = min(settings.active_index, max(0, len(keys) - 2))
     return keys
-
-
-def time_map(keys, new_keys):
-    """frame -> new frame, piecewise linear between the key frames, and the segment scales."""
-    scales = [(new_keys[i + 1] - new_keys[i]) / (keys[i + 1] - keys[i]) for i in range(len(keys) - 1)]
-
-    def segment(x):
-        for i in range(len(keys) - 1):
-            if x < keys[i + 1] - KEY_MERGE:
-                return i
-        return len(keys) - 2
-
-    def fmap(x):
-        i = segment(x)
-        return new_keys[i] + (x - keys[i]) * scales[i]
-
-    return fmap, scales, segment
-
-
-# --------------------------------------------------------------------------------------------
-# The binary
-
-def find_binary(pref_path):
-    """Path of the ease-gltf executable: the preference, else $EASE_GLTF_BIN, else PATH."""
-    path = (pref_path or "").strip()
-    origin = "the add-on preferences"
-    if not path:
-        path = os.environ.get(BINARY_ENV, "").strip()
-        origin = f"${BINARY_ENV}"
-    if not path:
-        found = shutil.which(BINARY_NAME)
-        if found:
-            return found
-        raise EaseError(f"{BINARY_NAME} not found on PATH: set its path in Preferences > Add-ons > "
-                        f"Ease glTF")
-    path = os.path.expanduser(bpy.path.abspath(path))
-    if not os.path.isfile(path):
-        found = shutil.which(path) if os.sep not in path else None
-        if found:
-            return found
-        raise EaseError(f"{BINARY_NAME} binary not found at '{path}' (set in {origin})")
-    if not os.access(path, os.X_OK):
-        raise EaseError(f"{BINARY_NAME} binary '{path}' is not executable (set in {origin})")
-    return path
-
-
-def stderr_line(stderr):
-    lines = [ln.strip() for ln in (stderr or "").splitlines() if ln.strip()]
-    errors = [ln for ln in lines if ln.lower().startswith("error")]
-    if errors:
-        return errors[-1]
-    return lines[-1] if lines else ""
-
-
-def run_binary(cmd):
-    """Run ease-gltf, return its JSON report; raises EaseError with its stderr line."""
-    try:
-        proc = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
-                              errors="replace", timeout=RUN_TIMEOUT)
-    except FileNotFoundError:
-        raise EaseError(f"cannot run '{cmd[0]}': file not found") from None
-    except PermissionError:
-        raise EaseError(f"cannot run '{cmd[0]}': permission denied") from None
-    except subprocess.TimeoutExpired:
-        raise EaseError(f"'{cmd[0]}' did not finish in {RUN_TIMEOUT:.0f} s") from None
-    except OSError as exc:
-        raise EaseError(f"cannot run '{cmd[0]}': {exc.strerror or exc}") from None
-    if proc.returncode != 0:
-        line = stderr_line(proc.stderr)
-        if not line:
-            line = f"{os.path.basename(cmd[0])} exited with status {proc.returncode}"
-        raise EaseError(line)
-    try:
-        report = json.loads(proc.stdout)
-    except ValueError as exc:
-        raise EaseError(f"{os.path.basename(cmd[0])} printed no readable JSON report ({exc})") from None
-    if not isinstance(report, dict) or not isinstance(report.get("channels"), list):
-        raise EaseError(f"{os.path.basename(cmd[0])}: the JSON report has no 'channels' list")
-    return report
-
-
-def fmt_float(x):
-    """Full precision (times: the float32 values the exporter wrote round-trip exactly)."""
-    return repr(float(x))
-
-
-def fmt_f32(x):
-    """The shortest decimal that reads back as the same float32 (UI values are float32)."""
-    x = float(x)
-    for digits in range(1, 10):
-        s = f"{x:.{digits}g}"
-        if f32(float(s)) == f32(x):
-            return s
-    return repr(x)
 
 
 # --------------------------------------------------------------------------------------------
@@ -297,9 +179,10 @@ class Job:
         self.obj = obj
         self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj)
         if per_subsequence:
-            rows = check_rows(obj, self.keys)
+            rows = obj.ease_gltf.subsequences
+            core.check_rows(obj.name, [r.start for r in rows], self.keys)
             self.accels = [float(r.accel) for r in rows]
-            self.new_keys = new_key_frames(self.keys, rows)
+            self.new_keys = core.new_key_frames(self.keys, [r.frames for r in rows])
         else:
             self.accels = None
             self.new_keys = list(self.keys)
@@ -312,20 +195,11 @@ class Job:
         self.values = None
 
 
-def _copy_keys(src_fc, dst_fc, fmap, scales, segment, keys):
-    n = len(src_fc.keyframe_points)
-    dst_fc.keyframe_points.add(n)
-    last = len(scales) - 1
+def _copy_keys(src_fc, dst_fc, tmap):
+    dst_fc.keyframe_points.add(len(src_fc.keyframe_points))
     for s, d in zip(src_fc.keyframe_points, dst_fc.keyframe_points):
         x, y = s.co
-        i = segment(x)
-        at_key = min(range(len(keys)), key=lambda k: abs(keys[k] - x))
-        if abs(keys[at_key] - x) < KEY_MERGE:  # a key-frame: handles scale with their segment
-            left = scales[max(at_key - 1, 0)]
-            right = scales[min(at_key, last)]
-        else:
-            left = right = scales[i]
-        nx = fmap(x)
+        nx, left_x, right_x = tmap.key(x, s.handle_left[0], s.handle_right[0])
         d.interpolation = s.interpolation
         d.easing = s.easing
         d.back = s.back
@@ -334,8 +208,8 @@ def _copy_keys(src_fc, dst_fc, fmap, scales, segment, keys):
         d.handle_left_type = s.handle_left_type
         d.handle_right_type = s.handle_right_type
         d.co = (nx, y)
-        d.handle_left = (nx + (s.handle_left[0] - x) * left, s.handle_left[1])
-        d.handle_right = (nx + (s.handle_right[0] - x) * right, s.handle_right[1])
+        d.handle_left = (left_x, s.handle_left[1])
+        d.handle_right = (right_x, s.handle_right[1])
 
 
 def _make_proxy(job, index, scene):
@@ -349,13 +223,13 @@ def _make_proxy(job, index, scene):
     action = bpy.data.actions.new(name)
     job.proxy_action = action
     proxy.animation_data.action = action
-    fmap, scales, segment = time_map(job.keys, job.new_keys)
+    tmap = core.TimeMap(job.keys, job.new_keys)
     for src_fc in job.fcurves:
         if hasattr(action, "fcurve_ensure_for_datablock"):
             dst = action.fcurve_ensure_for_datablock(proxy, "location", index=src_fc.array_index)
         else:
             dst = action.fcurves.new("location", index=src_fc.array_index)
-        _copy_keys(src_fc, dst, fmap, scales, segment, job.keys)
+        _copy_keys(src_fc, dst, tmap)
     return proxy
 
 
@@ -391,22 +265,12 @@ def _exported_channels(glb):
 
 
 def _export_rate(jobs, scene, tmp_scene):
-    """Frames per second of the exporter's frame -> seconds conversion."""
-    rates = []
-    for job in jobs:
-        times = job.exported_times
-        span = times[-1] - times[0]
-        if span > 0:
-            rates.append((job.new_keys[-1] - job.new_keys[0]) / span)
+    """Frames per second of the exporter's frame -> seconds conversion (see core.export_rate)."""
+    spans = [(job.new_keys[-1] - job.new_keys[0], job.exported_times[-1] - job.exported_times[0])
+             for job in jobs]
     fps = scene_fps(scene)
-    if not rates:
-        return fps
-    measured = sum(rates) / len(rates)
     render = tmp_scene.render
-    for candidate in (fps, render.fps * render.fps_base, render.fps / render.fps_base):
-        if abs(measured - candidate) <= 1e-4 * candidate:
-            return candidate
-    return measured
+    return core.export_rate(spans, fps, (fps, render.fps * render.fps_base, render.fps / render.fps_base))
 
 
 # --------------------------------------------------------------------------------------------
@@ -416,28 +280,8 @@ def _read_result(job, out_glb, channel, rate):
     node, path, _interp, times, values = out_glb.channel_sampler(channel["animation"], channel["channel"])
     if path != "translation" or out_glb.node_name(node) != job.proxy.name:
         raise EaseError(f"'{job.obj.name}': the report's channel does not match the output file")
-    if len(times) != len(values) or len(times) < 2:
-        raise EaseError(f"'{job.obj.name}': eased channel has {len(times)} times, {len(values)} values")
-    t0 = job.exported_times[0]
-    frames, vals = [], []
-    for t, v in zip(times, values):
-        f = job.new_keys[0] + (t - t0) * rate
-        near_key = min(job.new_keys, key=lambda k: abs(k - f))
-        if abs(near_key - f) < FRAME_SNAP:
-            f = near_key
-        elif abs(round(f) - f) < FRAME_SNAP:
-            f = float(round(f))
-        blender = (v[0], -v[2], v[1])  # glTF Y-up -> Blender Z-up
-        if frames and f - frames[-1] < KEY_MERGE:
-            if f in job.new_keys:  # a duplicate of a key-frame time: keep the key-frame sample
-                frames[-1], vals[-1] = f, blender
-            continue
-        frames.append(f)
-        vals.append(blender)
-    if abs(frames[0] - job.new_keys[0]) > FRAME_SNAP or abs(frames[-1] - job.new_keys[-1]) > FRAME_SNAP:
-        raise EaseError(f"'{job.obj.name}': eased channel spans frames {frames[0]:g}-{frames[-1]:g}, "
-                        f"its keys {job.new_keys[0]:g}-{job.new_keys[-1]:g}")
-    job.frames, job.values = frames, vals
+    job.frames, job.values = core.baked_keys(job.obj.name, times, values, job.exported_times[0], rate,
+                                             job.new_keys)
 
 
 def _assign(obj, action, slot_id):
@@ -485,7 +329,7 @@ def _make_eased_action(job):
 # The whole Apply
 
 def apply(context, objects, accel, binary, per_subsequence=None):
-    """Ease the location keys of `objects`; return the summary (also kept in LAST_RESULT).
+    """Ease the location keys of `objects`; return the summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
     default: the object's own "use per-subsequence values" toggle. Raises EaseError.
@@ -530,46 +374,25 @@ def apply(context, objects, accel, binary, per_subsequence=None):
                 raise EaseError(f"'{job.obj.name}': the export wrote no translation channel")
             job.exported_times = exported[job.proxy.name][0]
         rate = _export_rate(jobs, scene, tmp_scene)
+        groups = {}   # one run per distinct (key times, accelerations)
         for job in jobs:
-            times = job.exported_times
-            if len(times) == len(job.new_keys):
-                job.key_seconds = list(times)
-            else:  # the exporter sampled the curve: key times from the frame -> seconds rule
-                job.key_seconds = [f32(times[0] + (k - job.new_keys[0]) / rate) for k in job.new_keys]
+            job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
+            groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
 
-        # one run per distinct (key times, accelerations)
-        groups = {}
-        for job in jobs:
-            if job.accels is not None:
-                gkey = ("accels", tuple(job.key_seconds), tuple(job.accels))
-            else:
-                gkey = ("accel", tuple(job.key_seconds))
-            groups.setdefault(gkey, []).append(job)
-
-        for gi, (gkey, members) in enumerate(groups.items()):
+        for gi, members in enumerate(groups.values()):
             out_path = os.path.join(tmpdir, f"eased_{gi:03d}.glb")
-            # "--flag=value": values that start with "-" must not read as flags
-            cmd = [binary, in_path, "-o", out_path, "--json", "-q",
-                   "--fps=" + fmt_float(rate),
-                   "--nodes=" + ",".join(j.proxy.name for j in members),
-                   "--keys=" + ",".join(fmt_float(t) for t in members[0].key_seconds)]
-            if gkey[0] == "accels":
-                cmd.append("--accels=" + ",".join(fmt_f32(a) for a in members[0].accels))
-            else:
-                cmd.append("--accel=" + fmt_f32(accel))
-            report = run_binary(cmd)
+            first = members[0]
+            cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
+                                    first.key_seconds, first.accels, accel)
+            report = core.run_binary(cmd)
             runs.append({"command": cmd, "objects": {j.proxy.name: j.obj.name for j in members},
                          "report": report})
             for w in report.get("warnings") or []:
                 warnings.append(str(w))
             out_glb = None
             for job in members:
-                chans = [c for c in report["channels"] if c.get("node_name") == job.proxy.name]
-                retimed = [c for c in chans if c.get("status") == "retimed"]
-                if not chans:
-                    raise EaseError(f"ease-gltf reported no channel for '{job.obj.name}'")
-                if not retimed:
-                    reason = chans[0].get("reason") or chans[0].get("status")
+                channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
+                if channel is None:
                     warnings.append(f"'{job.obj.name}' left as it is: {reason}")
                     continue
                 if out_glb is None:
@@ -577,8 +400,8 @@ def apply(context, objects, accel, binary, per_subsequence=None):
                         out_glb = Glb(out_path)
                     except GlbError as exc:
                         raise EaseError(f"cannot read ease-gltf's output: {exc}") from None
-                job.report_channel = retimed[0]
-                _read_result(job, out_glb, retimed[0], rate)
+                job.report_channel = channel
+                _read_result(job, out_glb, channel, rate)
     except GlbError as exc:
         raise EaseError(str(exc)) from None
     finally:
@@ -608,12 +431,7 @@ def apply(context, objects, accel, binary, per_subsequence=None):
         }
     summary = {"fps": fps, "rate": rate, "accel": accel, "objects": done, "warnings": warnings,
                "runs": runs}
-    LAST_RESULT.clear()
-    LAST_RESULT.update(summary)
-    try:
-        context.window_manager.ease_gltf_last_report = json.dumps(summary)
-    except (AttributeError, TypeError):
-        pass
+    (context.window_manager or bpy.context.window_manager).ease_gltf_last_report = json.dumps(summary)
     return summary
 
 

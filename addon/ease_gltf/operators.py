@@ -1,15 +1,62 @@
 """Operators: Apply Easing, Refresh from Keys, Restore Original."""
 
 import bpy
-from bpy.props import FloatProperty
 
 from . import engine
-from .prefs import preferences
+from .core import EaseError, measured_line
+from .props import accel_property
+
+SOFT = {"min": "soft_min", "max": "soft_max"}   # the operator's Δ: a drag range, typed values go to the tool
+ACCEL_DESCRIPTION = "Δ for objects without per-subsequence values (default: the panel's slider)"
 
 
 def _eligible(context):
     return [o for o in context.selected_objects
             if o.animation_data is not None and o.animation_data.action is not None]
+
+
+def _guarded(op, action):
+    """action() -> {'FINISHED'} or {'CANCELLED'}; an error becomes one ERROR report line, and
+    never a traceback: EaseError as it is, anything else as an unexpected error."""
+    try:
+        return action()
+    except EaseError as exc:
+        op.report({'ERROR'}, str(exc))
+    except Exception as exc:  # never let a traceback reach the animator
+        op.report({'ERROR'}, f"Ease glTF: unexpected error: {type(exc).__name__}: {exc}")
+    return {'CANCELLED'}
+
+
+def _apply(op, context):
+    """Apply Easing (the operator's Δ when set, else the scene's slider)."""
+    accel = (op.accel if op.properties.is_property_set("accel")
+             else context.scene.ease_gltf.accel)
+    objects = _eligible(context)
+    if not objects:
+        raise EaseError("select the objects whose location keys should be eased")
+    summary = engine.apply(context, objects, accel, engine.preferred_binary(context))
+    if not summary["objects"]:
+        raise EaseError("nothing was eased: " + "; ".join(summary["warnings"]))
+    for w in summary["warnings"]:
+        op.report({'WARNING'}, w)
+    op.report({'INFO'}, measured_line(summary["objects"]))
+    return {'FINISHED'}
+
+
+def _refresh(op, context):
+    obj = context.active_object
+    keys = engine.fill_rows(obj, context.scene.ease_gltf.accel)
+    op.report({'INFO'}, f"{obj.name}: {len(keys) - 1} subsequences")
+    return {'FINISHED'}
+
+
+def _restore(op, context):
+    restored = [o.name for o in context.selected_objects if engine.restore(o) is not None]
+    if not restored:
+        op.report({'WARNING'}, "no selected object has an eased action")
+        return {'CANCELLED'}
+    op.report({'INFO'}, "Restored " + ", ".join(restored))
+    return {'FINISHED'}
 
 
 class EASE_GLTF_OT_apply(bpy.types.Operator):
@@ -19,10 +66,7 @@ original is kept)"""
     bl_label = "Apply Easing"
     bl_options = {'REGISTER', 'UNDO'}
 
-    accel: FloatProperty(
-        name="Acceleration", default=0.2, soft_min=engine.ACCEL_MIN, soft_max=engine.ACCEL_MAX,
-        step=1, precision=3,
-        description="Δ for objects without per-subsequence values (default: the panel's slider)")
+    accel: accel_property("Acceleration", None, ACCEL_DESCRIPTION)
 
     @classmethod
     def poll(cls, context):
@@ -33,33 +77,7 @@ original is kept)"""
         return self.execute(context)
 
     def execute(self, context):
-        try:
-            accel = (self.accel if self.properties.is_property_set("accel")
-                     else context.scene.ease_gltf.accel)
-            objects = _eligible(context)
-            if not objects:
-                raise engine.EaseError("select the objects whose location keys should be eased")
-            prefs = preferences(context)
-            binary = engine.find_binary(prefs.binary_path if prefs is not None else "")
-            summary = engine.apply(context, objects, accel, binary)
-        except engine.EaseError as exc:
-            self.report({'ERROR'}, str(exc))
-            return {'CANCELLED'}
-        except Exception as exc:  # never let a traceback reach the animator
-            self.report({'ERROR'}, f"Ease glTF: unexpected error: {type(exc).__name__}: {exc}")
-            return {'CANCELLED'}
-        if not summary["objects"]:
-            self.report({'ERROR'}, "nothing was eased: " + "; ".join(summary["warnings"]))
-            return {'CANCELLED'}
-        for w in summary["warnings"]:
-            self.report({'WARNING'}, w)
-        parts = []
-        for name, info in summary["objects"].items():
-            measured = [s.get("measured_accel") for s in info["subsequences"]]
-            shown = ", ".join("-" if m is None else f"{m:.3f}" for m in measured)
-            parts.append(f"{name}: measured Δ {shown}")
-        self.report({'INFO'}, "Eased " + "; ".join(parts))
-        return {'FINISHED'}
+        return _guarded(self, lambda: _apply(self, context))
 
 
 class EASE_GLTF_OT_refresh(bpy.types.Operator):
@@ -73,17 +91,7 @@ class EASE_GLTF_OT_refresh(bpy.types.Operator):
         return context.active_object is not None
 
     def execute(self, context):
-        obj = context.active_object
-        try:
-            keys = engine.fill_rows(obj, context.scene.ease_gltf.accel)
-        except engine.EaseError as exc:
-            self.report({'ERROR'}, str(exc))
-            return {'CANCELLED'}
-        except Exception as exc:
-            self.report({'ERROR'}, f"Ease glTF: unexpected error: {type(exc).__name__}: {exc}")
-            return {'CANCELLED'}
-        self.report({'INFO'}, f"{obj.name}: {len(keys) - 1} subsequences")
-        return {'FINISHED'}
+        return _guarded(self, lambda: _refresh(self, context))
 
 
 class EASE_GLTF_OT_restore(bpy.types.Operator):
@@ -93,14 +101,25 @@ class EASE_GLTF_OT_restore(bpy.types.Operator):
     bl_options = {'REGISTER', 'UNDO'}
 
     def execute(self, context):
-        restored = [o.name for o in context.selected_objects if engine.restore(o) is not None]
-        if not restored:
-            self.report({'WARNING'}, "no selected object has an eased action")
-            return {'CANCELLED'}
-        self.report({'INFO'}, "Restored " + ", ".join(restored))
-        return {'FINISHED'}
+        return _guarded(self, lambda: _restore(self, context))
 
 
 classes = (EASE_GLTF_OT_apply, EASE_GLTF_OT_refresh, EASE_GLTF_OT_restore)
 
 register, unregister = bpy.utils.register_classes_factory(classes)
+
+_in_use = [None]   # the model range the Apply operator's Δ was last defined with
+
+
+def use_model(model):
+    """Give Apply's Δ (Adjust Last Operation) the model's range as its drag range.
+
+    Operator properties are fixed when the class registers: a registered class registers again."""
+    if _in_use[0] == model.accepted_range:
+        return
+    cls = EASE_GLTF_OT_apply
+    cls.__annotations__["accel"] = accel_property("Acceleration", model, ACCEL_DESCRIPTION, **SOFT)
+    if cls.is_registered:
+        bpy.utils.unregister_class(cls)
+        bpy.utils.register_class(cls)
+    _in_use[0] = model.accepted_range

@@ -1,15 +1,20 @@
-"""Add-on preferences: where the ease-gltf program is."""
+"""Add-on preferences: where the ease-gltf program is, and whether it is one."""
 
 import shutil
 
 import bpy
 from bpy.props import StringProperty
 
-from . import engine
+from . import core, engine
 
 
 def _default_binary():
-    return shutil.which(engine.BINARY_NAME) or ""
+    return shutil.which(core.BINARY_NAME) or ""
+
+
+def _binary_changed(self, context):
+    from . import use_program_model   # the package's: the sliders take the new program's range
+    use_program_model(context)
 
 
 class EASE_GLTF_AP_preferences(bpy.types.AddonPreferences):
@@ -17,16 +22,33 @@ class EASE_GLTF_AP_preferences(bpy.types.AddonPreferences):
 
     binary_path: StringProperty(
         name="ease-gltf Program", subtype='FILE_PATH', default=_default_binary(),
-        description="Path of the ease-gltf executable (empty: $EASE_GLTF_BIN, then PATH)")
+        description="Path of the ease-gltf executable (empty: $EASE_GLTF_BIN, then PATH)",
+        update=_binary_changed)
 
     def draw(self, context):
         layout = self.layout
         layout.prop(self, "binary_path")
-        try:
-            found = engine.find_binary(self.binary_path)
-            layout.label(text=f"Using {found}", icon='CHECKMARK')
-        except engine.EaseError as exc:
-            layout.label(text=str(exc), icon='ERROR')
+        for text, icon in program_status(self.binary_path):
+            layout.label(text=text, icon=icon)
+
+
+def program_status(pref_path):
+    """[(line, icon)] under the path field: which program runs (checked with `--version`) and
+    the Δ range its model gives, or why there is none."""
+    try:
+        found = engine.find_binary(pref_path)
+        version = core.binary_version(found)
+    except core.EaseError as exc:
+        return [(str(exc), 'ERROR')]
+    lines = [(f"Using {found} ({core.BINARY_NAME} {version})", 'CHECKMARK')]
+    try:
+        model = core.model_of(found)
+    except core.EaseError as exc:
+        return lines + [(f"its speed model: {exc}", 'ERROR')]
+    lo, hi = model.accepted_range
+    lines.append((f"Δ from {lo:g} to {hi:g}: ease-in below {model.ease_in_below:g}, "
+                  f"ease-out above {model.ease_out_above:g}", 'INFO'))
+    return lines
 
 
 def preferences(context=None):

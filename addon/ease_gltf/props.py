@@ -1,13 +1,31 @@
-"""Settings: the scene's acceleration, each object's per-subsequence list, the last report."""
+"""Settings: the scene's acceleration, each object's per-subsequence list, the last report.
+
+The Δ sliders' range and tooltip come from the program's model (`ease-gltf model --json`):
+use_model() redefines them (stored values are kept) when the add-on is enabled and when the
+program's path changes. Until a program answers, Δ has no hard limits (ease-gltf refuses a
+value outside its range with its own error line).
+"""
 
 import bpy
 from bpy.props import (BoolProperty, CollectionProperty, FloatProperty, IntProperty,
                        PointerProperty, StringProperty)
 
-from .engine import ACCEL_MAX, ACCEL_MIN
+NO_MODEL_DESCRIPTION = ("Average normalized acceleration Δ (its range and categories come from the "
+                        "ease-gltf program: set its path in the add-on's preferences)")
 
-ACCEL_DESCRIPTION = ("Average normalized acceleration Δ: > 0.11 ease-out (accelerating away from "
-                     "a key-frame), < -0.10 ease-in (decelerating into one), otherwise even")
+
+def accel_property(name, model, description=None, **limits):
+    """The FloatProperty of a Δ: limited to what the model's --accel accepts.
+
+    limits: the property's range keywords for (lo, hi), by default min/max (hard limits);
+    description: the tooltip, by default what Δ means with the model's thresholds."""
+    if model is None:
+        return FloatProperty(name=name, default=0.2, step=1, precision=3, soft_min=-1.0, soft_max=1.0,
+                             description=description or NO_MODEL_DESCRIPTION)
+    lo, hi = model.accepted_range
+    keys = limits or {"min": "min", "max": "max"}
+    return FloatProperty(name=name, default=0.2, step=1, precision=3,
+                         description=description or model.describe(), **{keys["min"]: lo, keys["max"]: hi})
 
 
 class EASE_GLTF_PG_subsequence(bpy.types.PropertyGroup):
@@ -21,9 +39,7 @@ class EASE_GLTF_PG_subsequence(bpy.types.PropertyGroup):
         name="F", min=1, default=1, soft_max=240,
         description="Frames from this key-frame to the next. Changing it moves every later key "
         "of the eased result (key times are the cumulative sums of F from the first key)")
-    accel: FloatProperty(
-        name="A", min=ACCEL_MIN, max=ACCEL_MAX, default=0.2, step=1, precision=3,
-        description=ACCEL_DESCRIPTION)
+    accel: accel_property("A", None)
 
 
 class EASE_GLTF_PG_object(bpy.types.PropertyGroup):
@@ -36,12 +52,22 @@ class EASE_GLTF_PG_object(bpy.types.PropertyGroup):
 
 
 class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):
-    accel: FloatProperty(
-        name="Acceleration", min=ACCEL_MIN, max=ACCEL_MAX, default=0.2, step=1, precision=3,
-        description=ACCEL_DESCRIPTION)
+    accel: accel_property("Acceleration", None)
 
 
 classes = (EASE_GLTF_PG_subsequence, EASE_GLTF_PG_object, EASE_GLTF_PG_scene)
+
+_in_use = [None]   # what the sliders were last defined from: (range, thresholds)
+
+
+def use_model(model):
+    """Define the Δ sliders from the model (nothing to do when they already are)."""
+    what = (model.accepted_range, model.ease_in_below, model.ease_out_above)
+    if _in_use[0] == what:
+        return
+    EASE_GLTF_PG_subsequence.accel = accel_property("A", model)
+    EASE_GLTF_PG_scene.accel = accel_property("Acceleration", model)
+    _in_use[0] = what
 
 
 def register():
@@ -55,6 +81,7 @@ def register():
 
 
 def unregister():
+    _in_use[0] = None
     del bpy.types.WindowManager.ease_gltf_last_report
     del bpy.types.Object.ease_gltf
     del bpy.types.Scene.ease_gltf

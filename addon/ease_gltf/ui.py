@@ -2,7 +2,7 @@
 
 import bpy
 
-from . import engine
+from . import core, engine
 
 
 class EASE_GLTF_UL_subsequences(bpy.types.UIList):
@@ -12,18 +12,18 @@ class EASE_GLTF_UL_subsequences(bpy.types.UIList):
         rows = data.subsequences
         start = rows[0].start if len(rows) else 0.0
         for r in rows[:index]:
-            start += engine.row_gap(r, r.orig_frames)
+            start += core.row_gap(r.frames, r.orig_frames)
         row = layout.row(align=True)
         label = f"{index + 1}: {item.start:g}"
-        if abs(start - item.start) > engine.FRAME_SNAP:
+        if abs(start - item.start) > core.FRAME_SNAP:
             label += f" → {start:g}"
         row.label(text=label)
         row.prop(item, "frames", text="F")
         row.prop(item, "accel", text="A", slider=True)
 
 
-def _last_result(obj):
-    return engine.LAST_RESULT.get("objects", {}).get(obj.name) if obj is not None else None
+def _last_result(context, obj):
+    return engine.last_result(context).get("objects", {}).get(obj.name) if obj is not None else None
 
 
 class EaseSidebarPanel:
@@ -37,7 +37,11 @@ class EaseSidebarPanel:
         settings = scene.ease_gltf
         col = layout.column()
         col.prop(settings, "accel", slider=True)
-        col.label(text=f"{engine.category(settings.accel)} · {engine.scene_fps(scene):g} fps (scene)")
+        model, problem = engine.current_model(context)   # the categories are the program's
+        category = model.category(settings.accel) if model is not None else "category unknown"
+        col.label(text=f"{category} · {engine.scene_fps(scene):g} fps (scene)")
+        if problem:
+            col.label(text=problem, icon='ERROR')
 
         obj = context.active_object
         box = layout.box()
@@ -64,7 +68,7 @@ class EaseSidebarPanel:
         row.operator("ease_gltf.apply", icon='IPO_EASE_IN_OUT')
         layout.operator("ease_gltf.restore", icon='LOOP_BACK')
 
-        info = _last_result(obj)
+        info = _last_result(context, obj)
         if info:
             res = layout.box()
             res.label(text="Last result (measured Δ)")

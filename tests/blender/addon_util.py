@@ -34,6 +34,14 @@ def binary_problem():
     return None
 
 
+def binary_model():
+    """What `ease-gltf model --json` prints (the add-on's slider range comes from it)."""
+    import json
+    out = subprocess.run([str(binary_path()), "model", "--json"], capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout)
+
+
 # --- the extension -------------------------------------------------------------------------
 
 def build_zip(out_dir):

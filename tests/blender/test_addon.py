@@ -59,7 +59,7 @@ def eased(addon, binary):
     mod = U.ensure_installed(*addon)   # another module may have reset the preferences
     U.new_scene(24)
     U.addon_prefs().binary_path = binary
-    mod.engine.LAST_RESULT.clear()
+    bpy.context.window_manager.ease_gltf_last_report = ""
     return mod
 
 
@@ -154,13 +154,16 @@ def test_registration(addon):
     panels = {bpy.types.EASE_GLTF_PT_view3d, bpy.types.EASE_GLTF_PT_graph}
     assert {(p.bl_space_type, p.bl_region_type, p.bl_category) for p in panels} == {
         ('VIEW_3D', 'UI', "Ease"), ('GRAPH_EDITOR', 'UI', "Ease")}
+    # the Δ sliders span what the program's --accel accepts, as `model --json` prints it
+    lo, hi = U.binary_model()["accepted_range"]
     accel = bpy.types.Scene.bl_rna.properties["ease_gltf"].fixed_type.properties["accel"]
-    assert (accel.hard_min, accel.hard_max) == (pytest.approx(-0.68), pytest.approx(0.69))
+    assert (accel.hard_min, accel.hard_max) == (pytest.approx(lo), pytest.approx(hi))
     assert accel.default == pytest.approx(0.2)
     row = mod.props.EASE_GLTF_PG_subsequence.bl_rna.properties
     assert row["frames"].hard_min == 1
-    assert (row["accel"].hard_min, row["accel"].hard_max) == (pytest.approx(-0.68),
-                                                              pytest.approx(0.69))
+    assert (row["accel"].hard_min, row["accel"].hard_max) == (pytest.approx(lo), pytest.approx(hi))
+    op_accel = bpy.ops.ease_gltf.apply.get_rna_type().properties["accel"]
+    assert (op_accel.soft_min, op_accel.soft_max) == (pytest.approx(lo), pytest.approx(hi))
     op = bpy.ops.ease_gltf.apply.get_rna_type()
     assert op.identifier == "EASE_GLTF_OT_apply"
     assert {'REGISTER', 'UNDO'} <= set(mod.operators.EASE_GLTF_OT_apply.bl_options)
@@ -190,7 +193,7 @@ class RecordingLayout:
 
     def label(self, text="", **k):
         self._icon(k)
-        self.calls.append(("label", text))
+        self.calls.append(("label", text, k.get("icon", "NONE")))
 
     def prop(self, data, name, **k):
         self._icon(k)
@@ -274,7 +277,7 @@ def test_global_accel(eased, interpolation, fps, accel):
     bpy.context.scene.ease_gltf.accel = accel
     assert run_apply() == {'FINISHED'}   # no accel argument: the scene's slider
     summary = last_report()
-    assert summary == json.loads(json.dumps(eased.engine.LAST_RESULT))
+    assert summary == eased.engine.last_result()
     measured = check_eased(obj, src, src_snapshot, src_keys, src_keys, fps, summary, before)
 
     (run,) = summary["runs"]
@@ -459,7 +462,7 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
     snap = U.snapshot(obj.animation_data.action)
     before = data_names()
     with pytest.raises(RuntimeError) as err:
-        run_apply(accel=0.9)            # outside [-0.68, 0.69]: the tool refuses it (exit 2)
+        run_apply(accel=0.9)            # outside the model's range: the tool refuses it (exit 2)
     msg = str(err.value)
     assert "Traceback" not in msg
     assert obj.animation_data.action.name == obj.name + "Action"
@@ -472,7 +475,7 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
     proc = subprocess.run([binary, str(dummy), "-o", str(tmp_path / "o.glb"), "--accel=0.9"],
                           capture_output=True, text=True)
     assert proc.returncode == 2, proc
-    line = eased.engine.stderr_line(proc.stderr)
+    line = eased.core.stderr_line(proc.stderr)
     assert line, proc.stderr
     reported = msg[len("Error: "):].strip()
     assert reported.replace(str(dummy), "<in>") == line.replace(str(dummy), "<in>") or (
@@ -482,6 +485,82 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
     assert eased.operators.EASE_GLTF_OT_apply.execute(fake, bpy.context) == {'CANCELLED'}
     assert [k for k, _ in reports] == [{'ERROR'}]
     assert reports[0][1] == reported
+
+
+def _draw_prefs(eased, path):
+    calls = []
+    U.addon_prefs().binary_path = path
+    fake = type("A", (), {"layout": RecordingLayout(calls), "binary_path": path,
+                          "bl_rna": U.addon_prefs().bl_rna})()
+    eased.prefs.EASE_GLTF_AP_preferences.draw(fake, bpy.context)
+    return [(c[1], c[2]) for c in calls if c[0] == "label"]
+
+
+def test_program_path_is_checked_with_version(eased, binary, tmp_path):
+    """The preferences show a green check only for a program that says it is ease-gltf."""
+    version = U.binary_model()["version"]
+    lines = _draw_prefs(eased, binary)
+    assert lines[0] == (f"Using {binary} (ease-gltf {version})", 'CHECKMARK'), lines
+    lo, hi = U.binary_model()["accepted_range"]
+    assert lines[1][0].startswith(f"Δ from {lo:g} to {hi:g}"), lines
+    lines = _draw_prefs(eased, "/bin/ls")
+    assert [icon for _t, icon in lines] == ['ERROR'], lines
+    assert "'/bin/ls' is not ease-gltf (--version printed 'ls " in lines[0][0], lines
+    broken = _script(tmp_path, "broken", 'echo "error: it broke" >&2; exit 1')
+    assert _draw_prefs(eased, broken) == [("error: it broke", 'ERROR')]
+    assert _draw_prefs(eased, str(tmp_path / "missing"))[0][1] == 'ERROR'
+    # an ease-gltf that has no `model` subcommand (older than the add-on): checked, but no model
+    old = _script(tmp_path, "old", 'if [ "$1" = --version ]; then echo "ease-gltf 0.0.9"; '
+                  'else echo "error: model: no such file" >&2; exit 1; fi')
+    lines = _draw_prefs(eased, old)
+    assert lines == [(f"Using {old} (ease-gltf 0.0.9)", 'CHECKMARK'),
+                     ("its speed model: error: model: no such file", 'ERROR')], lines
+
+
+def _slider_ranges(eased):
+    scene = bpy.types.Scene.bl_rna.properties["ease_gltf"].fixed_type.properties["accel"]
+    row = eased.props.EASE_GLTF_PG_subsequence.bl_rna.properties["accel"]
+    op = bpy.ops.ease_gltf.apply.get_rna_type().properties["accel"]
+    pairs = ((scene.hard_min, scene.hard_max), (row.hard_min, row.hard_max), (op.soft_min, op.soft_max))
+    return [tuple(round(x, 6) for x in pair) for pair in pairs]   # float32 limits
+
+
+def test_sliders_follow_the_programs_model(eased, binary, tmp_path):
+    """Another program (another model): the sliders take its range, the label its thresholds;
+    the values set stay; back to the real program, its range again."""
+    obj = U.make_object("Ranged", CASES[24])
+    U.select_only(obj)
+    bpy.ops.ease_gltf.refresh_subsequences()
+    scene = bpy.context.scene
+    scene.ease_gltf.accel = 0.2
+    model = {"version": "9.9", "positive_range": [-0.5, 0.45], "accepted_range": [-0.5, 0.4],
+             "thresholds": {"ease_in_below": -0.05, "ease_out_above": 0.3}}
+    other = _script(tmp_path, "other", 'if [ "$1" = --version ]; then echo "ease-gltf 9.9"; '
+                    f"else echo '{json.dumps(model)}'; fi")
+    U.addon_prefs().binary_path = other
+    assert _slider_ranges(eased) == [(-0.5, 0.4)] * 3
+    assert scene.ease_gltf.accel == pytest.approx(0.2)
+    assert obj.ease_gltf.subsequences[0].accel == pytest.approx(0.2)
+    scene.ease_gltf.accel = 0.9
+    assert scene.ease_gltf.accel == pytest.approx(0.4)          # the hard limit is the model's
+
+    def category_label():
+        calls = []
+        eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+        return [c[1:] for c in calls if c[0] == "label"][:2]
+
+    scene.ease_gltf.accel = 0.25
+    assert category_label()[0][0].startswith("even · 24 fps")     # 0.25 < this model's 0.3
+    U.addon_prefs().binary_path = binary
+    lo, hi = U.binary_model()["accepted_range"]
+    assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
+    assert category_label()[0][0].startswith("ease-out · 24 fps")
+    # no program: the category is unknown and the panel says why; the range stays the last one
+    U.addon_prefs().binary_path = str(tmp_path / "missing")
+    first, second = category_label()
+    assert first[0].startswith("category unknown") and second[1] == 'ERROR', (first, second)
+    assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
+    U.addon_prefs().binary_path = binary
 
 
 def test_nothing_selected(eased):

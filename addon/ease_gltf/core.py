@@ -1,0 +1,408 @@
+"""The add-on's logic without Blender: plain Python values in, plain values out.
+
+    location key frames (floats) -> per-subsequence frames F -> the time map old -> new frames
+    -> the exporter's frame -> seconds rate and the --keys times -> the ease-gltf command
+    -> its JSON report (checked) -> the baked samples as Blender keys (frames, values)
+
+and the program itself: where it is (preference, $EASE_GLTF_BIN, PATH), whether it is ease-gltf
+(`--version`), and its speed model (`model --json`: the Δ range the sliders use and the category
+thresholds), each asked once per program file (path, modification time, size).
+
+Nothing here imports bpy (tests/addon_core checks it): engine.py reads the keys from Blender and
+writes the result back, this module decides everything in between.
+"""
+
+import json
+import os
+import shutil
+import struct
+import subprocess
+
+KEY_MERGE = 1e-4                     # frames: keys of x/y/z F-curves closer than this are one key
+FRAME_SNAP = 1e-3                    # frames: eased sample times this close to a whole frame snap to it
+BINARY_NAME = "ease-gltf"
+BINARY_ENV = "EASE_GLTF_BIN"
+RUN_TIMEOUT = 600.0                  # seconds for one ease-gltf run
+PROBE_TIMEOUT = 20.0                 # seconds for `--version` and `model --json`
+
+
+class EaseError(Exception):
+    """An error shown to the user as one line (Operator.report({'ERROR'}, str(error)))."""
+
+
+# --------------------------------------------------------------------------------------------
+# Numbers as the tool reads them
+
+def f32(x):
+    return struct.unpack("<f", struct.pack("<f", float(x)))[0]
+
+
+def fmt_float(x):
+    """Full precision (times: the float32 values the exporter wrote round-trip exactly)."""
+    return repr(float(x))
+
+
+def fmt_f32(x):
+    """The shortest decimal that reads back as the same float32 (UI values are float32)."""
+    x = float(x)
+    for digits in range(1, 10):
+        s = f"{x:.{digits}g}"
+        if f32(float(s)) == f32(x):
+            return s
+    return repr(x)
+
+
+# --------------------------------------------------------------------------------------------
+# Key frames and the per-subsequence frames F
+
+def merge_key_frames(frames):
+    """Sorted union of key frames (of the x/y/z F-curves), keys closer than KEY_MERGE merged."""
+    out = []
+    for f in sorted(frames):
+        if out and f - out[-1] < KEY_MERGE:
+            continue
+        out.append(f)
+    return out
+
+
+def row_gap(frames, old_gap):
+    """Frames of a subsequence after the user's F: an unchanged F keeps a fractional gap."""
+    if frames == round(old_gap):
+        return old_gap
+    return float(frames)
+
+
+def new_key_frames(keys, row_frames):
+    """Key frames after the rows' F: the first key stays, the others are cumulative sums of F."""
+    out = [keys[0]]
+    for i, frames in enumerate(row_frames):
+        out.append(out[-1] + row_gap(frames, keys[i + 1] - keys[i]))
+    return out
+
+
+def check_rows(name, row_starts, keys):
+    """Raises when a per-subsequence list (its rows' start frames) no longer matches the keys."""
+    if len(row_starts) != len(keys) - 1 or any(abs(s - k) > FRAME_SNAP for s, k in zip(row_starts, keys)):
+        raise EaseError(
+            f"'{name}': the per-subsequence list does not match its {len(keys)} location keys "
+            f"(press 'Refresh from Keys')")
+
+
+def subsequence_rows(keys, old_accels, accel):
+    """The rows Refresh from Keys writes: (start, orig_frames, frames, accel) per subsequence.
+
+    A is kept from the old rows when their count matches, else it is the slider's `accel`."""
+    n = len(keys) - 1
+    keep = len(old_accels) == n
+    return [(keys[i], keys[i + 1] - keys[i], max(1, int(round(keys[i + 1] - keys[i]))),
+             old_accels[i] if keep else accel) for i in range(n)]
+
+
+class TimeMap:
+    """frame -> new frame, piecewise linear between the key frames (F changes move the keys)."""
+
+    def __init__(self, keys, new_keys):
+        self.keys = list(keys)
+        self.new_keys = list(new_keys)
+        self.scales = [(new_keys[i + 1] - new_keys[i]) / (keys[i + 1] - keys[i])
+                       for i in range(len(keys) - 1)]
+
+    def segment(self, x):
+        for i in range(len(self.keys) - 1):
+            if x < self.keys[i + 1] - KEY_MERGE:
+                return i
+        return len(self.keys) - 2
+
+    def __call__(self, x):
+        i = self.segment(x)
+        return self.new_keys[i] + (x - self.keys[i]) * self.scales[i]
+
+    def key(self, x, left_x, right_x):
+        """(frame, left handle frame, right handle frame) of a key moved by the map: a key on a
+        key-frame scales each handle with its own side's segment."""
+        keys, scales = self.keys, self.scales
+        at_key = min(range(len(keys)), key=lambda k: abs(keys[k] - x))
+        if abs(keys[at_key] - x) < KEY_MERGE:
+            left = scales[max(at_key - 1, 0)]
+            right = scales[min(at_key, len(scales) - 1)]
+        else:
+            left = right = scales[self.segment(x)]
+        nx = self(x)
+        return nx, nx + (left_x - x) * left, nx + (right_x - x) * right
+
+
+# --------------------------------------------------------------------------------------------
+# Frames <-> glTF seconds
+
+def export_rate(spans, fps, candidates):
+    """Frames per second of the exporter's frame -> seconds conversion.
+
+    spans: (frames, seconds) of each exported channel from its first to its last key; the
+    measured rate snaps to the first of `candidates` (fps, and the exporter's possible rules)
+    within 1e-4; fps when nothing was measured."""
+    rates = [frames / seconds for frames, seconds in spans if seconds > 0]
+    if not rates:
+        return fps
+    measured = sum(rates) / len(rates)
+    for candidate in candidates:
+        if abs(measured - candidate) <= 1e-4 * candidate:
+            return candidate
+    return measured
+
+
+def key_seconds(exported_times, new_keys, rate):
+    """--keys: the times the exporter wrote for the keys, or (when it sampled the curve) the
+    key frames through the frame -> seconds rule, as float32."""
+    if len(exported_times) == len(new_keys):
+        return list(exported_times)
+    t0 = exported_times[0]
+    return [f32(t0 + (k - new_keys[0]) / rate) for k in new_keys]
+
+
+def baked_keys(name, times, values, t0, rate, new_keys):
+    """(frames, Blender locations) of an eased channel (glTF seconds from t0, glTF axes).
+
+    Sample times within FRAME_SNAP of a key frame or a whole frame snap to it; a duplicate of a
+    key-frame time keeps the key-frame sample; glTF (x, y, z) -> Blender (x, -z, y)."""
+    if len(times) != len(values) or len(times) < 2:
+        raise EaseError(f"'{name}': eased channel has {len(times)} times, {len(values)} values")
+    frames, locations = [], []
+    for t, v in zip(times, values):
+        f = new_keys[0] + (t - t0) * rate
+        near_key = min(new_keys, key=lambda k: abs(k - f))
+        if abs(near_key - f) < FRAME_SNAP:
+            f = near_key
+        elif abs(round(f) - f) < FRAME_SNAP:
+            f = float(round(f))
+        location = (v[0], -v[2], v[1])
+        if frames and f - frames[-1] < KEY_MERGE:
+            if f in new_keys:
+                frames[-1], locations[-1] = f, location
+            continue
+        frames.append(f)
+        locations.append(location)
+    if abs(frames[0] - new_keys[0]) > FRAME_SNAP or abs(frames[-1] - new_keys[-1]) > FRAME_SNAP:
+        raise EaseError(f"'{name}': eased channel spans frames {frames[0]:g}-{frames[-1]:g}, "
+                        f"its keys {new_keys[0]:g}-{new_keys[-1]:g}")
+    return frames, locations
+
+
+# --------------------------------------------------------------------------------------------
+# Runs and the report
+
+def run_key(seconds, accels):
+    """Objects with equal key times and per-subsequence Δs (None: the global one) share a run."""
+    return ("accel", tuple(seconds)) if accels is None else ("accels", tuple(seconds), tuple(accels))
+
+
+def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel):
+    """The ease-gltf command of one run ("--flag=value": values that start with "-" must not
+    read as flags)."""
+    cmd = [binary, in_path, "-o", out_path, "--json", "-q",
+           "--fps=" + fmt_float(rate),
+           "--nodes=" + ",".join(nodes),
+           "--keys=" + ",".join(fmt_float(t) for t in seconds)]
+    if accels is not None:
+        cmd.append("--accels=" + ",".join(fmt_f32(a) for a in accels))
+    else:
+        cmd.append("--accel=" + fmt_f32(accel))
+    return cmd
+
+
+def retimed_channel(report, node_name, label):
+    """(the report's retimed channel of a node, None) or (None, why it was left as it is)."""
+    chans = [c for c in report["channels"] if c.get("node_name") == node_name]
+    if not chans:
+        raise EaseError(f"ease-gltf reported no channel for '{label}'")
+    for c in chans:
+        if c.get("status") == "retimed":
+            return c, None
+    return None, chans[0].get("reason") or chans[0].get("status")
+
+
+def measured_line(objects):
+    """The status-bar line of an Apply: per object, the measured Δ of each subsequence."""
+    parts = []
+    for name, info in objects.items():
+        measured = [s.get("measured_accel") for s in info["subsequences"]]
+        shown = ", ".join("-" if m is None else f"{m:.3f}" for m in measured)
+        parts.append(f"{name}: measured Δ {shown}")
+    return "Eased " + "; ".join(parts)
+
+
+# --------------------------------------------------------------------------------------------
+# The program
+
+def find_binary(pref_path, abspath=None):
+    """Path of the ease-gltf executable: the preference, else $EASE_GLTF_BIN, else PATH.
+
+    abspath: how a preference path is made absolute (Blender's `//` blend-relative paths)."""
+    path = (pref_path or "").strip()
+    origin = "the add-on preferences"
+    if not path:
+        path = os.environ.get(BINARY_ENV, "").strip()
+        origin = f"${BINARY_ENV}"
+    if not path:
+        found = shutil.which(BINARY_NAME)
+        if found:
+            return found
+        raise EaseError(f"{BINARY_NAME} not found on PATH: set its path in Preferences > Add-ons > "
+                        f"Ease glTF")
+    path = os.path.expanduser(abspath(path) if abspath else path)
+    if not os.path.isfile(path):
+        found = shutil.which(path) if os.sep not in path else None
+        if found:
+            return found
+        raise EaseError(f"{BINARY_NAME} binary not found at '{path}' (set in {origin})")
+    if not os.access(path, os.X_OK):
+        raise EaseError(f"{BINARY_NAME} binary '{path}' is not executable (set in {origin})")
+    return path
+
+
+def stderr_line(stderr):
+    """The line to show of a failed run: its last `error...` line, else its last line."""
+    lines = [ln.strip() for ln in (stderr or "").splitlines() if ln.strip()]
+    errors = [ln for ln in lines if ln.lower().startswith("error")]
+    if errors:
+        return errors[-1]
+    return lines[-1] if lines else ""
+
+
+def run(cmd, timeout=RUN_TIMEOUT):
+    """stdout of a successful run of the program; raises EaseError with its error line."""
+    try:
+        proc = subprocess.run(cmd, stdin=subprocess.DEVNULL, capture_output=True, text=True,
+                              errors="replace", timeout=timeout)
+    except FileNotFoundError:
+        raise EaseError(f"cannot run '{cmd[0]}': file not found") from None
+    except PermissionError:
+        raise EaseError(f"cannot run '{cmd[0]}': permission denied") from None
+    except subprocess.TimeoutExpired:
+        raise EaseError(f"'{cmd[0]}' did not finish in {timeout:.0f} s") from None
+    except OSError as exc:
+        raise EaseError(f"cannot run '{cmd[0]}': {exc.strerror or exc}") from None
+    if proc.returncode != 0:
+        line = stderr_line(proc.stderr)
+        if not line:
+            line = f"{os.path.basename(cmd[0])} exited with status {proc.returncode}"
+        raise EaseError(line)
+    return proc.stdout
+
+
+def parse_report(stdout, program):
+    """ease-gltf's JSON report, checked to have its `channels` list."""
+    try:
+        report = json.loads(stdout)
+    except ValueError as exc:
+        raise EaseError(f"{os.path.basename(program)} printed no readable JSON report ({exc})") from None
+    if not isinstance(report, dict) or not isinstance(report.get("channels"), list):
+        raise EaseError(f"{os.path.basename(program)}: the JSON report has no 'channels' list")
+    return report
+
+
+def run_binary(cmd):
+    """Run ease-gltf, return its JSON report; raises EaseError with its stderr line."""
+    return parse_report(run(cmd), cmd[0])
+
+
+class Model:
+    """The speed model as `ease-gltf model --json` prints it (docs/CLI.md).
+
+    accepted_range is what --accel accepts (the sliders' range); the thresholds give the
+    categories."""
+
+    def __init__(self, data, program="ease-gltf"):
+        def fail(what):
+            raise EaseError(f"{os.path.basename(program)} model --json: {what}")
+
+        def pair(key):
+            v = data.get(key)
+            if not (isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v) and v[0] < 0 < v[1]):
+                fail(f"'{key}' is not a range [lo < 0 < hi]")
+            return float(v[0]), float(v[1])
+
+        if not isinstance(data, dict):
+            fail("not a JSON object")
+        self.version = data.get("version")
+        self.name = data.get("name")
+        self.origin = data.get("origin")
+        self.positive_range = pair("positive_range")
+        self.accepted_range = pair("accepted_range")
+        th = data.get("thresholds")
+        if not (isinstance(th, dict) and _is_number(th.get("ease_in_below"))
+                and _is_number(th.get("ease_out_above")) and th["ease_in_below"] <= th["ease_out_above"]):
+            fail("'thresholds' needs ease_in_below <= ease_out_above")
+        self.ease_in_below = float(th["ease_in_below"])
+        self.ease_out_above = float(th["ease_out_above"])
+        self.coefficients = data.get("coefficients")
+
+    def category(self, accel):
+        """The report's category of a Δ (None: a part that stands still)."""
+        if accel is None:
+            return "still"
+        if accel < self.ease_in_below:
+            return "ease-in"
+        if accel > self.ease_out_above:
+            return "ease-out"
+        return "even"
+
+    def describe(self):
+        """Δ's meaning with this model's thresholds (the sliders' tooltip)."""
+        return (f"Average normalized acceleration Δ: > {self.ease_out_above:g} ease-out (accelerating "
+                f"away from a key-frame), < {self.ease_in_below:g} ease-in (decelerating into one), "
+                f"otherwise even")
+
+
+def _is_number(x):
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and x == x and abs(x) != float("inf")
+
+
+_ASKED = {}   # (question, path) -> (file identity, answer or EaseError)
+
+
+def _ask_once(question, path, answer):
+    """answer(path), remembered until the file at path changes (mtime, size, inode)."""
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise EaseError(f"cannot run '{path}': {exc.strerror or exc}") from None
+    ident = (st.st_mtime_ns, st.st_size, st.st_ino)
+    hit = _ASKED.get((question, path))
+    if hit is None or hit[0] != ident:
+        try:
+            hit = (ident, answer(path))
+        except EaseError as exc:
+            hit = (ident, exc)
+        _ASKED[(question, path)] = hit
+    if isinstance(hit[1], EaseError):
+        raise hit[1]
+    return hit[1]
+
+
+def _version(path):
+    out = run([path, "--version"], timeout=PROBE_TIMEOUT).strip()
+    first = out.splitlines()[0] if out else ""
+    words = first.split()
+    if len(words) != 2 or words[0] != BINARY_NAME:
+        shown = first if len(first) <= 60 else first[:57] + "..."
+        raise EaseError(f"'{path}' is not {BINARY_NAME} (--version printed '{shown}')")
+    return words[1]
+
+
+def _model(path):
+    stdout = run([path, "model", "--json"], timeout=PROBE_TIMEOUT)
+    try:
+        data = json.loads(stdout)
+    except ValueError as exc:
+        raise EaseError(f"{os.path.basename(path)} model --json printed no readable JSON ({exc})") from None
+    return Model(data, path)
+
+
+def binary_version(path):
+    """The version `path --version` gives if the program is ease-gltf; raises EaseError."""
+    return _ask_once("version", path, _version)
+
+
+def model_of(path):
+    """The speed model of the program at path (`model --json`), asked once per program file."""
+    return _ask_once("model", path, _model)
