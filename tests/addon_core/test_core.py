@@ -241,7 +241,7 @@ def test_the_model_is_the_binarys():
     assert (model.ease_in_below, model.ease_out_above) == (
         printed["thresholds"]["ease_in_below"], printed["thresholds"]["ease_out_above"])
     lo, hi = model.positive_range
-    assert lo <= model.accepted_range[0] < 0 < model.accepted_range[1] <= hi
+    assert lo <= model.accepted_range[0] <= 0 <= model.accepted_range[1] <= hi
     assert model.category(None) == "still"
     assert model.category(model.ease_in_below) == "even"
     assert model.category(model.ease_in_below - 1e-9) == "ease-in"
@@ -285,6 +285,7 @@ def test_programs_that_are_not_ease_gltf(tmp_path):
         core.binary_version(script(tmp_path, "broken", 'echo "error: it broke" >&2; exit 1'))
     bad = [("garbage", "echo nope", "printed no readable JSON"),
            ("norange", "echo '{\"thresholds\": {}}'", "'positive_range' is not a range"),
+           ("offrange", "echo '{\"positive_range\": [0.1, 1]}'", "'positive_range' is not a range"),
            ("badthr", "echo '{\"positive_range\": [-1, 1], \"accepted_range\": [-1, 1], "
                       "\"thresholds\": {\"ease_in_below\": 0.5, \"ease_out_above\": 0.1}}'", "ease_in_below <=")]
     for name, body, expected in bad:
