@@ -563,6 +563,18 @@ def test_sliders_follow_the_programs_model(eased, binary, tmp_path):
     U.addon_prefs().binary_path = binary
 
 
+def test_slider_ends_are_accepted_by_the_tool(eased):
+    """The slider stops where --accel stops: a value pushed beyond either end eases with the end."""
+    obj = U.make_object("Ends", CASES[24])
+    U.select_only(obj)
+    lo, hi = U.binary_model()["accepted_range"]
+    for pushed, end in ((5.0, hi), (-5.0, lo)):
+        bpy.context.scene.ease_gltf.accel = pushed
+        assert run_apply() == {'FINISHED'}
+        (run,) = last_report()["runs"]
+        assert f"--accel={end:g}" in run["command"], run["command"]
+
+
 def test_nothing_selected(eased):
     U.make_object("Unselected", CASES[24])
     U.select_only()
