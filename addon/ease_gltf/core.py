@@ -317,7 +317,8 @@ class Model:
 
         def pair(key):
             v = data.get(key)
-            if not (isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v) and v[0] <= 0 <= v[1]):
+            ok = isinstance(v, list) and len(v) == 2 and all(_is_number(x) for x in v)
+            if not (ok and v[0] <= 0 <= v[1]):
                 fail(f"'{key}' is not a range [lo <= 0 <= hi]")
             return float(v[0]), float(v[1])
 

@@ -48,7 +48,8 @@ def test_importing_the_core_does_not_import_bpy():
     code = ("import importlib.util, sys\n"
             f"spec = importlib.util.spec_from_file_location('core', {str(ADDON / 'core.py')!r})\n"
             "m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m)\n"
-            "print(sorted(n for n in sys.modules if n == 'bpy' or n.startswith(('bpy.', 'bpy_', 'mathutils'))))\n")
+            "blender = ('bpy', 'bpy.', 'bpy_', 'mathutils')\n"
+            "print(sorted(n for n in sys.modules if n.startswith(blender)))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]", out.stdout
 
@@ -287,7 +288,8 @@ def test_programs_that_are_not_ease_gltf(tmp_path):
            ("norange", "echo '{\"thresholds\": {}}'", "'positive_range' is not a range"),
            ("offrange", "echo '{\"positive_range\": [0.1, 1]}'", "'positive_range' is not a range"),
            ("badthr", "echo '{\"positive_range\": [-1, 1], \"accepted_range\": [-1, 1], "
-                      "\"thresholds\": {\"ease_in_below\": 0.5, \"ease_out_above\": 0.1}}'", "ease_in_below <=")]
+                      "\"thresholds\": {\"ease_in_below\": 0.5, \"ease_out_above\": 0.1}}'",
+            "ease_in_below <=")]
     for name, body, expected in bad:
         with pytest.raises(core.EaseError, match=expected):
             core.model_of(script(tmp_path, name, body))
