@@ -12,7 +12,8 @@ const OTHER_COMMANDS: &str = "Other commands (each has its own --help):
   ease-gltf batch IN... -o OUT_DIR    ease a whole library (parallel, resumable, sharded)
   ease-gltf analyze FILE              key-frames, measured and model Δ, category per subsequence
   ease-gltf chart FILE > chart.json   the spacing chart (F, A), to edit and apply with --chart
-  ease-gltf plot FILE [OTHER] --node NAME -o plot.svg";
+  ease-gltf plot FILE [OTHER] --node NAME -o plot.svg
+  ease-gltf model [--model FILE] --json   the speed model in use: Δ range, thresholds, table";
 
 /// Write hand-animation easing into glTF 2.0 animations.
 ///
