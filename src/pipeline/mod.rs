@@ -46,12 +46,11 @@ pub(crate) fn ease_with(
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.
     let defer = container != (Container::Gltf { embed: true });
-    let Retimed { dropped, deferred } = retime_tracks(&mut doc, &plan, opts, input, &mut report, defer)?;
+    let Retimed { dropped, deferred, baking } = retime_tracks(&mut doc, &plan, opts, input, &mut report, defer)?;
     if let Some(stamp) = &opts.stamp {
         stamp_asset(&mut doc, stamp.clone());
     }
-    let detailed = report.detailed;
-    let fill = |sink: &DeferredSink| bake_deferred(deferred, sink, opts, detailed, (input, output));
+    let fill = |sink: &DeferredSink| bake_deferred(deferred, sink, &baking, (input, output));
     let (stats, _, baked_later) =
         gltf::write::write_with(&mut doc, &dropped, output, container, fill).map_err(|e| match e {
             WriteError::Output(m) => Error::file(output, m),

@@ -6,7 +6,7 @@ use crate::plan::{Plan, TrackPlan};
 use crate::report::{ChannelReport, ChannelSummary, FollowerReport, WarpReport};
 use crate::retime::resample::Resampled;
 use crate::retime::{self, Baked};
-use crate::{Coherence, EaseOptions, Report};
+use crate::{Coherence, Report};
 use serde_json::Value;
 
 pub(crate) fn warn_if_baked(r: &TrackReport, t: &TrackPlan, report: &mut Report) {
@@ -82,8 +82,8 @@ pub(crate) fn warp_report(
     t: &TrackPlan,
     b: &Baked,
     followers: &[Resampled],
-    opts: &EaseOptions,
-    detailed: bool,
+    coherence: &Coherence,
+    (detailed, report_times): (bool, bool),
     report: &mut Report,
 ) {
     let node = t.world.or_else(|| t.channels.first().map(|c| c.1)).unwrap_or(0);
@@ -116,7 +116,7 @@ pub(crate) fn warp_report(
         }
     }
     list.sort_by_key(|f| f.channel);
-    let mode = if matches!(opts.coherence, Coherence::Driver { .. }) { "driver" } else { "node" };
+    let mode = if matches!(coherence, Coherence::Driver { .. }) { "driver" } else { "node" };
     report.warps.push(WarpReport {
         animation: t.animation,
         animation_name,
@@ -127,8 +127,8 @@ pub(crate) fn warp_report(
         samples: b.times.len(),
         largest_leap: leap,
         largest_leap_at: at,
-        times: if opts.report_times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
-        source_times: if opts.report_times { b.source_times.clone() } else { Vec::new() },
+        times: if report_times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
+        source_times: if report_times { b.source_times.clone() } else { Vec::new() },
         subsequences: if t.world.is_some() && detailed { b.subsequences.clone() } else { Vec::new() },
         followers: list,
     });

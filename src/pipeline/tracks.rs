@@ -22,7 +22,7 @@ use crate::gltf::Document;
 use crate::plan::{Plan, TrackPlan};
 use crate::retime::resample::{resample, Resampled};
 use crate::retime::{bake_at, bake_with, Baked, Extras, KeyTiming};
-use crate::{EaseOptions, Error, KeySpec, NodeTiming, Report, Result, Trajectory};
+use crate::{EaseOptions, Error, KeySpec, NodeTiming, Report, Result, SpeedModel, Trajectory};
 use rayon::prelude::*;
 use std::borrow::Borrow;
 use std::path::Path;
@@ -91,6 +91,52 @@ pub(crate) struct Retimed {
     pub dropped: Vec<usize>,
     /// Tracks whose samples are baked while the output is written (by their plan index).
     pub deferred: Vec<(usize, DeferredTrack)>,
+    /// How they are baked.
+    pub baking: Baking,
+}
+
+/// What decides a track's key-frames and Δs: the parts of the run's options that do, and the
+/// document's names (for the spacing chart's timings).
+pub(crate) struct Timing<'a> {
+    keys: &'a KeySpec,
+    accel: f64,
+    accels: Option<&'a [f64]>,
+    timings: &'a [NodeTiming],
+    names: Names,
+    /// For detected key-frames: frames are counted in it, and the model is the template.
+    fps: f64,
+    model: &'a SpeedModel,
+}
+
+impl<'a> Timing<'a> {
+    fn of(opts: &'a EaseOptions, names: Names) -> Self {
+        Timing {
+            keys: &opts.keys,
+            accel: opts.accel,
+            accels: opts.accels.as_deref(),
+            timings: &opts.timings,
+            names,
+            fps: opts.fps,
+            model: &opts.model,
+        }
+    }
+}
+
+/// How tracks are baked: the output's rate and drawings, the model, what the report measures.
+#[derive(Clone)]
+pub(crate) struct Baking {
+    fps: f64,
+    on: u32,
+    model: SpeedModel,
+    /// Per-subsequence rows (and the input's Δ for them).
+    detailed: bool,
+    report_times: bool,
+}
+
+impl Baking {
+    fn of(opts: &EaseOptions, detailed: bool) -> Self {
+        Baking { fps: opts.fps, on: opts.on, model: opts.model.clone(), detailed, report_times: opts.report_times }
+    }
 }
 
 /// What planning decided for a track: baked now, or planned now and baked into the output file.
@@ -113,8 +159,9 @@ pub(crate) fn retime_tracks(
     report: &mut Report,
     defer: bool,
 ) -> Result<Retimed> {
-    let names = Names::of(doc);
+    let timing = Timing::of(opts, Names::of(doc));
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
+    let baking = Baking::of(opts, detailed);
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
     let pool = work_keys(doc, plan, opts.fps) >= POOL_FROM_KEYS;
@@ -123,7 +170,7 @@ pub(crate) fn retime_tracks(
     let todo: Vec<Result<Todo>> = match defer {
         true => {
             let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
-            map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, opts, file, &names, &shared))
+            map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, &timing, file, &shared))
         }
         false => plan.tracks.iter().map(|_| Ok(Todo::Now)).collect(),
     };
@@ -135,7 +182,7 @@ pub(crate) fn retime_tracks(
         let baked_now: Vec<&TrackPlan> = batch.iter().zip(&now[base..]).filter(|(_, &n)| n).map(|(t, _)| t).collect();
         let mut done = match baked_now.is_empty() {
             true => Vec::new(), // nothing to bake now: no trip to the pool
-            false => map_on(pool, &baked_now, |t| retime_track(doc, t, opts, file, &names, detailed)),
+            false => map_on(pool, &baked_now, |t| retime_track(doc, t, &timing, &baking, file)),
         }
         .into_iter();
         for (k, t) in batch.iter().enumerate() {
@@ -152,7 +199,7 @@ pub(crate) fn retime_tracks(
             warn_if_baked(&r, t, report);
             channel_reports(doc, t, &r, report);
             if !t.followers.is_empty() {
-                warp_report(doc, t, &b, &followers, opts, detailed, report);
+                warp_report(doc, t, &b, &followers, &opts.coherence, (detailed, opts.report_times), report);
             }
             if t.world.is_none() {
                 writer.write(doc, t, b.times, times_hash, values);
@@ -163,7 +210,7 @@ pub(crate) fn retime_tracks(
         }
     }
     report.detailed = detailed;
-    Ok(Retimed { dropped: writer.finish(), deferred })
+    Ok(Retimed { dropped: writer.finish(), deferred, baking })
 }
 
 /// A track to be baked into the output file: where its data is, its key-frames, and its grid
@@ -185,19 +232,12 @@ pub(crate) struct Shared {
 /// Plans a track to be baked into the output file: its key-frames and output grid. Baked now
 /// instead when other channels follow it (they need its time warp), it is a world path (it
 /// needs its parents' motion), or its accessors are sparse.
-fn plan_deferred(
-    doc: &Document,
-    t: &TrackPlan,
-    opts: &EaseOptions,
-    file: &Path,
-    names: &Names,
-    shared: &Shared,
-) -> Result<Todo> {
+fn plan_deferred(doc: &Document, t: &TrackPlan, timing: &Timing, file: &Path, shared: &Shared) -> Result<Todo> {
     if !t.followers.is_empty() || t.world.is_some() {
         return Ok(Todo::Now);
     }
     match track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? {
-        Some(source) => Ok(Todo::Later(plan_source(doc, t, source, opts, file, names, shared)?)),
+        Some(source) => Ok(Todo::Later(plan_source(doc, t, source, timing, file, shared)?)),
         None => Ok(Todo::Now),
     }
 }
@@ -207,9 +247,8 @@ fn plan_source(
     doc: &Document,
     t: &TrackPlan,
     source: TrackSource,
-    opts: &EaseOptions,
+    timing: &Timing,
     file: &Path,
-    names: &Names,
     shared: &Shared,
 ) -> Result<DeferredTrack> {
     let (times, kept) = shared.times.get(&source, &doc.buffers).map_err(|m| Error::file(file, m))?;
@@ -217,7 +256,7 @@ fn plan_source(
         let track = source.read_with_times(&doc.buffers, times.to_vec()).map_err(|m| Error::file(file, m))?;
         Ok(trajectory(track))
     };
-    let (keys, accels) = track_timing(t, names, opts, file, &times, None, path)?;
+    let (keys, accels) = track_timing(t, timing, file, &times, None, path)?;
     let grid = shared.grids.get(&keys.output, &accels);
     Ok(DeferredTrack { source, times: kept.then_some(times), keys, grid })
 }
@@ -228,10 +267,10 @@ fn plan_source(
 pub(crate) fn bake_deferred(
     deferred: Vec<(usize, DeferredTrack)>,
     sink: &DeferredSink,
-    opts: &EaseOptions,
-    detailed: bool,
+    baking: &Baking,
     (input, output): (&Path, &Path),
 ) -> Result<(DeferredBounds, Vec<(usize, TrackReport)>)> {
+    let Baking { fps, ref model, detailed, report_times, .. } = *baking;
     let extras = Extras { tau: false, before: detailed };
     let samples = deferred.iter().map(|(_, d)| d.grid.times.len()).fold(0, usize::saturating_add);
     let bake = |(i, d): (usize, DeferredTrack)| {
@@ -241,11 +280,11 @@ pub(crate) fn bake_deferred(
         };
         let track = d.source.read_with_times(sink.buffers, times).map_err(|m| Error::file(input, m))?;
         let path = trajectory(track);
-        let mut baked = bake_at(&path, &d.keys, d.grid.grid(&opts.model), opts.fps, &opts.model, extras);
+        let mut baked = bake_at(&path, &d.keys, d.grid.grid(model), fps, model, extras);
         drop(d);
         let data = F32Data::new(std::mem::take(&mut baked.values), 3);
         sink.write_f32(i, &data.values).map_err(|m| Error::file(output, m))?;
-        let r = TrackReport::of(&baked, detailed, opts.report_times);
+        let r = TrackReport::of(&baked, detailed, report_times);
         // the bounds as JSON here, on the worker, not in the sequential document edit
         Ok(((i, bounds_json(&data.min), bounds_json(&data.max)), (i, r)))
     };
@@ -267,15 +306,8 @@ pub(crate) struct Done {
 }
 
 /// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
-pub(crate) fn retime_track(
-    doc: &Document,
-    t: &TrackPlan,
-    opts: &EaseOptions,
-    file: &Path,
-    names: &Names,
-    detailed: bool,
-) -> Result<Done> {
-    let mut baked = bake_track(doc, t, opts, file, names, detailed)?;
+fn retime_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Done> {
+    let mut baked = bake_track(doc, t, timing, baking, file)?;
     let values = F32Data::new(std::mem::take(&mut baked.values), 3);
     let times_hash = hash_f32s(&baked.times);
     if t.followers.is_empty() {
@@ -287,7 +319,7 @@ pub(crate) fn retime_track(
         .iter()
         .map(|f| {
             let keys = read_keys(doc, t.animation, f.sampler).map_err(|m| Error::file(file, m))?;
-            Ok(resample(&keys, f.kind, &warp, opts.on > 1))
+            Ok(resample(&keys, f.kind, &warp, baking.on > 1))
         })
         .collect::<Result<_>>()?;
     Ok(Done { baked, followers, values, times_hash })
@@ -297,20 +329,13 @@ pub(crate) fn retime_track(
 /// second (between keys a parent's rotation swings a child along an arc).
 pub(crate) const WORLD_SAMPLES_PER_FRAME: f64 = 4.0;
 
-/// Reads, eases and bakes one track; `detailed`: also measure the input for the report.
-pub(crate) fn bake_track(
-    doc: &Document,
-    t: &TrackPlan,
-    opts: &EaseOptions,
-    file: &Path,
-    names: &Names,
-    detailed: bool,
-) -> Result<Baked> {
+/// Reads, eases and bakes one track (with detailed reports, also measures the input).
+fn bake_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Baked> {
     let (path, world_keys) = match t.world {
         Some(node) => {
             let world = World::new(doc, t.animation).map_err(|m| Error::file(file, m))?;
             let path = world
-                .world_path(node, WORLD_SAMPLES_PER_FRAME * opts.fps)
+                .world_path(node, WORLD_SAMPLES_PER_FRAME * baking.fps)
                 .ok_or_else(|| Error::file(file, format!("animation {}: nothing moves node {node}", t.animation)))?;
             (path, Some(world.key_times(node)))
         }
@@ -320,43 +345,42 @@ pub(crate) fn bake_track(
         }
     };
     // τ is needed where other channels follow this one; the input's Δ for detailed reports
-    let extras = Extras { tau: !t.followers.is_empty(), before: detailed };
-    let (keys, accels) = track_timing(t, names, opts, file, path.times(), world_keys, || Ok(&path))?;
-    Ok(bake_with(&path, &keys, &accels, opts.fps, opts.on, &opts.model, extras))
+    let extras = Extras { tau: !t.followers.is_empty(), before: baking.detailed };
+    let (keys, accels) = track_timing(t, timing, file, path.times(), world_keys, || Ok(&path))?;
+    Ok(bake_with(&path, &keys, &accels, baking.fps, baking.on, &baking.model, extras))
 }
 
 /// A track's key-frames and the Δ of each subsequence, decided once for planning and baking
-/// alike: the spacing chart's timing for its node, else the key-frames of `opts.keys`
+/// alike: the spacing chart's timing for its node, else the key-frames of `--keys`
 /// ([`keys::from_times`] on its key `times`, else found in the motion of `path`, which is read
 /// only then) with `--accels` / `--accel`. `world_keys`: for a world-space path, the key times
 /// of the channels that move the node (what `--keys input` means there, not the polyline's
 /// samples).
 fn track_timing<P: Borrow<Trajectory>>(
     t: &TrackPlan,
-    names: &Names,
-    opts: &EaseOptions,
+    timing: &Timing,
     file: &Path,
     times: &[f64],
     world_keys: Option<Vec<f64>>,
     path: impl FnOnce() -> Result<P>,
 ) -> Result<(KeyTiming, Vec<f64>)> {
-    if let Some(timing) = timing_for(names, t, &opts.timings) {
-        return Ok((timing.keys.clone(), timing.accels.clone()));
+    if let Some(chart) = timing_for(&timing.names, t, timing.timings) {
+        return Ok((chart.keys.clone(), chart.accels.clone()));
     }
-    let keys = match (&opts.keys, world_keys) {
+    let keys = match (timing.keys, world_keys) {
         (KeySpec::Input, Some(keys)) => keys,
-        _ => match keys::from_times(&opts.keys, times, None, opts.fps) {
+        _ => match keys::from_times(timing.keys, times, None, timing.fps) {
             Some((_, keys)) => keys,
-            None => auto_keys(path()?.borrow(), opts.fps, &opts.model),
+            None => auto_keys(path()?.borrow(), timing.fps, timing.model),
         },
     };
-    let accels = accels_for(opts, t, file, keys.len())?;
+    let accels = accels_for(timing, t, file, keys.len())?;
     Ok((KeyTiming::same(keys), accels))
 }
 
 /// The Δ of each of the subsequences between `keys` key-frames (`--accels`, else `--accel`).
-pub(crate) fn accels_for(opts: &EaseOptions, t: &TrackPlan, file: &Path, keys: usize) -> Result<Vec<f64>> {
-    match &opts.accels {
+fn accels_for(timing: &Timing, t: &TrackPlan, file: &Path, keys: usize) -> Result<Vec<f64>> {
+    match timing.accels {
         Some(list) if list.len() != keys - 1 => Err(Error::Usage(format!(
             "{}: --accels has {} values but animation {} sampler {} has {} subsequences",
             file.display(),
@@ -365,8 +389,8 @@ pub(crate) fn accels_for(opts: &EaseOptions, t: &TrackPlan, file: &Path, keys: u
             t.sampler,
             keys - 1
         ))),
-        Some(list) => Ok(list.clone()),
-        None => Ok(vec![opts.accel; keys - 1]),
+        Some(list) => Ok(list.to_vec()),
+        None => Ok(vec![timing.accel; keys - 1]),
     }
 }
 
