@@ -7,6 +7,9 @@ use crate::retime::KeyTiming;
 use crate::Error;
 use serde_json::Value;
 
+/// The output frame rate when `--fps` is not given and the input is not sampled uniformly.
+pub const DEFAULT_FPS: f64 = 24.0;
+
 /// Frame rates the tool accepts: (0, 1000] frames per second.
 pub fn check_fps(fps: f64) -> Result<(), String> {
     match fps.is_finite() && fps > 0.0 && fps <= 1000.0 {
@@ -72,7 +75,9 @@ pub struct EaseOptions {
     /// Speed key-frames.
     pub keys: KeySpec,
     /// Output frame rate.
-    pub fps: f64,
+    /// Output frame rate; `None`: the input's when its retimed channels are sampled uniformly
+    /// at one rate (a DCC export samples every frame), else [`DEFAULT_FPS`].
+    pub fps: Option<f64>,
     /// 1: every frame, LINEAR; 2 or 3: a drawing every 2 or 3 frames, held (STEP).
     pub on: u32,
     /// Which nodes and animations.
@@ -120,7 +125,7 @@ impl Default for EaseOptions {
             accel: 0.0,
             accels: None,
             keys: KeySpec::default(),
-            fps: 24.0,
+            fps: None,
             on: 1,
             selection: Selection::default(),
             coherence: Coherence::default(),
@@ -144,7 +149,9 @@ impl EaseOptions {
         for a in self.accels.iter().flatten() {
             self.model.check_accel(*a).map_err(|e| Error::Usage(format!("--accels: {e}")))?;
         }
-        check_fps(self.fps).map_err(|e| Error::Usage(format!("--fps {e}")))?;
+        if let Some(fps) = self.fps {
+            check_fps(fps).map_err(|e| Error::Usage(format!("--fps {e}")))?;
+        }
         if !(1..=3).contains(&self.on) {
             return usage(format!("--on {} must be 1, 2 or 3", self.on));
         }

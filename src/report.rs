@@ -174,7 +174,11 @@ pub struct Report {
     pub version: &'static str,
     pub input: String,
     pub output: String,
+    /// The output frame rate.
     pub fps: f64,
+    /// Where it came from: `--fps`, `input` (the input is sampled uniformly at it) or
+    /// `default` (24: the input has no one rate).
+    pub fps_from: &'static str,
     pub on: u32,
     pub accel: f64,
     pub keys: serde_json::Value,
@@ -224,11 +228,16 @@ impl Report {
         };
         let _ = writeln!(
             s,
-            "ease-gltf: {} -> {}  (Δ {}, {} fps, {on}, keys: {})",
+            "ease-gltf: {} -> {}  (Δ {}, {} fps{}, {on}, keys: {})",
             self.input,
             self.output,
             self.accel,
             self.fps,
+            match self.fps_from {
+                "input" => " as the input",
+                "default" => " (the input has no one frame rate)",
+                _ => "",
+            },
             self.keys_text()
         );
         for c in &self.channels {

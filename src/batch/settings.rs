@@ -57,7 +57,7 @@ impl Settings {
             accel: self.accel.unwrap_or(d.accel),
             accels: self.accels.clone(),
             keys: self.keys.clone().unwrap_or(d.keys),
-            fps: self.fps.unwrap_or(d.fps),
+            fps: self.fps.or(d.fps),
             on: self.on.unwrap_or(d.on),
             animation: self.animation.clone(),
             model: self.model.clone(),
@@ -76,7 +76,8 @@ pub struct Pass {
     pub accel: f64,
     pub accels: Option<Vec<f64>>,
     pub keys: KeySpec,
-    pub fps: f64,
+    /// `None`: the input's rate (see [`crate::EaseOptions::fps`]).
+    pub fps: Option<f64>,
     pub on: u32,
     pub animation: Option<String>,
     pub model: Option<PathBuf>,
@@ -92,7 +93,7 @@ pub(crate) struct CanonicalPass<'a> {
     pub accel: f64,
     pub accels: Option<&'a [f64]>,
     pub keys: serde_json::Value,
-    pub fps: f64,
+    pub fps: Option<f64>,
     pub on: u32,
     /// sha256 of the coefficient table file, or "built-in".
     pub model: String,

@@ -54,8 +54,10 @@ struct Cli {
     keys: String,
 
     /// Output frame rate: the retimed track gets a key at every frame k/fps of its span.
-    #[arg(long, default_value_t = 24.0)]
-    fps: f64,
+    /// [default: the input's, when its retimed channels are sampled uniformly at one rate of 10
+    /// or more per second (a DCC export: 24, 25, 30, 60, 29.97...), else 24]
+    #[arg(long)]
+    fps: Option<f64>,
 
     /// Animate "on ones" (1, every frame, LINEAR) or "on twos/threes" (2, 3: a drawing every 2
     /// or 3 frames, held until the next, STEP), as hand animation is shown.

@@ -305,6 +305,15 @@ pub fn read_keys(doc: &Document, a: usize, s: usize) -> Result<Keys, String> {
     Ok(Keys { width: values.len() / slots, times, values, interpolation })
 }
 
+/// The key times of sampler `s` of animation `a`, checked as every reader checks them (finite,
+/// strictly increasing).
+pub fn sampler_times(doc: &Document, a: usize, s: usize) -> Result<Vec<f64>, String> {
+    let what = format!("animation {a} sampler {s}");
+    let sampler = &doc.array("animations")[a]["samplers"][s];
+    let input = get_usize(sampler, "input").ok_or_else(|| format!("{what} has no input"))?;
+    read_times(doc, &what, input, false)
+}
+
 /// What channel `c` of animation `a` animates: `target.path` (`translation`, `rotation`,
 /// `scale`, `weights`), or for a KHR_animation_pointer channel its JSON pointer (e.g.
 /// `/nodes/3/rotation`, `/materials/0/pbrMetallicRoughness/baseColorFactor`).

@@ -7,11 +7,13 @@
 //!   or planned now as data and baked while the output is written, straight into the file;
 //!   `grids` (output grids shared by tracks), `times` (equal input times read once), `writer`
 //!   (new accessors and samplers), `report` (the report's rows).
+//! - `rate`: the output frame rate (`--fps`, else the input's own, else 24).
 //! - [`ease_with`] (here): the order of the stages, the checks before anything is written, the
 //!   report's frame.
 
 mod grids;
 mod hash;
+mod rate;
 mod report;
 mod times;
 mod tracks;
@@ -22,6 +24,7 @@ use crate::gltf::{self, Document};
 use crate::{EaseOptions, Error, Report, Result};
 
 use crate::plan;
+use rate::RateFrom;
 use report::{channel_reports, kept_channel_reports, warn_if_baked};
 use serde_json::Value;
 use std::path::Path;
@@ -42,11 +45,12 @@ pub(crate) fn ease_with(
     let mut doc = read().map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
-    let mut report = new_report(input, output, opts);
+    let (fps, fps_from) = rate::output_rate(&doc, &plan, opts.fps).map_err(|m| Error::file(input, m))?;
+    let mut report = new_report(input, output, opts, (fps, fps_from));
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.
     let defer = container != (Container::Gltf { embed: true });
-    let Retimed { dropped, deferred, baking } = retime_tracks(&mut doc, &plan, opts, input, &mut report, defer)?;
+    let Retimed { dropped, deferred, baking } = retime_tracks(&mut doc, &plan, (opts, fps), input, &mut report, defer)?;
     if let Some(stamp) = &opts.stamp {
         stamp_asset(&mut doc, stamp.clone());
     }
@@ -104,13 +108,14 @@ fn refuse_overwriting_input(
     Ok(())
 }
 
-fn new_report(input: &Path, output: &Path, opts: &EaseOptions) -> Report {
+fn new_report(input: &Path, output: &Path, opts: &EaseOptions, (fps, fps_from): (f64, RateFrom)) -> Report {
     Report {
         tool: "ease-gltf",
         version: env!("CARGO_PKG_VERSION"),
         input: input.display().to_string(),
         output: output.display().to_string(),
-        fps: opts.fps,
+        fps,
+        fps_from: fps_from.as_str(),
         on: opts.on,
         accel: opts.accel,
         keys: opts.keys.to_json(),

@@ -109,14 +109,14 @@ pub(crate) struct Timing<'a> {
 }
 
 impl<'a> Timing<'a> {
-    fn of(opts: &'a EaseOptions, names: Names) -> Self {
+    fn of(opts: &'a EaseOptions, fps: f64, names: Names) -> Self {
         Timing {
             keys: &opts.keys,
             accel: opts.accel,
             accels: opts.accels.as_deref(),
             timings: &opts.timings,
             names,
-            fps: opts.fps,
+            fps,
             model: &opts.model,
         }
     }
@@ -134,8 +134,8 @@ pub(crate) struct Baking {
 }
 
 impl Baking {
-    fn of(opts: &EaseOptions, detailed: bool) -> Self {
-        Baking { fps: opts.fps, on: opts.on, model: opts.model.clone(), detailed, report_times: opts.report_times }
+    fn of(opts: &EaseOptions, fps: f64, detailed: bool) -> Self {
+        Baking { fps, on: opts.on, model: opts.model.clone(), detailed, report_times: opts.report_times }
     }
 }
 
@@ -148,28 +148,28 @@ enum Todo {
     Later(DeferredTrack),
 }
 
-/// Retimes every planned track (in parallel) and writes the results into the document and the
-/// report. With `defer`, tracks that nothing follows get their samplers and accessors now but
+/// Retimes every planned track (in parallel) at the output rate `fps` and writes the results
+/// into the document and the report. With `defer`, tracks that nothing follows get their samplers and accessors now but
 /// are baked later, straight into the output file ([`bake_deferred`]).
 pub(crate) fn retime_tracks(
     doc: &mut Document,
     plan: &Plan,
-    opts: &EaseOptions,
+    (opts, fps): (&EaseOptions, f64),
     file: &Path,
     report: &mut Report,
     defer: bool,
 ) -> Result<Retimed> {
-    let timing = Timing::of(opts, Names::of(doc));
+    let timing = Timing::of(opts, fps, Names::of(doc));
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
-    let baking = Baking::of(opts, detailed);
+    let baking = Baking::of(opts, fps, detailed);
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
-    let pool = work_keys(doc, plan, opts.fps) >= POOL_FROM_KEYS;
+    let pool = work_keys(doc, plan, fps) >= POOL_FROM_KEYS;
     // Tracks baked later are only planned here (small results): all of them in one pass. Their
     // errors are raised in track order, with those of the tracks baked now.
     let todo: Vec<Result<Todo>> = match defer {
         true => {
-            let shared = Shared { grids: Grids::new(opts.fps, opts.on), times: InputTimes::default() };
+            let shared = Shared { grids: Grids::new(fps, opts.on), times: InputTimes::default() };
             map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, &timing, file, &shared))
         }
         false => plan.tracks.iter().map(|_| Ok(Todo::Now)).collect(),

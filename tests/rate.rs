@@ -1,0 +1,99 @@
+//! The output's frame rate: by default the input's when it is sampled uniformly (a DCC export
+//! samples every frame at its scene rate), else 24; `--fps N` overrides; the report says which
+//! rate was used and why.
+
+mod common;
+
+use common::*;
+use std::path::{Path, PathBuf};
+
+/// Writes a baked .gltf (+ .bin) whose one node moves along a bent line, one key every 1/`fps` s
+/// for `frames` frames (times as a DCC writes them: frame / fps in f32).
+fn baked_file(dir: &Path, name: &str, fps: f64, frames: usize) -> PathBuf {
+    let times: Vec<f32> = (0..=frames).map(|k| (k as f64 / fps) as f32).collect();
+    let mut bin = Vec::new();
+    for t in &times {
+        bin.extend_from_slice(&t.to_le_bytes());
+    }
+    let n = times.len();
+    for k in 0..n {
+        let u = k as f64 / frames as f64;
+        // ease in and out along an L: a path with a corner, speed varying
+        let s = 3.0 * u * u - 2.0 * u * u * u;
+        let p = if s < 0.5 { [4.0 * s, 0.0, 0.0] } else { [2.0, 4.0 * (s - 0.5), 0.0] };
+        for c in p {
+            bin.extend_from_slice(&(c as f32).to_le_bytes());
+        }
+    }
+    let bin_name = format!("{name}.bin");
+    std::fs::write(dir.join(&bin_name), &bin).unwrap();
+    let t_max = *times.last().unwrap();
+    let json = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scene": 0, "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "Ball"}],
+        "buffers": [{"uri": bin_name, "byteLength": bin.len()}],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 4 * n},
+            {"buffer": 0, "byteOffset": 4 * n, "byteLength": 12 * n}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR", "min": [0.0], "max": [t_max]},
+            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3",
+             "min": [0.0, 0.0, 0.0], "max": [2.0, 2.0, 0.0]}
+        ],
+        "animations": [{"samplers": [{"input": 0, "output": 1, "interpolation": "LINEAR"}],
+                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}]}]
+    });
+    let path = dir.join(format!("{name}.gltf"));
+    std::fs::write(&path, serde_json::to_string_pretty(&json).unwrap()).unwrap();
+    path
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = repo().join("target/test-rate").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The output's key times as frames of `fps`: every one on a frame (to f32 rounding).
+fn frames_of(out: &Path, fps: f64) -> Vec<f64> {
+    let (times, _, _) = read_translation(out, 0, 0);
+    let frames: Vec<f64> = times.iter().map(|&t| t as f64 * fps).collect();
+    for f in &frames {
+        assert!((f - f.round()).abs() < 1e-3, "{}: time {} is not on a frame of {fps} fps", out.display(), f / fps);
+    }
+    frames
+}
+
+#[test]
+fn a_uniformly_sampled_input_keeps_its_rate() {
+    let dir = tmp("keeps");
+    for fps in [24.0, 25.0, 30.0, 60.0] {
+        let input = baked_file(&dir, &format!("ball{fps}"), fps, (2.0 * fps) as usize);
+        let out = dir.join(format!("ball{fps}_out.glb"));
+        let report = ease(&input, &out, &["--accel", "0.3"]);
+        assert_eq!(report["fps"].as_f64(), Some(fps), "{report}");
+        assert_eq!(report["fps_from"], "input", "{report}");
+        let frames = frames_of(&out, fps);
+        assert_eq!(frames.len(), (2.0 * fps) as usize + 1, "one key per frame at the input's rate");
+        assert_valid(&[out]);
+    }
+}
+
+#[test]
+fn fps_overrides_and_an_unevenly_keyed_input_gets_24() {
+    let dir = tmp("overrides");
+    let input = baked_file(&dir, "ball30", 30.0, 60);
+    let out = dir.join("ball30_at_24.glb");
+    // key-frames at the ends only: every output time is a frame of the rate asked for
+    let report = ease(&input, &out, &["--accel", "0.3", "--fps", "24", "--keys", "0,2"]);
+    assert_eq!((report["fps"].as_f64(), report["fps_from"].as_str()), (Some(24.0), Some("--fps")));
+    assert_eq!(frames_of(&out, 24.0).len(), 49);
+    // a hand-keyed input (keys 0.5 s and more apart): the default rate
+    let hand = fixture("bouncing_ball.glb");
+    let out = dir.join("ball_default.glb");
+    let report = ease(&hand, &out, &["--accel", "0.2"]);
+    assert_eq!((report["fps"].as_f64(), report["fps_from"].as_str()), (Some(24.0), Some("default")), "{report}");
+}
