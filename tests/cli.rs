@@ -282,7 +282,13 @@ fn preservation_of_everything_not_touched() {
     let out = dir.path().join("p.glb");
     ease(&input, &out, &["--accel", "0.2"]);
     let a = glb_json(&input);
-    let b = glb_json(&out);
+    let mut b = glb_json(&out);
+    // the asset as it was, plus the record of the key-frames used (every other extra kept)
+    let extras = b["asset"]["extras"].as_object_mut().expect("the output records its key-frames");
+    assert!(extras.remove("ease-gltf").is_some_and(|r| r["key_frames"].is_array()));
+    if extras.is_empty() && a["asset"].get("extras").is_none() {
+        b["asset"].as_object_mut().unwrap().remove("extras");
+    }
     for key in [
         "asset",
         "scene",

@@ -13,7 +13,6 @@ use crate::gltf::Document;
 use crate::retime::KeyTiming;
 use crate::{Error, NodeTiming, SpeedModel};
 use serde::{Deserialize, Serialize};
-use serde_json::Value;
 
 /// The chart file.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -104,16 +103,16 @@ pub fn chart_of(analysis: &FileAnalysis, names: &Names) -> Chart {
     }
 }
 
-/// The timings an edited chart asks for, checked against the input document, and the value to
-/// record in the output's `asset.extras["ease-gltf"]` (the output key-frame times, so that the
-/// chart of the output has exactly these key-frames). Errors are usage errors naming the chart.
+/// The timings an edited chart asks for, checked against the input document. (The output records
+/// the key-frames it was eased with, as every output does, so the chart of the output has
+/// exactly these key-frames.) Errors are usage errors naming the chart.
 pub fn timings_from_chart(
     text: &str,
     chart_name: &str,
     doc: &Document,
     input: &std::path::Path,
     model: &SpeedModel,
-) -> Result<(Vec<NodeTiming>, Value), Error> {
+) -> Result<Vec<NodeTiming>, Error> {
     let err = |m: String| Error::Usage(format!("{chart_name}: {m}"));
     let chart: Chart = serde_json::from_str(text).map_err(|e| err(format!("not a spacing chart: {e}")))?;
     if chart.chart != "ease-gltf spacing chart" || chart.version != 1 {
@@ -131,7 +130,6 @@ pub fn timings_from_chart(
         &AnalyzeOptions { keys: crate::KeySpec::Input, fps, ..Default::default() },
     )?;
     let mut timings = Vec::new();
-    let mut record = Vec::new();
     let mut seen: Vec<(usize, Option<usize>)> = Vec::new();
     for cn in &chart.nodes {
         let who = format!("node {}", serde_json::to_string(&cn.node).unwrap());
@@ -221,7 +219,6 @@ pub fn timings_from_chart(
                 let t = output.last().unwrap() + q.frames / fps;
                 output.push(t as f32 as f64);
             }
-            record.push(serde_json::json!({"animation": c.animation, "node": node, "keys": output}));
             timings.push(NodeTiming {
                 node: node.to_string(),
                 animation: Some(c.animation.to_string()),
@@ -230,5 +227,5 @@ pub fn timings_from_chart(
             });
         }
     }
-    Ok((timings, serde_json::json!({ "chart": record })))
+    Ok(timings)
 }

@@ -7,15 +7,20 @@
 //! | `input` | every input key | every input key | every input key |
 //! | `T1,T2,...` | the listed ones | the listed ones | the listed ones |
 //!
-//! Listed and recorded times snap to the channel's keys ([`listed_key_times`]). Only the
+//! Listed and recorded times snap to the channel's keys ([`listed_key_times`]). Every output
+//! records the key-frames it was eased with ([`KeyFrames`]), so `auto` on an eased file finds
+//! the key poses it had, not new ones in the eased motion. Only the
 //! detection needs the channel's positions: [`from_times`] says when they are not needed, so a
 //! caller reads them only then.
 
 use super::{auto_keys, keys_one_frame_apart};
 use crate::geometry::Path;
+use crate::gltf::Document;
 use crate::model::SpeedModel;
 use crate::retime::listed_key_times;
 use crate::KeySpec;
+use serde_json::{json, Value};
+use std::collections::HashMap;
 
 /// Where a channel's key-frames came from (as `analyze` reports it).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,6 +70,67 @@ pub fn key_frames(
     from_times(spec, path.times(), recorded, fps).unwrap_or_else(|| (KeysFrom::Detected, auto_keys(path, fps, model)))
 }
 
+/// The key-frames an easing run used, as every output records them in
+/// `asset.extras["ease-gltf"].key_frames`: output key-frame times per (animation, node), one
+/// entry per distinct list (a character's tracks often share theirs):
+///
+/// ```json
+/// "key_frames": [{"times": [0.0, 0.5, 1.25], "nodes": [[0, 3], [0, 7]]}]
+/// ```
+///
+/// Outputs of `--chart` runs before this record held `"chart": [{"animation", "node", "keys"}]`;
+/// both are read.
+#[derive(Clone, Debug, Default)]
+pub struct KeyFrames {
+    groups: Vec<(Vec<f64>, Vec<[usize; 2]>)>,
+    by_bits: HashMap<Vec<u64>, usize>,
+}
+
+impl KeyFrames {
+    /// Records `times` as the key-frames of `node` in `animation`.
+    pub fn add(&mut self, animation: usize, node: usize, times: &[f64]) {
+        let bits: Vec<u64> = times.iter().map(|t| t.to_bits()).collect();
+        let next = self.groups.len();
+        let g = *self.by_bits.entry(bits).or_insert(next);
+        if g == next {
+            self.groups.push((times.to_vec(), Vec::new()));
+        }
+        self.groups[g].1.push([animation, node]);
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.groups.is_empty()
+    }
+
+    /// The `key_frames` member.
+    pub fn to_json(&self) -> Value {
+        Value::Array(self.groups.iter().map(|(times, nodes)| json!({"times": times, "nodes": nodes})).collect())
+    }
+
+    /// The key-frames recorded in `doc`, by (animation, node); what cannot be read is ignored.
+    pub fn recorded_in(doc: &Document) -> HashMap<(usize, usize), Vec<f64>> {
+        let mut out = HashMap::new();
+        let record = doc.json.pointer("/asset/extras/ease-gltf");
+        let times_of = |v: Option<&Value>| -> Option<Vec<f64>> { v?.as_array()?.iter().map(Value::as_f64).collect() };
+        for group in record.and_then(|r| r.get("key_frames")).and_then(Value::as_array).into_iter().flatten() {
+            let Some(times) = times_of(group.get("times")) else { continue };
+            for pair in group.get("nodes").and_then(Value::as_array).into_iter().flatten() {
+                let index = |i: usize| pair.get(i).and_then(Value::as_u64).map(|x| x as usize);
+                if let (Some(a), Some(n)) = (index(0), index(1)) {
+                    out.insert((a, n), times.clone());
+                }
+            }
+        }
+        for e in record.and_then(|r| r.get("chart")).and_then(Value::as_array).into_iter().flatten() {
+            let index = |k: &str| e.get(k).and_then(Value::as_u64).map(|x| x as usize);
+            if let (Some(a), Some(n), Some(times)) = (index("animation"), index("node"), times_of(e.get("keys"))) {
+                out.entry((a, n)).or_insert(times);
+            }
+        }
+        out
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -73,6 +139,24 @@ mod tests {
     fn path(times: &[f64]) -> Path {
         let points: Vec<DVec3> = (0..times.len()).map(|i| DVec3::new((i * i) as f64, 0.0, 0.0)).collect();
         Path::linear(times.to_vec(), &points)
+    }
+
+    #[test]
+    fn recorded_key_frames_read_back_in_both_forms() {
+        let mut k = KeyFrames::default();
+        k.add(0, 3, &[0.0, 0.5, 1.25]);
+        k.add(1, 2, &[0.0, 2.0]);
+        k.add(0, 7, &[0.0, 0.5, 1.25]);
+        let record = k.to_json();
+        assert_eq!(record.as_array().unwrap().len(), 2, "one entry per distinct list");
+        let old = json!([{"animation": 2, "node": 5, "keys": [0.0, 1.0]}, {"animation": 0, "node": 3, "keys": [9.0]}]);
+        let text = json!({"asset": {"version": "2.0", "extras": {"ease-gltf": {"key_frames": record, "chart": old}}}});
+        let doc = crate::gltf::read::parse(text.to_string().as_bytes(), std::path::Path::new(".")).unwrap();
+        let r = KeyFrames::recorded_in(&doc);
+        assert_eq!(r.len(), 4);
+        assert_eq!(r[&(0, 7)], vec![0.0, 0.5, 1.25]);
+        assert_eq!(r[&(0, 3)], vec![0.0, 0.5, 1.25], "the new record wins over the old");
+        assert_eq!(r[&(2, 5)], vec![0.0, 1.0]);
     }
 
     #[test]

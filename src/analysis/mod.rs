@@ -30,7 +30,6 @@ use crate::retime::samples::sample_times;
 use crate::KeySpec;
 use glam::DVec3;
 use serde::Serialize;
-use serde_json::Value;
 
 pub use detect::{detect_keys, detect_keys_baseline, detect_keys_in_positions, BaselineOptions, DetectOptions};
 pub use fit::{fit_model, ModelFit};
@@ -231,21 +230,6 @@ pub struct FileAnalysis {
     pub skipped: Vec<String>,
 }
 
-/// Key-frame times recorded in `asset.extras["ease-gltf"].chart` by a `--chart` run, per
-/// (animation, node).
-fn recorded_keys(doc: &Document) -> Vec<(usize, usize, Vec<f64>)> {
-    let list = doc.json.pointer("/asset/extras/ease-gltf/chart").and_then(Value::as_array);
-    list.into_iter()
-        .flatten()
-        .filter_map(|e| {
-            let a = e.get("animation")?.as_u64()? as usize;
-            let n = e.get("node")?.as_u64()? as usize;
-            let keys: Option<Vec<f64>> = e.get("keys")?.as_array()?.iter().map(Value::as_f64).collect();
-            Some((a, n, keys?))
-        })
-        .collect()
-}
-
 /// Analyzes every selected translation channel of the file at `path`.
 pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
     let doc = crate::gltf::read::read(path).map_err(|m| crate::Error::file(path, m))?;
@@ -255,7 +239,7 @@ pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Res
 /// Analyzes a document read from `path` (for messages).
 pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
     let plan = crate::plan::plan(doc, &opts.selection, &crate::plan::Coherence::None, path)?;
-    let recorded = recorded_keys(doc);
+    let recorded = keys::KeyFrames::recorded_in(doc);
     let mut channels = Vec::new();
     for t in &plan.tracks {
         let track =
@@ -263,8 +247,8 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         let traj = crate::trajectory(track);
         let baked = keys_one_frame_apart(traj.times());
         for &(c, node) in &t.channels {
-            let rec = recorded.iter().find(|r| r.0 == t.animation && r.1 == node).map(|r| r.2.clone());
-            let (from, keys) = keys::key_frames(&opts.keys, &traj, rec.as_deref(), opts.fps, &opts.model);
+            let rec = recorded.get(&(t.animation, node)).map(Vec::as_slice);
+            let (from, keys) = keys::key_frames(&opts.keys, &traj, rec, opts.fps, &opts.model);
             let keys_from = from.as_str();
             let (samples, key_index) = Samples::of_path(&traj, opts.fps).with_keys(&traj, &keys, opts.fps);
             let subsequences = analyze_samples(&samples, &key_index, opts.fps, &opts.model);

@@ -11,7 +11,7 @@ use std::process::ExitCode;
 ///
 /// Per channel: the speed key-frames used (with `--keys auto`, the default: found in the motion
 /// where the keys are one frame apart, as in a baked animation; the input keys otherwise; or the
-/// ones recorded by a `--chart` run), and per subsequence its start and end, frames, length,
+/// ones an easing run recorded in the file), and per subsequence its start and end, frames, length,
 /// the measured Δ (Eq. 1-2), the best-fitting model Δ (least squares of the model curve to the
 /// normalized speeds, inside the positive-speed range), the model error (mean absolute
 /// difference of normalized speeds) and the category (ease-in Δ < -0.10, ease-out Δ > 0.11,

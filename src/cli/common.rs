@@ -10,7 +10,7 @@ use std::process::ExitCode;
 
 #[derive(Args, Debug, Clone)]
 pub struct Common {
-    /// Speed key-frames: `auto` (recorded by a --chart run, else found in channels whose keys
+    /// Speed key-frames: `auto` (those an easing run recorded in the file, else found in channels whose keys
     /// are one frame apart, else every input key), `input` (every input key), or times in
     /// seconds, comma-separated.
     #[arg(long, default_value = "auto")]

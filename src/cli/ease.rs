@@ -46,8 +46,9 @@ struct Cli {
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     accels: Option<Vec<f64>>,
 
-    /// Speed key-frames: `auto` (found in the motion of channels whose keys are one frame apart,
-    /// as in a baked animation; every keyframe of other channels), `input` (every keyframe of the
+    /// Speed key-frames: `auto` (those an earlier easing recorded in the file, else found in the
+    /// motion of channels whose keys are one frame apart, as in a baked animation, else every
+    /// keyframe), `input` (every keyframe of the
     /// channel) or times in seconds, comma-separated (the channel's first and last keys are
     /// always key-frames).
     #[arg(long, default_value = "auto")]
@@ -127,21 +128,14 @@ fn coherence(cli: &Cli) -> Result<Coherence, Error> {
 
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
     let model = load_model(&cli.model)?;
-    let (timings, stamp) = match &cli.chart {
-        None => (Vec::new(), None),
+    let timings = match &cli.chart {
+        None => Vec::new(),
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|e| {
                 Error::Usage(format!("{}: cannot read --chart: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
             })?;
             let doc = ease_gltf::gltf::read::read(&cli.input).map_err(|m| Error::file(&cli.input, m))?;
-            let (t, s) = ease_gltf::analysis::chart::timings_from_chart(
-                &text,
-                &p.display().to_string(),
-                &doc,
-                &cli.input,
-                &model,
-            )?;
-            (t, Some(s))
+            ease_gltf::analysis::chart::timings_from_chart(&text, &p.display().to_string(), &doc, &cli.input, &model)?
         }
     };
     Ok(EaseOptions {
@@ -156,7 +150,7 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         embed: cli.embed,
         in_place: cli.in_place,
         timings,
-        stamp,
+        stamp: None,
         // --json shows every subsequence; -q alone shows nothing, so nothing is measured for it
         detail: if cli.json { Some(true) } else { cli.quiet.then_some(false) },
         report_times: cli.json,

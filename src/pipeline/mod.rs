@@ -23,6 +23,7 @@ use crate::gltf::write::{planned_paths, Container, DeferredSink, WriteError};
 use crate::gltf::{self, Document};
 use crate::{EaseOptions, Error, Report, Result};
 
+use crate::analysis::keys::KeyFrames;
 use crate::plan;
 use rate::RateFrom;
 use report::{channel_reports, kept_channel_reports, warn_if_baked};
@@ -50,10 +51,9 @@ pub(crate) fn ease_with(
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.
     let defer = container != (Container::Gltf { embed: true });
-    let Retimed { dropped, deferred, baking } = retime_tracks(&mut doc, &plan, (opts, fps), input, &mut report, defer)?;
-    if let Some(stamp) = &opts.stamp {
-        stamp_asset(&mut doc, stamp.clone());
-    }
+    let Retimed { dropped, deferred, baking, key_frames } =
+        retime_tracks(&mut doc, &plan, (opts, fps), input, &mut report, defer)?;
+    record_run(&mut doc, opts.stamp.as_ref(), &key_frames);
     let fill = |sink: &DeferredSink| bake_deferred(deferred, sink, &baking, (input, output));
     let (stats, _, baked_later) =
         gltf::write::write_with(&mut doc, &dropped, output, container, fill).map_err(|e| match e {
@@ -128,13 +128,25 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions, (fps, fps_from): 
     }
 }
 
-/// Sets `asset.extras["ease-gltf"]`, keeping every other extra.
-fn stamp_asset(doc: &mut Document, stamp: Value) {
+/// Writes `asset.extras["ease-gltf"]` (keeping every other extra): the members of `stamp` (a
+/// batch's up-to-date stamp) and the key-frames the run used (analysis::keys::KeyFrames).
+/// Nothing when there is neither.
+fn record_run(doc: &mut Document, stamp: Option<&Value>, key_frames: &KeyFrames) {
+    if stamp.is_none() && key_frames.is_empty() {
+        return;
+    }
+    let mut record = match stamp {
+        Some(Value::Object(m)) => m.clone(),
+        _ => serde_json::Map::new(),
+    };
+    if !key_frames.is_empty() {
+        record.insert("key_frames".into(), key_frames.to_json());
+    }
     let asset = doc.json.as_object_mut().unwrap().entry("asset").or_insert_with(|| Value::Object(Default::default()));
     if let Some(asset) = asset.as_object_mut() {
         let extras = asset.entry("extras").or_insert_with(|| Value::Object(Default::default()));
         if let Some(extras) = extras.as_object_mut() {
-            extras.insert("ease-gltf".into(), stamp);
+            extras.insert("ease-gltf".into(), Value::Object(record));
         }
     }
 }

@@ -1,15 +1,16 @@
 //! The output frame rate: `--fps` when given, else the input's own when it has one, else 24.
 //!
 //! A DCC export samples every frame at the scene's rate (Blender's glTF exporter by default), so
-//! its keys sit at frame / fps. The input *has* a rate when every retimed channel with 4 or more
-//! keys is sampled uniformly (each gap within 2 % of the median gap, as
-//! [`crate::analysis::keys_one_frame_apart`] reads "one frame apart"), all at the same rate, and
-//! that rate, (keys - 1) / span, is a whole number or an NTSC rate (n × 1000/1001) to 0.02 % (the
-//! two differ by 0.1 %): it is then snapped to it, so f32 times 1/30 s apart give exactly 30. Channels keyed by hand (few
-//! keys, or uneven) have no rate and do not vote; a file whose channels disagree keeps 24, and
-//! the report says why.
+//! its keys sit at frame / fps; some exporters then drop keys where nothing moves, leaving gaps.
+//! A channel *has* a rate when its keys (4 or more) all sit on the frames of one whole or NTSC
+//! rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, with two neighbouring frames
+//! somewhere (the rate is then 1 / the smallest gap, snapped: f32 times 1/30 s apart give exactly
+//! 30; a whole rate is tried before its NTSC neighbour, and over a second or more the 0.1 %
+//! between them moves the frames apart by more than the tolerance). The input has a rate when
+//! every retimed channel that has one (a driver's world path: the channels that follow it) has
+//! the same, and no channel with 4 or more keys has none. Channels keyed by hand (keys 0.1 s or
+//! more apart) have none; a file whose channels disagree keeps 24, and the report says why.
 
-use crate::analysis::keys_one_frame_apart;
 use crate::gltf::animation::sampler_times;
 use crate::gltf::Document;
 use crate::options::DEFAULT_FPS;
@@ -37,33 +38,52 @@ impl RateFrom {
     }
 }
 
-/// The whole-number or NTSC rate that key times `times` are sampled at, if they are sampled
-/// uniformly (see the module doc).
+/// The whole-number or NTSC rate whose frames key times `times` sit on, if any (see the
+/// module doc).
 pub fn sampling_rate(times: &[f64]) -> Option<f64> {
-    if !keys_one_frame_apart(times) {
+    if times.len() < 4 {
         return None;
     }
-    // keys, not gaps, over the span: the f32 rounding of each time does not add up
-    let raw = (times.len() - 1) as f64 / (times[times.len() - 1] - times[0]);
-    let near = |r: f64| ((raw - r).abs() <= 2e-4 * r).then_some(r);
-    near(raw.round()).or_else(|| near((raw * 1.001).round() * 1000.0 / 1001.0))
+    let gap = times.windows(2).map(|p| p[1] - p[0]).fold(f64::INFINITY, f64::min);
+    if !(gap > 0.0 && gap <= 0.1 + 1e-9) {
+        return None; // fewer than 10 frames per second: keyed by hand
+    }
+    // two neighbouring frames somewhere: the rate is about 1 / the smallest gap (f32 times
+    // round each gap by up to 2 ulp: 0.1 % at 100 s and 60 fps)
+    let raw = 1.0 / gap;
+    [raw.round(), (raw * 1.001).round() * 1000.0 / 1001.0]
+        .into_iter()
+        .filter(|r| (raw - r).abs() <= 2e-3 * r)
+        .find(|&r| on_frames(times, r))
+}
+
+/// Whether every time is a whole frame of `rate` (to 1/1000 frame, and f32 rounding).
+fn on_frames(times: &[f64], rate: f64) -> bool {
+    times.iter().all(|&t| {
+        let f = t * rate;
+        (f - f.round()).abs() <= 1e-3 + 1e-6 * f.abs()
+    })
 }
 
 /// The output rate for `plan`'s tracks of `doc`, and where it came from. Each time accessor is
-/// read once (tracks often share one); world-space paths (whose channels are their own
-/// ancestors') do not vote.
+/// read once (tracks often share one). A world path votes with the channels that follow it.
 pub fn output_rate(doc: &Document, plan: &Plan, given: Option<f64>) -> Result<(f64, RateFrom), String> {
     if let Some(fps) = given {
         return Ok((fps, RateFrom::Given));
     }
     let mut rate: Option<f64> = None;
     let mut seen = HashSet::new();
-    for t in plan.tracks.iter().filter(|t| t.world.is_none()) {
-        let input = doc.array("animations")[t.animation]["samplers"][t.sampler].get("input");
+    // a world path's own samplers are its node's and ancestors' channels: its followers
+    let samplers = plan.tracks.iter().flat_map(|t| match t.world {
+        None => vec![(t.animation, t.sampler)],
+        Some(_) => t.followers.iter().map(|f| (t.animation, f.sampler)).collect(),
+    });
+    for (a, s) in samplers {
+        let input = doc.array("animations")[a]["samplers"][s].get("input");
         if input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
             continue; // the same times as a track seen already
         }
-        let times = sampler_times(doc, t.animation, t.sampler)?;
+        let times = sampler_times(doc, a, s)?;
         if times.len() < 4 {
             continue; // too few keys to say
         }
@@ -93,6 +113,10 @@ mod tests {
         assert_eq!(sampling_rate(&frames(24.3, 50)), None);
         assert_eq!(sampling_rate(&[0.0, 0.5, 1.0, 1.5, 2.0]), None);
         assert_eq!(sampling_rate(&frames(30.0, 3)), None);
+        // an exporter that drops keys where nothing moves: still on the frames (Fox.glb's Run)
+        let mut sparse = frames(24.0, 60);
+        sparse.drain(10..15);
+        assert_eq!(sampling_rate(&sparse), Some(24.0));
         let mut uneven = frames(30.0, 40);
         uneven[20] += 0.004;
         assert_eq!(sampling_rate(&uneven), None);

@@ -10,7 +10,8 @@ use super::times::InputTimes;
 use super::writer::TrackWriter;
 
 use super::DETAIL_LIMIT;
-use crate::analysis::{auto_keys, keys};
+use crate::analysis::auto_keys;
+use crate::analysis::keys::{self, KeyFrames};
 use crate::gltf::accessor::{bounds_json, F32Data};
 use crate::gltf::animation::trajectory;
 use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
@@ -23,8 +24,10 @@ use crate::plan::{Plan, TrackPlan};
 use crate::retime::resample::{resample, Resampled};
 use crate::retime::{bake_at, bake_with, Baked, Extras, KeyTiming};
 use crate::{EaseOptions, Error, KeySpec, NodeTiming, Report, Result, SpeedModel, Trajectory};
+use glam::DVec3;
 use rayon::prelude::*;
 use std::borrow::Borrow;
+use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -93,6 +96,21 @@ pub(crate) struct Retimed {
     pub deferred: Vec<(usize, DeferredTrack)>,
     /// How they are baked.
     pub baking: Baking,
+    /// The output key-frames of every retimed track, to record in the output.
+    pub key_frames: KeyFrames,
+}
+
+/// The node whose recorded key-frames a track takes: the driver's (world path), or the first
+/// node its sampler moves.
+fn track_node(t: &TrackPlan) -> usize {
+    t.world.or_else(|| t.channels.first().map(|&(_, n)| n)).unwrap_or(0)
+}
+
+/// Records a track's output key-frames for every node it moves (or the world path's node).
+fn record(key_frames: &mut KeyFrames, t: &TrackPlan, keys: &[f64]) {
+    for node in t.channels.iter().map(|&(_, n)| n).chain(t.world) {
+        key_frames.add(t.animation, node, keys);
+    }
 }
 
 /// What decides a track's key-frames and Δs: the parts of the run's options that do, and the
@@ -103,19 +121,22 @@ pub(crate) struct Timing<'a> {
     accels: Option<&'a [f64]>,
     timings: &'a [NodeTiming],
     names: Names,
+    /// Key-frames an earlier run recorded in the input, by (animation, node).
+    recorded: HashMap<(usize, usize), Vec<f64>>,
     /// For detected key-frames: frames are counted in it, and the model is the template.
     fps: f64,
     model: &'a SpeedModel,
 }
 
 impl<'a> Timing<'a> {
-    fn of(opts: &'a EaseOptions, fps: f64, names: Names) -> Self {
+    fn of(opts: &'a EaseOptions, fps: f64, doc: &Document) -> Self {
         Timing {
             keys: &opts.keys,
             accel: opts.accel,
             accels: opts.accels.as_deref(),
             timings: &opts.timings,
-            names,
+            names: Names::of(doc),
+            recorded: KeyFrames::recorded_in(doc),
             fps,
             model: &opts.model,
         }
@@ -159,11 +180,12 @@ pub(crate) fn retime_tracks(
     report: &mut Report,
     defer: bool,
 ) -> Result<Retimed> {
-    let timing = Timing::of(opts, fps, Names::of(doc));
+    let timing = Timing::of(opts, fps, doc);
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let baking = Baking::of(opts, fps, detailed);
     let mut writer = TrackWriter::new(opts.on);
     let mut deferred = Vec::new();
+    let mut key_frames = KeyFrames::default();
     let pool = work_keys(doc, plan, fps) >= POOL_FROM_KEYS;
     // Tracks baked later are only planned here (small results): all of them in one pass. Their
     // errors are raised in track order, with those of the tracks baked now.
@@ -189,12 +211,14 @@ pub(crate) fn retime_tracks(
             let d = match todo.next().expect("a decision per track")? {
                 Todo::Later(d) => {
                     writer.write_deferred(doc, t, base + k, &d);
+                    record(&mut key_frames, t, &d.keys.output);
                     deferred.push((base + k, d));
                     continue;
                 }
                 Todo::Now => done.next().expect("a bake per track baked now")?,
             };
-            let Done { baked: b, followers, values, times_hash } = d;
+            let Done { baked: b, followers, values, times_hash, keys } = d;
+            record(&mut key_frames, t, &keys);
             let r = TrackReport::of(&b, detailed, opts.report_times);
             warn_if_baked(&r, t, report);
             channel_reports(doc, t, &r, report);
@@ -210,7 +234,7 @@ pub(crate) fn retime_tracks(
         }
     }
     report.detailed = detailed;
-    Ok(Retimed { dropped: writer.finish(), deferred, baking })
+    Ok(Retimed { dropped: writer.finish(), deferred, baking, key_frames })
 }
 
 /// A track to be baked into the output file: where its data is, its key-frames, and its grid
@@ -256,7 +280,7 @@ fn plan_source(
         let track = source.read_with_times(&doc.buffers, times.to_vec()).map_err(|m| Error::file(file, m))?;
         Ok(trajectory(track))
     };
-    let (keys, accels) = track_timing(t, timing, file, &times, None, path)?;
+    let (keys, accels) = track_timing(t, timing, file, &times, path)?;
     let grid = shared.grids.get(&keys.output, &accels);
     Ok(DeferredTrack { source, times: kept.then_some(times), keys, grid })
 }
@@ -303,15 +327,17 @@ pub(crate) struct Done {
     /// prepared on the worker so that the sequential writer only edits the document.
     values: F32Data,
     times_hash: u64,
+    /// The output key-frame times.
+    keys: Vec<f64>,
 }
 
 /// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
 fn retime_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Done> {
-    let mut baked = bake_track(doc, t, timing, baking, file)?;
+    let (mut baked, keys) = bake_track(doc, t, timing, baking, file)?;
     let values = F32Data::new(std::mem::take(&mut baked.values), 3);
     let times_hash = hash_f32s(&baked.times);
     if t.followers.is_empty() {
-        return Ok(Done { baked, followers: Vec::new(), values, times_hash });
+        return Ok(Done { baked, followers: Vec::new(), values, times_hash, keys });
     }
     let warp = baked.warp();
     let followers = t
@@ -322,7 +348,7 @@ fn retime_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking,
             Ok(resample(&keys, f.kind, &warp, baking.on > 1))
         })
         .collect::<Result<_>>()?;
-    Ok(Done { baked, followers, values, times_hash })
+    Ok(Done { baked, followers, values, times_hash, keys })
 }
 
 /// Output samples per second of a world-space trajectory's polyline, per output frame per
@@ -330,7 +356,13 @@ fn retime_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking,
 pub(crate) const WORLD_SAMPLES_PER_FRAME: f64 = 4.0;
 
 /// Reads, eases and bakes one track (with detailed reports, also measures the input).
-fn bake_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Baked> {
+fn bake_track(
+    doc: &Document,
+    t: &TrackPlan,
+    timing: &Timing,
+    baking: &Baking,
+    file: &Path,
+) -> Result<(Baked, Vec<f64>)> {
     let (path, world_keys) = match t.world {
         Some(node) => {
             let world = World::new(doc, t.animation).map_err(|m| Error::file(file, m))?;
@@ -346,33 +378,42 @@ fn bake_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, f
     };
     // τ is needed where other channels follow this one; the input's Δ for detailed reports
     let extras = Extras { tau: !t.followers.is_empty(), before: baking.detailed };
-    let (keys, accels) = track_timing(t, timing, file, path.times(), world_keys, || Ok(&path))?;
-    Ok(bake_with(&path, &keys, &accels, baking.fps, baking.on, &baking.model, extras))
+    // A world path's key times are those of the channels that move the node (its ancestors'
+    // too), not its polyline's samples (several per frame): the key-frames are chosen among
+    // them, and found in the motion sampled there.
+    let (keys, accels) = match &world_keys {
+        Some(times) => {
+            let at_keys = || {
+                let points: Vec<DVec3> = times.iter().map(|&t| path.point_at_time(t)).collect();
+                Ok(Trajectory::linear(times.clone(), &points))
+            };
+            track_timing(t, timing, file, times, at_keys)?
+        }
+        None => track_timing(t, timing, file, path.times(), || Ok(&path))?,
+    };
+    let baked = bake_with(&path, &keys, &accels, baking.fps, baking.on, &baking.model, extras);
+    Ok((baked, keys.output))
 }
 
 /// A track's key-frames and the Δ of each subsequence, decided once for planning and baking
 /// alike: the spacing chart's timing for its node, else the key-frames of `--keys`
 /// ([`keys::from_times`] on its key `times`, else found in the motion of `path`, which is read
-/// only then) with `--accels` / `--accel`. `world_keys`: for a world-space path, the key times
-/// of the channels that move the node (what `--keys input` means there, not the polyline's
-/// samples).
+/// only then) with `--accels` / `--accel`. Key-frames recorded in the input by an earlier run
+/// are its key-frames for `--keys auto` (an eased file eased again keeps its key poses).
 fn track_timing<P: Borrow<Trajectory>>(
     t: &TrackPlan,
     timing: &Timing,
     file: &Path,
     times: &[f64],
-    world_keys: Option<Vec<f64>>,
     path: impl FnOnce() -> Result<P>,
 ) -> Result<(KeyTiming, Vec<f64>)> {
     if let Some(chart) = timing_for(&timing.names, t, timing.timings) {
         return Ok((chart.keys.clone(), chart.accels.clone()));
     }
-    let keys = match (timing.keys, world_keys) {
-        (KeySpec::Input, Some(keys)) => keys,
-        _ => match keys::from_times(timing.keys, times, None, timing.fps) {
-            Some((_, keys)) => keys,
-            None => auto_keys(path()?.borrow(), timing.fps, timing.model),
-        },
+    let recorded = timing.recorded.get(&(t.animation, track_node(t))).map(Vec::as_slice);
+    let keys = match keys::from_times(timing.keys, times, recorded, timing.fps) {
+        Some((_, keys)) => keys,
+        None => auto_keys(path()?.borrow(), timing.fps, timing.model),
     };
     let accels = accels_for(timing, t, file, keys.len())?;
     Ok((KeyTiming::same(keys), accels))

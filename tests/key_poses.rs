@@ -1,0 +1,102 @@
+//! Key poses survive easing: a world-space driver's key-frames are chosen among its channels' key
+//! times (not its dense polyline's samples), and every output records the key-frames it was
+//! eased with, so analysing or easing an eased file again starts from the same key poses.
+
+mod common;
+
+use common::*;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = repo().join("target/test-key-poses").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Per time warp of the report: (its subsequences, the shortest one in frames).
+fn warp_subsequences(report: &Value) -> Vec<(usize, f64)> {
+    let warps = report["warps"].as_array().expect("warps");
+    warps
+        .iter()
+        .map(|w| {
+            let subs = w["subsequences"].as_array().unwrap();
+            let shortest = subs.iter().map(|s| s["frames"].as_f64().unwrap()).fold(f64::INFINITY, f64::min);
+            (subs.len(), shortest)
+        })
+        .collect()
+}
+
+#[test]
+fn a_world_space_driver_gets_key_poses_not_pieces_of_frames() {
+    let dir = tmp("world");
+    // the Fox's hips and CesiumMan's right hand, moved by their ancestors' rotations; before,
+    // their 4-per-frame polyline samples were taken for baked keys (373 pieces of 0.2 frames)
+    for (file, driver) in [("Fox.glb", "b_Hip_01"), ("CesiumMan.glb", "Skeleton_arm_joint_R__3_")] {
+        let out = dir.join(file);
+        let report = ease(&corpus_dir().join(file), &out, &["--driver", driver, "--space", "world", "--accel", "0.2"]);
+        let warps = warp_subsequences(&report);
+        assert!(!warps.is_empty(), "{file}: no time warp");
+        for (n, shortest) in warps {
+            assert!((1..=40).contains(&n), "{file} / {driver}: {n} subsequences");
+            assert!(shortest >= 1.0 - 1e-4, "{file} / {driver}: a subsequence of {shortest} frames");
+        }
+        assert_valid(&[out]);
+    }
+}
+
+/// A node's output translation as (time, position) pairs.
+fn track(path: &Path) -> Vec<(f32, [f32; 3])> {
+    let (times, values, _) = read_translation(path, 0, 0);
+    times.into_iter().zip(values).collect()
+}
+
+#[test]
+fn easing_an_eased_file_again_is_easing_the_original() {
+    let dir = tmp("again");
+    // hand-keyed LINEAR paths with a bend: the key-frames are the input's keys
+    for fixture_name in ["bent_linear.gltf", "bouncing_ball.glb"] {
+        let original = fixture(fixture_name);
+        let once = dir.join(format!("once_{fixture_name}.glb"));
+        let first = ease(&original, &once, &["--accel", "0.3"]);
+        let twice = dir.join(format!("twice_{fixture_name}.glb"));
+        let second = ease(&once, &twice, &["--accel", "-0.2"]);
+        let direct = dir.join(format!("direct_{fixture_name}.glb"));
+        let reference = ease(&original, &direct, &["--accel", "-0.2"]);
+        // the same key-frames as the original's, read from the record
+        let subs = |r: &Value| r["channels"][0]["subsequences"].as_array().unwrap().len();
+        assert_eq!(subs(&second), subs(&reference), "{fixture_name}: {second}");
+        assert_eq!(subs(&first), subs(&reference));
+        let (a, b) = (track(&twice), track(&direct));
+        assert_eq!(a.len(), b.len(), "{fixture_name}: output times");
+        let extent = b.iter().map(|(_, p)| dist([0.0; 3], p.map(f64::from))).fold(0.0, f64::max).max(1.0);
+        for ((ta, pa), (tb, pb)) in a.iter().zip(&b) {
+            assert_eq!(ta, tb, "{fixture_name}: times");
+            let d = dist(pa.map(f64::from), pb.map(f64::from));
+            assert!(d <= 4.0 * f32::EPSILON as f64 * extent, "{fixture_name}: at {ta} s the positions are {d} apart");
+        }
+    }
+}
+
+#[test]
+fn analysis_of_an_output_finds_the_key_frames_it_was_eased_with() {
+    let dir = tmp("analysis");
+    let original = fixture("bouncing_ball.glb");
+    let out = dir.join("ball.glb");
+    ease(&original, &out, &["--accel", "0.3"]);
+    let analysis = |p: &Path| -> Value {
+        let o = run(&["analyze".as_ref(), p.as_os_str(), "--json".as_ref()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let (before, after) = (analysis(&original), analysis(&out));
+    let keys = |a: &Value| a["channels"][0]["key_frames"].clone();
+    assert_eq!(after["channels"][0]["keys_from"], "recorded");
+    let (k0, k1) = (keys(&before), keys(&after));
+    let (k0, k1) = (k0.as_array().unwrap(), k1.as_array().unwrap());
+    assert_eq!(k0.len(), k1.len(), "the eased ball has its 6 subsequences, not 12");
+    for (a, b) in k0.iter().zip(k1) {
+        assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-6);
+    }
+}
