@@ -54,9 +54,15 @@ impl ParamCurveArclen for Line {
 /// (glTF 2.0 spec, Appendix C), with the tangents already multiplied by the duration Δt.
 ///
 /// Its length is computed once by adaptive 8-point Gauss–Legendre on a subdivision of [0, 1]
-/// (halve an interval until the rule on it and on its halves agree to `tol`), and kept as a
-/// table of (u, length) knots; lengths inside a knot interval use the rule on the part, and
-/// the inverse is a Newton iteration safeguarded by bisection on that interval.
+/// (halve an interval until the rule on it and on its halves agree to `tol` × its width), and
+/// kept as a table of (u, length) knots; lengths inside a knot interval use the rule on the
+/// part, and the inverse is a Newton iteration safeguarded by bisection on that interval.
+///
+/// The speed |p'(u)| is evaluated from p1 - p0 and the tangents, so its rounding is relative
+/// to the segment's own size, not to its distance from the origin (a 1 cm segment at x = 100
+/// never met a tolerance of 1e-13 of its length when p'(u) was a sum of p0 and p1 terms).
+/// Subdivision stops at depth [`MAX_DEPTH`] and after [`MAX_SPLITS`] halvings, so it ends on
+/// any curve; the table records the estimated error of each knot's length.
 #[derive(Clone, Debug)]
 pub struct Hermite {
     pub p0: DVec3,
@@ -67,35 +73,50 @@ pub struct Hermite {
     pub m1: DVec3,
     /// Knots (u_j, length on [0, u_j]), u_0 = 0, last = (1, total length).
     knots: Vec<(f64, f64)>,
+    /// Estimated error of each knot's length: the sum of |rule − rule on the halves| of the
+    /// intervals before it (an overestimate: the halves' sum is kept, which is far better).
+    errors: Vec<f64>,
 }
 
 /// Relative accuracy the Hermite table is built to (of the segment's control-polygon length).
 const HERMITE_REL_TOL: f64 = 1e-13;
+/// Deepest halving of [0, 1] (intervals of 2^-40).
+pub const MAX_DEPTH: u32 = 40;
+/// Most halvings for one segment's table (at most 2 · 4096 + 1 knots).
+pub const MAX_SPLITS: u32 = 4096;
+
+/// The state of one table's subdivision.
+struct Subdivision {
+    tol: f64,
+    splits_left: u32,
+    knots: Vec<(f64, f64)>,
+    errors: Vec<f64>,
+}
 
 impl Hermite {
     /// Builds the segment and its length table.
     pub fn new(p0: DVec3, m0: DVec3, p1: DVec3, m1: DVec3) -> Self {
-        let mut h = Hermite { p0, m0, p1, m1, knots: Vec::new() };
+        let mut h = Hermite { p0, m0, p1, m1, knots: Vec::new(), errors: Vec::new() };
         // Control polygon of the equivalent Bézier bounds the length from above.
         let (b1, b2) = (p0 + m0 / 3.0, p1 - m1 / 3.0);
         let bound = p0.distance(b1) + b1.distance(b2) + b2.distance(p1);
         let tol = (bound * HERMITE_REL_TOL).max(1e-300);
-        let mut knots = vec![(0.0, 0.0)];
+        let mut s = Subdivision { tol, splits_left: MAX_SPLITS, knots: vec![(0.0, 0.0)], errors: vec![0.0] };
         if bound > 0.0 {
-            h.subdivide(0.0, 1.0, h.gl(0.0, 1.0), tol, 0, &mut knots);
+            h.subdivide(0.0, 1.0, h.gl(0.0, 1.0), 0, &mut s);
         } else {
-            knots.push((1.0, 0.0));
+            s.knots.push((1.0, 0.0));
+            s.errors.push(0.0);
         }
-        h.knots = knots;
+        (h.knots, h.errors) = (s.knots, s.errors);
         h
     }
 
-    /// p'(u).
+    /// p'(u), from the chord p1 - p0 and the tangents.
     pub fn deriv(&self, u: f64) -> DVec3 {
         let u2 = u * u;
-        (6.0 * u2 - 6.0 * u) * self.p0
+        (-6.0 * u2 + 6.0 * u) * (self.p1 - self.p0)
             + (3.0 * u2 - 4.0 * u + 1.0) * self.m0
-            + (-6.0 * u2 + 6.0 * u) * self.p1
             + (3.0 * u2 - 2.0 * u) * self.m1
     }
 
@@ -103,18 +124,46 @@ impl Hermite {
         integrate8(|u| self.deriv(u).length(), a, b)
     }
 
-    fn subdivide(&self, a: f64, b: f64, whole: f64, tol: f64, depth: u32, knots: &mut Vec<(f64, f64)>) {
+    fn subdivide(&self, a: f64, b: f64, whole: f64, depth: u32, s: &mut Subdivision) {
         let m = 0.5 * (a + b);
         let (left, right) = (self.gl(a, m), self.gl(m, b));
+        let diff = (whole - (left + right)).abs();
         // Scale the tolerance with the interval so the errors of the pieces add up to ≤ tol.
-        if depth >= 40 || (whole - (left + right)).abs() <= tol * (b - a) {
-            let base = knots.last().unwrap().1;
-            knots.push((m, base + left));
-            knots.push((b, base + left + right));
+        if depth >= MAX_DEPTH || s.splits_left == 0 || diff <= s.tol * (b - a) {
+            let base = s.knots.last().unwrap().1;
+            let err = s.errors.last().unwrap() + diff;
+            s.knots.push((m, base + left));
+            s.knots.push((b, base + left + right));
+            s.errors.extend([err, err]);
         } else {
-            self.subdivide(a, m, left, tol, depth + 1, knots);
-            self.subdivide(m, b, right, tol, depth + 1, knots);
+            s.splits_left -= 1;
+            self.subdivide(a, m, left, depth + 1, s);
+            self.subdivide(m, b, right, depth + 1, s);
         }
+    }
+
+    /// The length on [a, b] to `accuracy`, by the same halving as the table, from `whole`,
+    /// the rule on [a, b] (for [`ParamCurveArclen::arclen_to`] asked for more than the table),
+    /// within `budget` halvings.
+    fn refine(&self, a: f64, b: f64, whole: f64, accuracy: f64, depth: u32, budget: &mut u32) -> f64 {
+        let m = 0.5 * (a + b);
+        let (left, right) = (self.gl(a, m), self.gl(m, b));
+        if depth >= MAX_DEPTH || *budget == 0 || (whole - (left + right)).abs() <= accuracy {
+            return left + right;
+        }
+        *budget -= 1;
+        let half = 0.5 * accuracy;
+        self.refine(a, m, left, half, depth + 1, budget) + self.refine(m, b, right, half, depth + 1, budget)
+    }
+
+    /// Number of knots of the length table (for tests of its size).
+    pub fn knot_count(&self) -> usize {
+        self.knots.len()
+    }
+
+    /// Estimated error of the table's total length.
+    pub fn length_error(&self) -> f64 {
+        *self.errors.last().unwrap()
     }
 
     /// Index j of the knot interval [u_j, u_{j+1}] holding u.
@@ -141,14 +190,26 @@ impl ParamCurve for Hermite {
 }
 
 impl ParamCurveArclen for Hermite {
-    fn arclen_to(&self, u: f64, _accuracy: f64) -> f64 {
+    /// From the table when its estimated error through u's interval is within `accuracy`
+    /// (always, at the accuracy the paths ask for); else by halving as the table is built, to
+    /// `accuracy`: the part of u's interval when its knot's error leaves room, else all of [0, u].
+    fn arclen_to(&self, u: f64, accuracy: f64) -> f64 {
         let u = u.clamp(0.0, 1.0);
-        if u == 1.0 {
-            return self.length();
-        }
         let j = self.interval_of_u(u);
+        if self.errors[j + 1] <= accuracy {
+            if u == 1.0 {
+                return self.length();
+            }
+            let (uj, lj) = self.knots[j];
+            return lj + self.gl(uj, u);
+        }
+        let mut budget = MAX_SPLITS;
         let (uj, lj) = self.knots[j];
-        lj + self.gl(uj, u)
+        if self.errors[j] <= 0.5 * accuracy {
+            let part = self.gl(uj, u);
+            return lj + self.refine(uj, u, part, accuracy - self.errors[j], 0, &mut budget);
+        }
+        self.refine(0.0, u, self.gl(0.0, u), accuracy, 0, &mut budget)
     }
 
     fn inv_arclen(&self, s: f64, accuracy: f64) -> f64 {
@@ -265,6 +326,51 @@ mod tests {
         let l = Line { p0: h.p0, p1: h.p1 };
         assert_eq!(l.eval(0.0), l.p0);
         assert_eq!(l.eval(1.0), l.p1);
+    }
+
+    /// Issue 17: short segments far from the origin, zero tangents (the speed vanishes at both
+    /// ends). The table used to subdivide to depth 40 (2 GiB); it now meets its tolerance with
+    /// a few knots, and the length is exact to 1e-9 of the segment's own length.
+    #[test]
+    fn short_segments_far_from_the_origin_are_accurate_and_small() {
+        for (x0, x1) in [(100.0, 100.01), (10.0, 10.001), (1e6, 1e6 + 0.125), (-3e4, -3e4 + 1e-3)] {
+            let (p0, p1) = (DVec3::new(x0, 2.0, -1.0), DVec3::new(x1, 2.0, -1.0));
+            let h = Hermite::new(p0, DVec3::ZERO, p1, DVec3::ZERO);
+            let want = p1.distance(p0);
+            assert!((h.length() - want).abs() <= 1e-9 * want, "{x0}: {} vs {want}", h.length());
+            assert!(h.knot_count() < 200, "{x0}: {} knots", h.knot_count());
+        }
+    }
+
+    /// Every table ends within its bounds, whatever the curve (cusps, huge tangents, tiny
+    /// chords), and its estimated error is stated.
+    #[test]
+    fn tables_are_bounded_on_pathological_curves() {
+        let cusp = Hermite::new(DVec3::ZERO, DVec3::new(3.0, 0.0, 0.0), DVec3::ZERO, DVec3::new(3.0, 0.0, 0.0));
+        let huge = Hermite::new(DVec3::ZERO, DVec3::splat(1e30), DVec3::X, DVec3::splat(-1e30));
+        let tiny = Hermite::new(DVec3::splat(1e15), DVec3::ZERO, DVec3::splat(1e15 + 0.125), DVec3::ZERO);
+        let sub = Hermite::new(DVec3::ZERO, DVec3::splat(1e-300), DVec3::splat(1e-300), DVec3::ZERO);
+        for h in [cusp, huge, tiny, sub] {
+            assert!(h.knot_count() <= 2 * MAX_SPLITS as usize + 1);
+            assert!(h.length().is_finite() && h.length_error().is_finite());
+        }
+    }
+
+    /// `arclen_to` honours its accuracy: asked for more than the table holds, it refines, and
+    /// the answer is within what was asked of the reference.
+    #[test]
+    fn arclen_to_honours_its_accuracy() {
+        let h =
+            Hermite::new(DVec3::ZERO, DVec3::new(4.0, 9.0, 0.0), DVec3::new(1.0, 0.0, 0.0), DVec3::new(5.0, -7.0, 2.0));
+        let r = reference_length(&h);
+        for acc in [1e-3, 1e-9, 1e-14] {
+            let got = h.arclen_to(1.0, acc);
+            assert!((got - r).abs() <= acc.max(1e-12 * r), "{acc}: {got} vs {r}");
+        }
+        // the part of a knot interval, asked for far less than the table's own error
+        let coarse = h.arclen_to(0.37, f64::INFINITY);
+        let fine = h.arclen_to(0.37, 1e-300);
+        assert!((coarse - fine).abs() <= 1e-9 * r);
     }
 
     fn vec3() -> impl Strategy<Value = DVec3> {
