@@ -85,6 +85,8 @@ pub struct EaseOptions {
     /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
     /// input's hash and the options there, to skip outputs that are up to date).
     pub stamp: Option<Value>,
+    /// Which files the input's URIs may name and what it may ask for ([`gltf::limits::Limits`]).
+    pub limits: gltf::limits::Limits,
 }
 
 /// The timing of one node's translation, as the spacing chart states it: its key-frames on the
@@ -117,6 +119,7 @@ impl Default for EaseOptions {
             report_times: false,
             file_backed_min: gltf::read::FILE_BACKED_MIN,
             stamp: None,
+            limits: gltf::limits::Limits::default(),
         }
     }
 }
@@ -145,7 +148,7 @@ impl EaseOptions {
 /// Eases `input` into `output` (.glb or .gltf by extension). The input is never modified
 /// (unless `in_place` and `output` is the input); nothing is written when an error occurs.
 pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Report> {
-    ease_with(input, output, opts, || gltf::read::read_with(input, opts.file_backed_min))
+    ease_with(input, output, opts, || gltf::read::read_limited(input, opts.file_backed_min, &opts.limits))
 }
 
 /// [`ease_file`] for an input whose bytes were read already (`bytes`: the whole file at
@@ -153,7 +156,7 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
 /// first: this eases what was hashed, and reads it once (a large GLB excepted, whose buffer is
 /// read from its file as [`ease_file`] reads it: [`gltf::read::read_from`]).
 pub fn ease_read(input: &Path, bytes: Vec<u8>, output: &Path, opts: &EaseOptions) -> Result<Report> {
-    ease_with(input, output, opts, || gltf::read::read_from(input, bytes, opts.file_backed_min))
+    ease_with(input, output, opts, || gltf::read::read_from(input, bytes, opts.file_backed_min, &opts.limits))
 }
 
 fn ease_with(
@@ -166,6 +169,7 @@ fn ease_with(
     let container = Container::for_path(output, opts.embed)
         .ok_or_else(|| Error::Usage(format!("{}: output must end in .glb or .gltf", output.display())))?;
     let mut doc = read().map_err(|m| Error::file(input, m))?;
+    gltf::limits::check_frames(&doc, opts.fps, opts.on, &opts.limits).map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let mut report = new_report(input, output, opts);

@@ -20,6 +20,12 @@ pub struct Job {
     /// The path below its input root, with `/` separators: where config rules and `--shard` look.
     pub rel: String,
     pub output: PathBuf,
+    /// The library root it was found in (the folder argument, a glob's literal start, a file's
+    /// own folder): its URIs may name files anywhere below it.
+    pub root: PathBuf,
+    /// Why the entry could not be read when the library was listed (a dangling symlink, an
+    /// unreadable folder): a failed entry of the report, the rest of the batch goes on.
+    pub unreadable: Option<String>,
 }
 
 fn is_model_file(p: &Path) -> bool {
@@ -46,8 +52,14 @@ fn hidden(name: &std::ffi::OsStr) -> bool {
     name.to_str().is_some_and(|n| n.starts_with('.') && n != "." && n != "..")
 }
 
-/// Every model file below `root` (sorted), skipping hidden entries and the folder `skip`.
-fn walk(root: &Path, skip: Option<&Path>) -> Result<Vec<PathBuf>, Error> {
+/// A file found below a root: a model file, or an entry that could not be read (a dangling
+/// symlink named like a model file, an unreadable folder) with the reason.
+type Found = (PathBuf, Option<String>);
+
+/// Every model file below `root` (sorted), skipping hidden entries and the folder `skip`. An
+/// entry that cannot be read is found with its reason (a failed entry of the batch: the rest
+/// goes on).
+fn walk(root: &Path, skip: Option<&Path>) -> Result<Vec<Found>, Error> {
     let mut out = Vec::new();
     let it = walkdir::WalkDir::new(root).follow_links(true).sort_by_file_name().into_iter().filter_entry(|e| {
         if e.depth() > 0 && hidden(e.file_name()) {
@@ -56,12 +68,38 @@ fn walk(root: &Path, skip: Option<&Path>) -> Result<Vec<PathBuf>, Error> {
         !(e.file_type().is_dir() && skip.is_some_and(|s| e.path().canonicalize().ok().as_deref() == Some(s)))
     });
     for entry in it {
-        let entry = entry.map_err(|e| Error::Usage(format!("{}: cannot list: {e}", root.display())))?;
-        if entry.file_type().is_file() && is_model_file(entry.path()) {
-            out.push(entry.into_path());
+        match entry {
+            Ok(entry) if entry.file_type().is_file() && is_model_file(entry.path()) => {
+                out.push((entry.into_path(), None))
+            }
+            Ok(_) => {}
+            Err(e) => {
+                let Some(path) = e.path().map(Path::to_path_buf) else {
+                    return Err(Error::Usage(format!("{}: cannot list: {e}", root.display())));
+                };
+                if path == root {
+                    return Err(Error::Usage(format!("{}: cannot list: {e}", root.display())));
+                }
+                let hidden_or_other = path.file_name().is_some_and(hidden) || !(is_model_file(&path) || path.is_dir());
+                if !hidden_or_other {
+                    out.push((path, Some(list_reason(&e))));
+                }
+            }
         }
     }
     Ok(out)
+}
+
+/// Why an entry could not be listed, in a few words.
+fn list_reason(e: &walkdir::Error) -> String {
+    if e.loop_ancestor().is_some() {
+        return "a symlink loop".into();
+    }
+    match e.io_error() {
+        Some(io) if io.kind() == std::io::ErrorKind::NotFound => "a dangling symlink".into(),
+        Some(io) => crate::gltf::read::io_reason(io),
+        None => e.to_string(),
+    }
 }
 
 /// Splits a glob into its literal leading folders and the pattern for the rest.
@@ -85,7 +123,14 @@ pub fn discover(args: &[PathBuf], out_dir: &Path) -> Result<Vec<Job>, Error> {
     let mut jobs: Vec<Job> = Vec::new();
     for arg in args {
         let text = arg.to_string_lossy().into_owned();
-        let found: Vec<(PathBuf, String)> = if arg.is_dir() {
+        let root = if arg.is_dir() {
+            arg.clone()
+        } else if arg.is_file() {
+            arg.parent().map(Path::to_path_buf).unwrap_or_default()
+        } else {
+            split_glob(&text).0
+        };
+        let found: Vec<(PathBuf, String, Option<String>)> = if arg.is_dir() {
             if out_canon.is_some() && arg.canonicalize().ok() == out_canon {
                 return Err(Error::Usage(format!(
                     "{}: the output folder is this input folder: choose another -o",
@@ -94,9 +139,9 @@ pub fn discover(args: &[PathBuf], out_dir: &Path) -> Result<Vec<Job>, Error> {
             }
             walk(arg, out_canon.as_deref())?
                 .into_iter()
-                .map(|p| {
+                .map(|(p, unreadable)| {
                     let rel = rel_string(p.strip_prefix(arg).unwrap_or(&p));
-                    (p, rel)
+                    (p, rel, unreadable)
                 })
                 .collect()
         } else if arg.is_file() {
@@ -104,7 +149,7 @@ pub fn discover(args: &[PathBuf], out_dir: &Path) -> Result<Vec<Job>, Error> {
                 return Err(Error::Usage(format!("{}: not a .glb or .gltf file", arg.display())));
             }
             let name = arg.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-            vec![(arg.clone(), name)]
+            vec![(arg.clone(), name, None)]
         } else if has_glob_chars(&text) {
             let (base, rest) = split_glob(&text);
             let glob = GlobBuilder::new(&rest)
@@ -116,9 +161,10 @@ pub fn discover(args: &[PathBuf], out_dir: &Path) -> Result<Vec<Job>, Error> {
             let list: Vec<_> = if base.is_dir() { walk(&base, out_canon.as_deref())? } else { Vec::new() };
             let hits: Vec<_> = list
                 .into_iter()
-                .filter_map(|p| {
+                .filter_map(|(p, unreadable)| {
                     let rel = rel_string(p.strip_prefix(&base).unwrap_or(&p));
-                    glob.is_match(&rel).then_some((p, rel))
+                    // an unreadable folder may hold matches: reported whatever its name
+                    (glob.is_match(&rel) || unreadable.is_some() && p.is_dir()).then_some((p, rel, unreadable))
                 })
                 .collect();
             if hits.is_empty() {
@@ -128,9 +174,9 @@ pub fn discover(args: &[PathBuf], out_dir: &Path) -> Result<Vec<Job>, Error> {
         } else {
             return Err(Error::Usage(format!("{}: no such file or folder", arg.display())));
         };
-        for (input, rel) in found {
+        for (input, rel, unreadable) in found {
             let output = out_dir.join(&rel);
-            jobs.push(Job { input, rel, output });
+            jobs.push(Job { input, rel, output, root: root.clone(), unreadable });
         }
     }
     // the same input through two arguments: once; two inputs onto one output: an error

@@ -26,6 +26,7 @@ pub use settings::{Models, Pass, Settings};
 pub use shard::Shard;
 pub use stamp::Stamp;
 
+use crate::gltf::read::io_reason;
 use crate::{ease_file, ease_read, Error, Report};
 use outline::Outline;
 use serde::Serialize;
@@ -305,11 +306,15 @@ impl Batch {
     }
 
     fn process_inner(&self, job: &Job, out: &mut FileOutcome) -> Result<(), Error> {
-        let bytes = std::fs::read(&job.input)
+        if let Some(why) = &job.unreadable {
+            return Err(Error::file(&job.input, format!("cannot read: {why}")));
+        }
+        let bytes = crate::gltf::read::read_regular(&job.input)
             .map_err(|e| Error::file(&job.input, format!("cannot read: {}", io_reason(&e))))?;
         let outline = stamp::outline_of(&bytes);
         let dir = job.input.parent().unwrap_or(Path::new(""));
-        let (input_sha, input_bytes) = stamp::hash_input(&bytes, outline.as_ref(), dir);
+        let (input_sha, input_bytes) =
+            stamp::hash_input(&bytes, outline.as_ref(), dir, std::slice::from_ref(&job.root));
         let mut bytes = Some(bytes);
         out.input_bytes = input_bytes;
         let plan = self.plan(&job.rel, outline.as_ref());
@@ -341,7 +346,7 @@ impl Batch {
                 .flat_map(|o| o.image_uris.iter().flatten())
                 .filter(|u| !u.starts_with("data:"))
                 .map(|u| {
-                    let rel = PathBuf::from(stamp::percent_decode(u));
+                    let rel = PathBuf::from(crate::gltf::uri::percent_decode(u));
                     let inside = rel.components().all(|c| matches!(c, std::path::Component::Normal(_)));
                     out_dir.join(if inside { rel.as_os_str() } else { rel.file_name().unwrap_or_default() })
                 })
@@ -387,6 +392,8 @@ impl Batch {
             if k == last {
                 opts.stamp = Some(stamp.clone());
             }
+            // the library's files may refer to each other (`../textures/wood.png`), not beyond it
+            opts.limits.allow_roots.push(job.root.clone());
             let eased = match bytes.take() {
                 Some(b) => ease_read(&input, b, &output, &opts),
                 None => ease_file(&input, &output, &opts),
@@ -438,15 +445,6 @@ impl Batch {
             }
         });
         results.into_inner().unwrap()
-    }
-}
-
-/// An I/O error's reason without the OS error number.
-fn io_reason(e: &std::io::Error) -> String {
-    match e.kind() {
-        std::io::ErrorKind::NotFound => "no such file".into(),
-        std::io::ErrorKind::PermissionDenied => "permission denied".into(),
-        _ => e.to_string().split(" (os error").next().unwrap_or_default().to_string(),
     }
 }
 

@@ -4,6 +4,8 @@
 //! skipped. Reading the stamp back parses only the JSON (the GLB's first chunk).
 
 use super::outline::Outline;
+use crate::gltf::limits;
+use crate::gltf::uri::percent_decode;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::io::Read;
@@ -80,26 +82,6 @@ fn read_up_to(f: &mut std::fs::File, buf: &mut [u8]) -> std::io::Result<usize> {
     Ok(n)
 }
 
-/// Percent-decodes a URI path (invalid escapes are kept as they are).
-pub fn percent_decode(s: &str) -> String {
-    let b = s.as_bytes();
-    let mut out = Vec::with_capacity(b.len());
-    let mut i = 0;
-    while i < b.len() {
-        let digit = |c: u8| (c as char).to_digit(16);
-        if b[i] == b'%' && i + 2 < b.len() {
-            if let (Some(hi), Some(lo)) = (digit(b[i + 1]), digit(b[i + 2])) {
-                out.push((hi * 16 + lo) as u8);
-                i += 3;
-                continue;
-            }
-        }
-        out.push(b[i]);
-        i += 1;
-    }
-    String::from_utf8_lossy(&out).into_owned()
-}
-
 /// The external files (buffers and images, not data URIs) a glTF JSON refers to, as decoded
 /// relative paths, in order.
 pub fn external_uris(outline: &Outline) -> Vec<String> {
@@ -108,16 +90,21 @@ pub fn external_uris(outline: &Outline) -> Vec<String> {
 }
 
 /// sha256 over the file's bytes and every external file it refers to (name and bytes), and the
-/// total size of those files.
-pub fn hash_input(bytes: &[u8], outline: Option<&Outline>, dir: &Path) -> (String, u64) {
+/// total size of those files. Only files the easing may read are read ([`limits::resolve`]
+/// below `dir` or `roots`): a refused one is hashed as missing, and the easing says why.
+pub fn hash_input(bytes: &[u8], outline: Option<&Outline>, dir: &Path, roots: &[PathBuf]) -> (String, u64) {
     let mut h = Sha256::new();
     h.update(bytes);
     let mut size = bytes.len() as u64;
-    for uri in outline.map(external_uris).unwrap_or_default() {
+    let allowed = limits::roots(dir, roots);
+    let uris = outline.iter().flat_map(|o| o.buffer_uris.iter().chain(&o.image_uris)).flatten();
+    for raw in uris.filter(|uri| !uri.starts_with("data:")) {
+        let uri = percent_decode(raw);
         h.update(b"\0");
         h.update(uri.as_bytes());
         h.update(b"\0");
-        match std::fs::File::open(dir.join(&uri)) {
+        let file = limits::resolve(dir, &allowed, raw).ok().and_then(|p| limits::open_regular(&p).ok());
+        match file.ok_or(()) {
             Ok(mut f) => {
                 let mut buf = vec![0u8; 1 << 20];
                 loop {
@@ -163,14 +150,6 @@ pub fn output_files(output: &Path) -> (Vec<PathBuf>, u64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn percent_decoding() {
-        assert_eq!(percent_decode("my%20buffer.bin"), "my buffer.bin");
-        assert_eq!(percent_decode("100%"), "100%");
-        assert_eq!(percent_decode("a%zzb"), "a%zzb");
-        assert_eq!(percent_decode("%41"), "A");
-    }
 
     #[test]
     fn the_outline_of_a_glb_is_read_from_its_first_chunk() {

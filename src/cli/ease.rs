@@ -2,6 +2,7 @@
 
 use super::common::{SpaceArg, WarpArg};
 use clap::Parser;
+use ease_gltf::gltf::limits::{self, Limits};
 use ease_gltf::plan::Selection;
 use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec, SpeedModel};
 
@@ -107,6 +108,20 @@ struct Cli {
     #[arg(long)]
     chart: Option<PathBuf>,
 
+    /// Also let the input's URIs (buffers, images) name files below DIR (repeatable). By default
+    /// only files in the input's own folder are read: a URI that is absolute, leaves the folder
+    /// (`..`, a symlink) or names a device, FIFO or folder is refused (README, Security).
+    #[arg(long, value_name = "DIR")]
+    allow_root: Vec<PathBuf>,
+
+    /// Refuse a translation channel with more output frames than this (its span × fps / on).
+    #[arg(long, value_name = "N", default_value_t = limits::MAX_FRAMES)]
+    max_frames: u64,
+
+    /// Refuse an accessor without a bufferView (all zeros) that decodes to more bytes than this.
+    #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_ACCESSOR_BYTES)]
+    max_accessor_bytes: u64,
+
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -122,7 +137,21 @@ fn coherence(cli: &Cli) -> Result<Coherence, Error> {
         .map_err(Error::Usage)
 }
 
+fn limits(cli: &Cli) -> Result<Limits, Error> {
+    for dir in &cli.allow_root {
+        if !dir.is_dir() {
+            return Err(Error::Usage(format!("--allow-root {}: not a folder", dir.display())));
+        }
+    }
+    Ok(Limits {
+        allow_roots: cli.allow_root.clone(),
+        max_frames: cli.max_frames,
+        max_accessor_bytes: cli.max_accessor_bytes,
+    })
+}
+
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
+    let limits = limits(cli)?;
     let model = match &cli.model {
         None => SpeedModel::default(),
         Some(p) => {
@@ -138,7 +167,8 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
             let text = std::fs::read_to_string(p).map_err(|e| {
                 Error::Usage(format!("{}: cannot read --chart: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
             })?;
-            let doc = ease_gltf::gltf::read::read(&cli.input).map_err(|m| Error::file(&cli.input, m))?;
+            let doc = ease_gltf::gltf::read::read_limited(&cli.input, ease_gltf::gltf::read::FILE_BACKED_MIN, &limits)
+                .map_err(|m| Error::file(&cli.input, m))?;
             let (t, s) = ease_gltf::analysis::chart::timings_from_chart(
                 &text,
                 &p.display().to_string(),
@@ -165,6 +195,7 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         // --json shows every subsequence; -q alone shows nothing, so nothing is measured for it
         detail: if cli.json { Some(true) } else { cli.quiet.then_some(false) },
         report_times: cli.json,
+        limits,
         ..EaseOptions::default()
     })
 }

@@ -52,7 +52,11 @@ pub fn layout(doc: &Document, index: usize) -> Result<Layout, String> {
 
 /// [`layout`] of accessor `acc`, which is accessor `index` (for the messages).
 pub fn layout_of(acc: &Value, index: usize) -> Result<Layout, String> {
-    let count = get_usize(acc, "count").ok_or_else(|| format!("accessor {index} has no count"))?;
+    let count = match acc.get("count") {
+        None => return Err(format!("accessor {index} has no count")),
+        Some(c) => c.as_u64().ok_or_else(|| format!("accessor {index}: count {c} is not a non-negative integer"))?,
+    };
+    let count = usize::try_from(count).map_err(|_| format!("accessor {index}: count {count} is too large"))?;
     let kind = acc.get("type").and_then(Value::as_str).unwrap_or("");
     let components = components_of(kind).ok_or_else(|| format!("accessor {index} has unknown type '{kind}'"))?;
     let component_type = acc.get("componentType").and_then(Value::as_u64).unwrap_or(0);
@@ -111,7 +115,7 @@ fn view_slice<'a>(doc: &'a Document, view: usize, what: &str) -> Result<ViewSlic
     if offset.checked_add(length).is_none_or(|e| e > data.len()) {
         return Err(format!(
             "bufferView {view} (bytes {offset}..{}) is out of bounds of buffer {buffer} ({} bytes)",
-            offset + length,
+            offset as u128 + length as u128,
             data.len()
         ));
     }
@@ -123,12 +127,40 @@ pub fn read_f64(doc: &Document, index: usize) -> Result<(Vec<f64>, Layout), Stri
     let l = layout(doc, index)?;
     let mut out = match place(doc, index, &l)? {
         Some(p) => p.decode(&doc.buffers)?,
-        None => vec![0.0; l.count * l.components],
+        None => {
+            super::limits::check_zero_accessor(&l, index, doc.limits.max_accessor_bytes)?;
+            vec![0.0; l.count * l.components]
+        }
     };
     if let Some(sparse) = doc.array("accessors")[index].get("sparse") {
         apply_sparse(doc, index, sparse, &l, &mut out)?;
     }
     Ok((out, l))
+}
+
+/// The first and last values of a SCALAR accessor `index` (sparse: decoded whole), without
+/// decoding the rest.
+pub fn read_ends(doc: &Document, index: usize) -> Result<((f64, f64), Layout), String> {
+    let l = layout(doc, index)?;
+    if l.count == 0 || l.components != 1 {
+        return Err(format!("accessor {index} is empty or not SCALAR"));
+    }
+    let p = match placed(doc, index)? {
+        Some(p) => p,
+        None => {
+            let (v, l) = read_f64(doc, index)?;
+            return Ok(((v[0], v[v.len() - 1]), l));
+        }
+    };
+    let csize = component_size(l.component_type).unwrap();
+    let at = |i: usize| -> Result<f64, String> {
+        let start = p.offset + i * p.stride;
+        let b = doc.buffers[p.buffer]
+            .bytes(start, start + csize)
+            .map_err(|e| format!("cannot read buffer data: {}", super::read::io_reason(&e)))?;
+        Ok(decode_component(&b, l.component_type, l.normalized))
+    };
+    Ok(((at(0)?, at(l.count - 1)?), l))
 }
 
 /// A dense accessor (a bufferView, no sparse substitution) resolved to where its bytes are:
@@ -164,8 +196,12 @@ fn place(doc: &Document, index: usize, l: &Layout) -> Result<Option<Placed>, Str
     if stride < elem {
         return Err(format!("accessor {index}: byteStride {stride} is smaller than an element ({elem} bytes)"));
     }
-    let needed = if l.count > 0 { offset + stride * (l.count - 1) + elem } else { offset };
-    if needed > slice.len {
+    // u128: byteOffset, byteStride and count are each up to 2^64 - 1 in the file
+    let needed = match l.count {
+        0 => offset as u128,
+        n => offset as u128 + stride as u128 * (n as u128 - 1) + elem as u128,
+    };
+    if needed > slice.len as u128 {
         return Err(format!(
             "accessor {index} is out of bounds: needs {needed} bytes of bufferView {view}, which has {}",
             slice.len
@@ -257,7 +293,8 @@ fn apply_sparse(doc: &Document, index: usize, sparse: &Value, l: &Layout, out: &
     let voff = get_usize(val, "byteOffset").unwrap_or(0);
     let csize = component_size(l.component_type).unwrap();
     let elem = csize * l.components;
-    if ioff + n * isize > islice.len || voff + n * elem > vslice.len {
+    let fits = |off: usize, size: usize, len: usize| off as u128 + n as u128 * size as u128 <= len as u128;
+    if !fits(ioff, isize, islice.len) || !fits(voff, elem, vslice.len) {
         return Err(format!("{what}: indices or values are out of bounds of their bufferView"));
     }
     let ibytes = islice.bytes(ioff, ioff + n * isize)?;

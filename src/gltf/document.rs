@@ -218,6 +218,11 @@ pub struct Document {
     pub base_dir: PathBuf,
     /// Bytes of bufferViews added by the tool, by bufferView index (laid out when written).
     pub pending_views: HashMap<usize, ViewBytes>,
+    /// The file of each image with an external URI, by image index, resolved and checked when
+    /// read ([`super::limits::resolve`]).
+    pub images: HashMap<usize, PathBuf>,
+    /// What the asset may make the tool read and allocate.
+    pub limits: super::limits::Limits,
 }
 
 impl Document {

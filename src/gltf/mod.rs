@@ -3,6 +3,7 @@
 //!
 //! - [`document`]: the in-memory asset: JSON + decoded buffers + data waiting to be written.
 //! - [`json`]: JSON text ↔ values, the elements of large top-level arrays in parallel.
+//! - [`limits`]: which files an asset's URIs may name, and the bounds on what it may ask for.
 //! - [`read`]: bytes → document (GLB container, .gltf, data URIs, external files).
 //! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
 //! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.
@@ -13,6 +14,7 @@ pub mod accessor;
 pub mod animation;
 pub mod document;
 pub mod json;
+pub mod limits;
 pub mod read;
 pub mod repack;
 pub mod uri;

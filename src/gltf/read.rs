@@ -1,6 +1,7 @@
 //! Reading: bytes → [`Document`], with one clear message for whatever is wrong.
 
 use super::document::{get_usize, Buffer, BufferSource, Document, FileSource};
+use super::limits::{self, Limits};
 use super::uri::{decode_data_uri, percent_decode};
 use serde_json::Value;
 use std::borrow::Cow;
@@ -34,25 +35,30 @@ fn loaded_whole(is_glb: bool, len: u64, file_backed_min: usize) -> bool {
 /// [`read_with`] for a file whose `bytes` were read already (a batch reads them to hash them):
 /// they are parsed where `read_with` would have loaded the file whole; a large GLB is read
 /// again the way `read_with` reads it, its BIN chunk left in the file.
-pub fn read_from(path: &Path, bytes: Vec<u8>, file_backed_min: usize) -> Result<Document, String> {
+pub fn read_from(path: &Path, bytes: Vec<u8>, file_backed_min: usize, limits: &Limits) -> Result<Document, String> {
     if !loaded_whole(bytes.starts_with(GLB_MAGIC), bytes.len() as u64, file_backed_min) {
         drop(bytes);
-        return read_with(path, file_backed_min);
+        return read_limited(path, file_backed_min, limits);
     }
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse_owned_with(bytes, &base, file_backed_min)
+    parse_limited(bytes, &base, file_backed_min, limits)
 }
 
 /// [`read`], with buffers of more than `file_backed_min` bytes left in their files.
 pub fn read_with(path: &Path, file_backed_min: usize) -> Result<Document, String> {
+    read_limited(path, file_backed_min, &Limits::default())
+}
+
+/// [`read_with`] within `limits` (the folders its URIs may name files in, the sizes it may ask for).
+pub fn read_limited(path: &Path, file_backed_min: usize, limits: &Limits) -> Result<Document, String> {
     let cannot = |e: std::io::Error| format!("cannot read: {}", io_reason(&e));
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let source = open_source(path).map_err(cannot)?;
     let mut magic = [0u8; 4];
     let is_glb = source.len >= 4 && read_at(&source, 0, &mut magic).is_ok() && &magic == GLB_MAGIC;
     if loaded_whole(is_glb, source.len, file_backed_min) {
-        let bytes = std::fs::read(path).map_err(cannot)?;
-        return parse_owned_with(bytes, &base, file_backed_min);
+        let bytes = read_whole(&source.file, source.len).map_err(cannot)?;
+        return parse_limited(bytes, &base, file_backed_min, limits);
     }
     // A large GLB: only its JSON chunk is read now; the BIN chunk stays in the file.
     let source = Arc::new(source);
@@ -64,16 +70,29 @@ pub fn read_with(path: &Path, file_backed_min: usize) -> Result<Document, String
     let (json_range, bin) = glb_chunks(source.len as usize, &read)?;
     let json = parse_json(&read(json_range.start, json_range.len())?)?;
     let bin = bin.map(|r| Buffer::in_file(source.clone(), r.start as u64, r.len()));
-    finish(json, bin, &base, file_backed_min)
+    finish(json, bin, &base, file_backed_min, limits)
 }
 
+/// Opens a regular file (a device, FIFO or folder is refused before anything is read).
 fn open_source(path: &Path) -> std::io::Result<FileSource> {
-    let file = std::fs::File::open(path)?;
+    let file = limits::open_regular(path)?;
     let meta = file.metadata()?;
-    if meta.is_dir() {
-        return Err(std::io::Error::other("is a directory"));
-    }
     Ok(FileSource { file, path: path.to_path_buf(), len: meta.len(), modified: meta.modified().ok() })
+}
+
+/// The whole of an opened regular file of `len` bytes (as `std::fs::read`).
+fn read_whole(mut file: &std::fs::File, len: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.read_to_end(&mut bytes)?;
+    Ok(bytes)
+}
+
+/// Reads a regular file whole: [`std::fs::read`] that refuses a device, FIFO or folder first.
+pub fn read_regular(path: &Path) -> std::io::Result<Vec<u8>> {
+    let file = limits::open_regular(path)?;
+    let len = file.metadata()?.len();
+    read_whole(&file, len)
 }
 
 fn read_at(source: &FileSource, at: u64, buf: &mut [u8]) -> std::io::Result<()> {
@@ -94,11 +113,11 @@ pub fn io_reason(e: &std::io::Error) -> String {
 
 /// Parses a GLB container or glTF JSON; external files resolve against `base_dir`.
 pub fn parse(bytes: &[u8], base_dir: &Path) -> Result<Document, String> {
-    parse_owned_with(bytes.to_vec(), base_dir, FILE_BACKED_MIN)
+    parse_limited(bytes.to_vec(), base_dir, FILE_BACKED_MIN, &Limits::default())
 }
 
 /// [`parse`], keeping a GLB's BIN chunk inside `bytes` instead of copying it.
-fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
+fn parse_limited(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize, limits: &Limits) -> Result<Document, String> {
     if bytes.starts_with(GLB_MAGIC) {
         let read = |at: usize, len: usize| -> Result<Cow<'_, [u8]>, String> {
             Ok(Cow::Borrowed(&bytes[at..at + len])) // glb_chunks checks every range against the length
@@ -106,7 +125,7 @@ fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> 
         let (json_range, bin) = glb_chunks(bytes.len(), &read)?;
         let json = parse_json(&bytes[json_range])?;
         let bin = bin.map(|r| Buffer::slice_of(bytes, r));
-        return finish(json, bin, base_dir, file_backed_min);
+        return finish(json, bin, base_dir, file_backed_min, limits);
     }
     let start = bytes.iter().position(|b| !b.is_ascii_whitespace());
     let looks_json = start.map(|i| bytes[i] == b'{').unwrap_or(false) || bytes.starts_with(b"\xEF\xBB\xBF");
@@ -114,12 +133,46 @@ fn parse_owned_with(bytes: Vec<u8>, base_dir: &Path, file_backed_min: usize) -> 
         return Err("not a glTF file (neither a GLB container nor JSON)".into());
     }
     let json = parse_json(&bytes)?;
-    finish(json, None, base_dir, file_backed_min)
+    finish(json, None, base_dir, file_backed_min, limits)
 }
 
-fn finish(json: Value, bin: Option<Buffer>, base_dir: &Path, file_backed_min: usize) -> Result<Document, String> {
-    let (buffers, sources) = load_buffers(&json, bin, base_dir, file_backed_min)?;
-    Ok(Document { json, buffers, sources, base_dir: base_dir.to_path_buf(), pending_views: HashMap::new() })
+fn finish(
+    json: Value,
+    bin: Option<Buffer>,
+    base_dir: &Path,
+    file_backed_min: usize,
+    limits: &Limits,
+) -> Result<Document, String> {
+    let roots = limits::roots(base_dir, &limits.allow_roots);
+    let (buffers, sources) = load_buffers(&json, bin, base_dir, &roots, file_backed_min)?;
+    let images = resolve_images(&json, base_dir, &roots)?;
+    Ok(Document {
+        json,
+        buffers,
+        sources,
+        base_dir: base_dir.to_path_buf(),
+        pending_views: HashMap::new(),
+        images,
+        limits: limits.clone(),
+    })
+}
+
+/// The file of every image with an external URI (by image index), checked as buffers' are
+/// ([`limits::resolve`]) so that a refused or missing image is the input's error.
+fn resolve_images(
+    json: &Value,
+    base_dir: &Path,
+    roots: &[std::path::PathBuf],
+) -> Result<HashMap<usize, std::path::PathBuf>, String> {
+    let mut out = HashMap::new();
+    for (i, img) in json.get("images").and_then(Value::as_array).into_iter().flatten().enumerate() {
+        let Some(uri) = img.get("uri").and_then(Value::as_str) else { continue };
+        if uri.starts_with("data:") {
+            continue;
+        }
+        out.insert(i, limits::resolve(base_dir, roots, uri).map_err(|e| format!("image {i}: {e}"))?);
+    }
+    Ok(out)
 }
 
 /// The JSON of a glTF, checked to be a glTF 2.0 asset.
@@ -176,6 +229,9 @@ fn glb_chunks(total: usize, read: &ReadAt<'_>) -> Result<(Range<usize>, Option<R
             )
         })?;
         match kind {
+            _ if pos == 12 && kind != CHUNK_JSON => {
+                return Err("the first chunk of a GLB must be its JSON chunk (this one is not)".into())
+            }
             CHUNK_JSON if json.is_none() && pos == 12 => json = Some(start..end),
             CHUNK_JSON => return Err("GLB has a second JSON chunk".into()),
             CHUNK_BIN if bin.is_none() => bin = Some(start..end),
@@ -206,6 +262,7 @@ fn load_buffers(
     json: &Value,
     mut bin: Option<Buffer>,
     base_dir: &Path,
+    roots: &[std::path::PathBuf],
     file_backed_min: usize,
 ) -> Result<Buffers, String> {
     let mut buffers = Vec::new();
@@ -225,14 +282,14 @@ fn load_buffers(
                 }
                 None => {
                     let rel = percent_decode(uri);
-                    let path = base_dir.join(&rel);
+                    let path = limits::resolve(base_dir, roots, uri).map_err(|e| format!("buffer {i}: {e}"))?;
                     let cannot = |e: std::io::Error| format!("buffer {i}: cannot read '{}': {}", rel, io_reason(&e));
                     let source = open_source(&path).map_err(cannot)?;
                     let buffer = if source.len as usize > file_backed_min {
                         let len = source.len as usize;
                         Buffer::in_file(Arc::new(source), 0, len)
                     } else {
-                        Buffer::new(std::fs::read(&path).map_err(cannot)?)
+                        Buffer::new(read_whole(&source.file, source.len).map_err(cannot)?)
                     };
                     (buffer, BufferSource::File(rel))
                 }

@@ -2,20 +2,22 @@
 
 use base64::Engine;
 
-/// Decodes `%XX` escapes (glTF URIs are RFC 3986; file names with spaces come as `%20`).
+/// Decodes `%XX` escapes (glTF URIs are RFC 3986; file names with spaces come as `%20`); an
+/// invalid escape is kept as it is. Works on bytes: `%` before a multi-byte character is kept.
 pub fn percent_decode(uri: &str) -> String {
-    let bytes = uri.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
+    let b = uri.as_bytes();
+    let digit = |c: u8| (c as char).to_digit(16);
+    let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            if let Ok(v) = u8::from_str_radix(&uri[i + 1..i + 3], 16) {
-                out.push(v);
+    while i < b.len() {
+        if b[i] == b'%' && i + 2 < b.len() {
+            if let (Some(hi), Some(lo)) = (digit(b[i + 1]), digit(b[i + 2])) {
+                out.push((hi * 16 + lo) as u8);
                 i += 3;
                 continue;
             }
         }
-        out.push(bytes[i]);
+        out.push(b[i]);
         i += 1;
     }
     String::from_utf8_lossy(&out).into_owned()
@@ -80,6 +82,16 @@ mod tests {
         assert_eq!(percent_decode("100%"), "100%");
         assert_eq!(percent_encode("my buffer.bin"), "my%20buffer.bin");
         assert_eq!(percent_decode(&percent_encode("a b%c#d.bin")), "a b%c#d.bin");
+        assert_eq!(percent_decode("a%zzb"), "a%zzb");
+        assert_eq!(percent_decode("%41"), "A");
+    }
+
+    #[test]
+    fn percent_before_a_multibyte_character_is_kept() {
+        // issue 17: slicing the text after `%` cut `é` in two (a panic)
+        assert_eq!(percent_decode("%aé.bin"), "%aé.bin");
+        assert_eq!(percent_decode("%é"), "%é");
+        assert_eq!(percent_decode("é%"), "é%");
     }
 
     #[test]

@@ -134,8 +134,17 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
             continue;
         }
         let rel = percent_decode(&uri);
-        let src = doc.base_dir.join(&rel);
-        let read = || std::fs::read(&src).map_err(|e| format!("image {i}: cannot read '{rel}': {}", io_reason(&e)));
+        let src = match doc.images.get(&i) {
+            Some(p) => p.clone(),
+            None => {
+                let roots = super::limits::roots(&doc.base_dir, &doc.limits.allow_roots);
+                super::limits::resolve(&doc.base_dir, &roots, &uri).map_err(|e| format!("image {i}: {e}"))?
+            }
+        };
+        let read = || {
+            super::read::read_regular(&src)
+                .map_err(|e| format!("image {i}: cannot read '{}': {}", src.display(), io_reason(&e)))
+        };
         match container {
             Container::Glb | Container::Gltf { embed: true } => {
                 let bytes = read()?;
@@ -168,7 +177,7 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
                     continue;
                 }
                 let bytes = read()?;
-                if std::fs::read(&dst).ok().as_deref() != Some(bytes.as_slice()) {
+                if super::read::read_regular(&dst).ok().as_deref() != Some(bytes.as_slice()) {
                     copies.push(Output { path: dst, content: Content::Bytes(bytes) });
                 }
                 if dst_rel != rel {

@@ -4,13 +4,20 @@
 //! it), and times are rounded to f32, the precision they are stored with, so that everything
 //! computed from them (the model's grid, the measured Δ) is what a reader of the file sees.
 
+/// The number of frames (a frame every `on`) in the span [first, last] at `fps`: what
+/// [`sample_times`] makes room for, checked against a limit before it is called
+/// ([`crate::gltf::limits::check_frames`]). Infinite or NaN for a span that is.
+pub fn frame_count(first: f64, last: f64, fps: f64, on: u32) -> f64 {
+    ((last - first) * fps / on as f64).max(0.0)
+}
+
 /// Output times (strictly increasing, f32-representable) and the index of each key-frame in them.
 pub fn sample_times(keys: &[f64], fps: f64, on: u32) -> (Vec<f64>, Vec<usize>) {
     let (first, last) = (keys[0], *keys.last().unwrap());
     let step = on as f64;
     let tol = 1e-3 / fps;
     // room for every frame and key-frame: no reallocation on long channels
-    let frames = ((last - first) * fps / step).max(0.0) as usize + 2;
+    let frames = frame_count(first, last, fps, on) as usize + 2;
     let mut times = Vec::with_capacity(frames + keys.len());
     let mut key_index = Vec::with_capacity(keys.len());
     let mut k = (first * fps / step - 1e-9).ceil() as i64;

@@ -1,0 +1,416 @@
+//! Hostile and pathological input (issue 17): every case ends in one line
+//! `error: <file>: <what is wrong>` and exit 1 (or works), with no output, never a panic, a hang
+//! or a read outside the asset's folder.
+
+mod common;
+
+use common::run;
+use serde_json::{json, Value};
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
+
+/// The bytes of a track: `times` (f32) then one VEC3 per time (x = 0, 1, 2, ...).
+fn track_bytes(times: &[f32]) -> Vec<u8> {
+    let mut b: Vec<u8> = times.iter().flat_map(|t| t.to_le_bytes()).collect();
+    for (i, _) in times.iter().enumerate() {
+        for c in [i as f32, 0.5, 0.0] {
+            b.extend(c.to_le_bytes());
+        }
+    }
+    b
+}
+
+/// A .gltf whose one translation channel has keys at `times`; buffer 0 is `uri` (written as
+/// `<dir>/track.bin` when `uri` is `track.bin`).
+fn gltf(times: &[f32], uri: &str) -> Value {
+    let n = times.len();
+    json!({
+        "asset": {"version": "2.0"},
+        "nodes": [{"name": "Mover"}],
+        "buffers": [{"byteLength": n * 16, "uri": uri}],
+        "bufferViews": [
+            {"buffer": 0, "byteLength": n * 4},
+            {"buffer": 0, "byteOffset": n * 4, "byteLength": n * 12}
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR",
+             "min": [times[0]], "max": [times[n - 1]]},
+            {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"}
+        ],
+        "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                        "samplers": [{"input": 0, "output": 1}]}]
+    })
+}
+
+struct Case {
+    dir: tempfile::TempDir,
+}
+
+impl Case {
+    /// A folder `asset/` holding `scene.gltf` (from `json`) and `track.bin` for `times`, and a
+    /// `secret` beside the folder.
+    fn new(json: &Value, times: &[f32]) -> Case {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("asset")).unwrap();
+        std::fs::write(dir.path().join("asset/track.bin"), track_bytes(times)).unwrap();
+        std::fs::write(dir.path().join("secret"), track_bytes(times)).unwrap();
+        let c = Case { dir };
+        c.write_json(json);
+        c
+    }
+    fn asset(&self) -> PathBuf {
+        self.dir.path().join("asset")
+    }
+    fn input(&self) -> PathBuf {
+        self.asset().join("scene.gltf")
+    }
+    fn write_json(&self, json: &Value) {
+        std::fs::write(self.input(), serde_json::to_vec_pretty(json).unwrap()).unwrap();
+    }
+    fn out(&self) -> PathBuf {
+        self.dir.path().join("out.glb")
+    }
+    /// Runs the tool on the input; returns (exit code, stderr).
+    fn run(&self, extra: &[&str]) -> (i32, String) {
+        let input = self.input();
+        let out = self.out();
+        let mut args: Vec<&OsStr> = vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref()];
+        args.extend(extra.iter().map(OsStr::new));
+        let o = run(&args);
+        (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+    }
+    /// Runs the tool and asserts one error line that contains every part of `wanted`, exit 1,
+    /// no output.
+    fn refused(&self, extra: &[&str], wanted: &[&str]) -> String {
+        let (code, err) = self.run(extra);
+        assert_eq!(code, 1, "{err}");
+        assert_eq!(err.lines().count(), 1, "one line: {err}");
+        assert!(err.starts_with(&format!("error: {}: ", self.input().display())), "{err}");
+        for w in wanted {
+            assert!(err.contains(w), "'{w}' not in: {err}");
+        }
+        assert!(!self.out().exists(), "no output on failure");
+        err
+    }
+}
+
+const TIMES: [f32; 3] = [0.0, 0.5, 1.0];
+
+#[test]
+fn uris_outside_the_asset_folder_are_refused() {
+    for uri in ["../secret", "..%2Fsecret", "/etc/passwd", "%2Fetc%2Fpasswd", "/proc/self/environ", "sub/../../secret"]
+    {
+        let c = Case::new(&gltf(&TIMES, uri), &TIMES);
+        std::fs::create_dir(c.asset().join("sub")).unwrap();
+        let err = c.refused(&[], &["buffer 0", &format!("'{uri}'"), "refused"]);
+        assert!(!err.contains("root:"), "no content of the file is shown: {err}");
+    }
+}
+
+#[test]
+fn allow_root_opens_a_folder_and_only_that() {
+    let c = Case::new(&gltf(&TIMES, "../secret"), &TIMES);
+    let root = c.dir.path().to_str().unwrap().to_string();
+    let (code, err) = c.run(&["--allow-root", &root]);
+    assert_eq!(code, 0, "{err}");
+    assert!(c.out().exists());
+    // still no absolute paths
+    let c = Case::new(&gltf(&TIMES, "/etc/passwd"), &TIMES);
+    c.refused(&["--allow-root", "/"], &["absolute path"]);
+    let (code, err) = c.run(&["--allow-root", "/no/such/folder"]);
+    assert_eq!(code, 2, "{err}");
+}
+
+#[test]
+fn files_inside_the_folder_are_read_as_before() {
+    let c = Case::new(&gltf(&TIMES, "track.bin"), &TIMES);
+    let (code, err) = c.run(&[]);
+    assert_eq!(code, 0, "{err}");
+    let c = Case::new(&gltf(&TIMES, "./sub/../track.bin"), &TIMES);
+    std::fs::create_dir(c.asset().join("sub")).unwrap();
+    assert_eq!(c.run(&[]).0, 0);
+}
+
+#[cfg(unix)]
+#[test]
+fn symlinks_out_devices_fifos_and_folders_are_refused() {
+    let c = Case::new(&gltf(&TIMES, "link.bin"), &TIMES);
+    std::os::unix::fs::symlink(c.dir.path().join("secret"), c.asset().join("link.bin")).unwrap();
+    c.refused(&[], &["'link.bin'", "outside"]);
+    // a symlink to a file inside is fine
+    let c = Case::new(&gltf(&TIMES, "link.bin"), &TIMES);
+    std::os::unix::fs::symlink(c.asset().join("track.bin"), c.asset().join("link.bin")).unwrap();
+    assert_eq!(c.run(&[]).0, 0);
+
+    let c = Case::new(&gltf(&TIMES, "zero.bin"), &TIMES);
+    std::os::unix::fs::symlink("/dev/zero", c.asset().join("zero.bin")).unwrap();
+    c.refused(&["--allow-root", "/"], &["'zero.bin'", "a device"]);
+    let c = Case::new(&gltf(&TIMES, "fifo.bin"), &TIMES);
+    mkfifo(&c.asset().join("fifo.bin"));
+    c.refused(&[], &["'fifo.bin'", "a FIFO"]);
+    let c = Case::new(&gltf(&TIMES, "folder.bin"), &TIMES);
+    std::fs::create_dir(c.asset().join("folder.bin")).unwrap();
+    c.refused(&[], &["'folder.bin'", "a folder"]);
+}
+
+#[cfg(unix)]
+fn mkfifo(p: &Path) {
+    let c = std::ffi::CString::new(p.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+}
+
+#[cfg(unix)]
+#[test]
+fn the_input_must_be_a_regular_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("in.glb");
+    mkfifo(&fifo);
+    let out = dir.path().join("out.glb");
+    for input in [fifo.as_path(), Path::new("/dev/zero"), dir.path()] {
+        let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains("not a regular file"), "{err}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn images_outside_the_folder_are_refused_and_named_with_the_input() {
+    let mut j = gltf(&TIMES, "track.bin");
+    j["images"] = json!([{"uri": "../secret"}]);
+    let c = Case::new(&j, &TIMES);
+    c.refused(&[], &["image 0", "'../secret'", "refused"]);
+    j["images"] = json!([{"uri": "missing.png"}]);
+    let c = Case::new(&j, &TIMES);
+    c.refused(&[], &["image 0", "cannot read 'missing.png': no such file"]);
+}
+
+#[test]
+fn a_percent_before_a_multibyte_character_is_a_file_name() {
+    let c = Case::new(&gltf(&TIMES, "%aé.bin"), &TIMES);
+    c.refused(&[], &["cannot read '%aé.bin': no such file"]);
+    std::fs::copy(c.asset().join("track.bin"), c.asset().join("%aé.bin")).unwrap();
+    assert_eq!(c.run(&[]).0, 0);
+}
+
+/// The input with `f` applied to its JSON.
+fn edited(f: impl FnOnce(&mut Value)) -> Case {
+    let mut j = gltf(&TIMES, "track.bin");
+    f(&mut j);
+    Case::new(&j, &TIMES)
+}
+
+#[test]
+fn offsets_strides_and_counts_that_overflow_are_errors() {
+    // accessor byteOffset 2^64 - 8 used to wrap around to byte 8 (exit 0, wrong data)
+    edited(|j| j["accessors"][1]["byteOffset"] = json!(u64::MAX - 7)).refused(&[], &["accessor 1 is out of bounds"]);
+    // byteStride 2^63 with count 3: stride × 2 wrapped to 0
+    edited(|j| j["bufferViews"][1]["byteStride"] = json!(1u64 << 63)).refused(&[], &["accessor 1 is out of bounds"]);
+    // count 2^62 without a bufferView: a capacity overflow
+    edited(|j| {
+        j["accessors"][1] = json!({"componentType": 5126, "count": 1u64 << 62, "type": "VEC3"});
+    })
+    .refused(&[], &["accessor 1 has no bufferView", "--max-accessor-bytes"]);
+    // count 2^31 without a bufferView: 16 GiB asked for
+    edited(|j| {
+        j["accessors"][1] = json!({"componentType": 5126, "count": 1u64 << 31, "type": "VEC3"});
+    })
+    .refused(&[], &["more than the limit of 1073741824", "--max-accessor-bytes"]);
+    // sparse indices byteOffset 2^64 - 4
+    edited(|j| {
+        j["accessors"][1]["sparse"] = json!({"count": 1,
+            "indices": {"bufferView": 0, "byteOffset": u64::MAX - 3, "componentType": 5125},
+            "values": {"bufferView": 1}});
+    })
+    .refused(&[], &["sparse", "out of bounds"]);
+    // sparse count 2^62
+    edited(|j| {
+        j["accessors"][1]["sparse"] = json!({"count": 1u64 << 62,
+            "indices": {"bufferView": 0, "componentType": 5125}, "values": {"bufferView": 1}});
+    })
+    .refused(&[], &["sparse", "out of bounds"]);
+    // a bufferView past the end of its buffer by 2^64 - 1
+    edited(|j| j["bufferViews"][1]["byteLength"] = json!(u64::MAX)).refused(&[], &["bufferView 1", "out of bounds"]);
+}
+
+#[test]
+fn counts_that_are_not_integers_are_named_as_they_are() {
+    for (count, shown) in [(json!(-1), "count -1"), (json!(1.5), "count 1.5"), (json!("4"), "count \"4\"")] {
+        edited(|j| j["accessors"][1]["count"] = count).refused(&[], &[shown, "not a non-negative integer"]);
+    }
+    edited(|j| {
+        j["accessors"][1].as_object_mut().unwrap().remove("count");
+    })
+    .refused(&[], &["accessor 1 has no count"]);
+}
+
+#[test]
+fn huge_time_spans_are_refused_before_any_work() {
+    for (t0, t1) in [(0.0, 1e30), (0.0, f32::MAX), (-1e30, 0.0), (0.0, 1e9), (0.0, 1e6)] {
+        let times = [t0, t1];
+        let c = Case::new(&gltf(&times, "track.bin"), &times);
+        c.refused(&[], &["frames", "more than the limit of 1000000 frames per channel", "--max-frames"]);
+    }
+    // raised, a long span is eased; lowered, a short one is refused
+    let times = [0.0, 50_000.0];
+    let c = Case::new(&gltf(&times, "track.bin"), &times);
+    c.refused(&[], &["1200000 frames at 24 fps"]);
+    assert_eq!(c.run(&["--max-frames", "1300000", "--keys", "input"]).0, 0);
+    let c = Case::new(&gltf(&TIMES, "track.bin"), &TIMES);
+    c.refused(&["--max-frames", "10"], &["24 frames", "limit of 10"]);
+}
+
+/// A CUBICSPLINE .gltf with two keys at (x0, 0, 0) and (x1, 0, 0), zero tangents.
+fn cubic(x0: f32, x1: f32) -> (Value, Vec<u8>) {
+    let mut b: Vec<u8> = [0.0f32, 1.0].iter().flat_map(|t| t.to_le_bytes()).collect();
+    for x in [x0, x1] {
+        for v in [0.0, 0.0, 0.0, x, 0.0, 0.0, 0.0, 0.0, 0.0] {
+            b.extend(v.to_le_bytes());
+        }
+    }
+    let j = json!({
+        "asset": {"version": "2.0"},
+        "nodes": [{"name": "Mover"}],
+        "buffers": [{"byteLength": b.len(), "uri": "track.bin"}],
+        "bufferViews": [{"buffer": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": 72}],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+            {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC3"}
+        ],
+        "animations": [{"channels": [{"sampler": 0, "target": {"node": 0, "path": "translation"}}],
+                        "samplers": [{"input": 0, "output": 1, "interpolation": "CUBICSPLINE"}]}]
+    });
+    (j, b)
+}
+
+#[test]
+fn short_cubic_segments_far_from_the_origin_are_eased() {
+    // x = 100 → 100.01 with zero tangents: the length subdivision never met its tolerance
+    // (2 GiB, abort); x = 10 moving 1 mm: 6.8 s, 1.28 GB
+    for (x0, x1) in [(100.0, 100.01), (10.0, 10.001), (1e6, 1e6 + 0.125)] {
+        let (j, b) = cubic(x0, x1);
+        let c = Case::new(&j, &TIMES);
+        std::fs::write(c.asset().join("track.bin"), b).unwrap();
+        let input = c.input();
+        let out = c.dir.path().join("out.glb");
+        let report = common::ease(&input, &out, &["--keys", "input"]);
+        let len = report["channels"][0]["subsequences"][0]["length"].as_f64().unwrap_or(f64::NAN);
+        let want = (x1 as f64) - (x0 as f64);
+        assert!((len - want).abs() <= 1e-9 * want, "{x0} → {x1}: length {len}, want {want}: {report}");
+    }
+}
+
+#[test]
+fn a_glb_with_its_bin_chunk_first_is_named_so() {
+    let json = br#"{"asset":{"version":"2.0"}}"#;
+    let mut glb = b"glTF".to_vec();
+    let total = 12 + 8 + 4 + 8 + json.len() + (4 - json.len() % 4) % 4;
+    glb.extend(2u32.to_le_bytes());
+    glb.extend((total as u32).to_le_bytes());
+    glb.extend(4u32.to_le_bytes());
+    glb.extend(0x004E_4942u32.to_le_bytes());
+    glb.extend([0; 4]);
+    let mut j = json.to_vec();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    glb.extend((j.len() as u32).to_le_bytes());
+    glb.extend(0x4E4F_534Au32.to_le_bytes());
+    glb.extend(j);
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("bin_first.glb");
+    std::fs::write(&input, glb).unwrap();
+    let out = dir.path().join("out.glb");
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("the first chunk of a GLB must be its JSON chunk"), "{err}");
+}
+
+/// Runs `ease-gltf batch` on `lib` into `out` with a JSON Lines report; returns (exit code,
+/// stderr, report lines).
+fn batch(lib: &Path, out: &Path) -> (i32, String, Vec<Value>) {
+    let rep = out.with_extension("jsonl");
+    let o = std::process::Command::new(common::bin())
+        .arg("batch")
+        .args([lib.as_os_str(), "-o".as_ref(), out.as_os_str(), "--report".as_ref(), rep.as_os_str()])
+        .args(["--jobs", "1", "-q", "--keys", "input"])
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(&rep).unwrap_or_default();
+    let lines = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned(), lines)
+}
+
+/// A library `lib/` of two assets in folders `a/` and `b/` sharing `lib/shared/track.bin`.
+fn library(t: &Path) -> PathBuf {
+    let lib = t.join("lib");
+    for d in ["a", "b", "shared"] {
+        std::fs::create_dir_all(lib.join(d)).unwrap();
+    }
+    std::fs::write(lib.join("shared/track.bin"), track_bytes(&TIMES)).unwrap();
+    for d in ["a", "b"] {
+        let j = gltf(&TIMES, "../shared/track.bin");
+        std::fs::write(lib.join(d).join("scene.gltf"), serde_json::to_vec(&j).unwrap()).unwrap();
+    }
+    std::fs::write(t.join("secret"), track_bytes(&TIMES)).unwrap();
+    lib
+}
+
+#[test]
+fn a_batch_reads_inside_its_library_and_refuses_beyond_it() {
+    let t = tempfile::tempdir().unwrap();
+    let lib = library(t.path());
+    let j = gltf(&TIMES, "../../secret");
+    std::fs::write(lib.join("b/scene.gltf"), serde_json::to_vec(&j).unwrap()).unwrap();
+    let out = t.path().join("out");
+    let (code, err, lines) = batch(&lib, &out);
+    assert_eq!(code, 1, "{err}");
+    assert_eq!(lines.len(), 2);
+    let status = |rel: &str| {
+        let l = lines.iter().find(|l| l["input"].as_str().unwrap().ends_with(rel)).unwrap();
+        (l["status"].as_str().unwrap().to_string(), l["error"].as_str().unwrap_or("").to_string())
+    };
+    assert_eq!(status("a/scene.gltf").0, "eased", "a file of the library may read another folder of it");
+    let (s, e) = status("b/scene.gltf");
+    assert_eq!(s, "failed");
+    assert!(e.contains("'../../secret'") && e.contains("refused"), "{e}");
+    assert!(!out.join("b/scene.gltf").exists());
+}
+
+#[cfg(unix)]
+#[test]
+fn a_dangling_symlink_or_a_loop_in_a_library_is_a_failed_entry_and_the_rest_goes_on() {
+    let t = tempfile::tempdir().unwrap();
+    let lib = library(t.path());
+    std::os::unix::fs::symlink(t.path().join("nowhere.glb"), lib.join("a/broken.glb")).unwrap();
+    std::os::unix::fs::symlink(&lib, lib.join("b/loop")).unwrap();
+    std::os::unix::fs::symlink(t.path().join("nowhere.txt"), lib.join("a/notes.txt")).unwrap();
+    let out = t.path().join("out");
+    let (code, err, lines) = batch(&lib, &out);
+    assert_eq!(code, 1, "{err}");
+    let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
+    let eased = lines.iter().filter(|l| l["status"] == "eased").count();
+    assert_eq!(eased, 2, "{lines:?}");
+    assert_eq!(failed.len(), 2, "the dangling .glb and the loop, not the .txt: {lines:?}");
+    let errors: Vec<&str> = failed.iter().map(|l| l["error"].as_str().unwrap()).collect();
+    assert!(errors.iter().any(|e| e.contains("broken.glb: cannot read: a dangling symlink")), "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("loop: cannot read: a symlink loop")), "{errors:?}");
+}
+
+#[cfg(unix)]
+#[test]
+fn a_batch_never_hashes_a_fifo_or_a_device() {
+    let t = tempfile::tempdir().unwrap();
+    let lib = library(t.path());
+    let j = gltf(&TIMES, "fifo.bin");
+    std::fs::write(lib.join("b/scene.gltf"), serde_json::to_vec(&j).unwrap()).unwrap();
+    mkfifo(&lib.join("b/fifo.bin"));
+    let out = t.path().join("out");
+    let (code, err, lines) = batch(&lib, &out);
+    assert_eq!(code, 1, "{err}");
+    let failed: Vec<_> = lines.iter().filter(|l| l["status"] == "failed").collect();
+    assert_eq!(failed.len(), 1);
+    assert!(failed[0]["error"].as_str().unwrap().contains("a FIFO"), "{failed:?}");
+}
