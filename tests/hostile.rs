@@ -414,3 +414,71 @@ fn a_batch_never_hashes_a_fifo_or_a_device() {
     assert_eq!(failed.len(), 1);
     assert!(failed[0]["error"].as_str().unwrap().contains("a FIFO"), "{failed:?}");
 }
+
+#[test]
+fn a_gltf_that_cannot_be_written_leaves_the_previous_set() {
+    let c = Case::new(&gltf(&TIMES, "track.bin"), &TIMES);
+    let out = c.dir.path().join("out.gltf");
+    std::fs::create_dir(&out).unwrap(); // a folder of that name
+    std::fs::write(c.dir.path().join("out.bin"), "old").unwrap();
+    let input = c.input();
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("a folder of that name"), "{err}");
+    assert_eq!(std::fs::read(c.dir.path().join("out.bin")).unwrap(), b"old");
+}
+
+/// The image URIs of a written .gltf.
+fn image_uris(gltf: &Path) -> Vec<String> {
+    let j: Value = serde_json::from_slice(&std::fs::read(gltf).unwrap()).unwrap();
+    j["images"].as_array().unwrap().iter().map(|i| i["uri"].as_str().unwrap().to_string()).collect()
+}
+
+#[test]
+fn copied_images_never_overwrite_what_is_not_this_output() {
+    let mut j = gltf(&TIMES, "track.bin");
+    j["images"] = json!([{"uri": "../t1/wood.png"}, {"uri": "../t2/wood.png"}]);
+    let c = Case::new(&j, &TIMES);
+    let root = c.dir.path().to_str().unwrap().to_string();
+    for (d, bytes) in [("t1", "one"), ("t2", "two")] {
+        std::fs::create_dir(c.dir.path().join(d)).unwrap();
+        std::fs::write(c.dir.path().join(d).join("wood.png"), bytes).unwrap();
+    }
+    let out_dir = c.dir.path().join("out");
+    std::fs::create_dir(&out_dir).unwrap();
+    std::fs::write(out_dir.join("wood.png"), "unrelated").unwrap();
+    let out = out_dir.join("scene.gltf");
+    let input = c.input();
+    let args =
+        [input.as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref(), "--allow-root".as_ref(), root.as_ref()];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(out_dir.join("wood.png")).unwrap(), b"unrelated");
+    assert_eq!(image_uris(&out), ["wood_1.png", "wood_2.png"]);
+    assert_eq!(std::fs::read(out_dir.join("wood_1.png")).unwrap(), b"one");
+    assert_eq!(std::fs::read(out_dir.join("wood_2.png")).unwrap(), b"two");
+    // run again after an image changed: this output's own copies are replaced, no new names
+    std::fs::write(c.dir.path().join("t2/wood.png"), "TWO").unwrap();
+    let o = run(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image_uris(&out), ["wood_1.png", "wood_2.png"]);
+    assert_eq!(std::fs::read(out_dir.join("wood_2.png")).unwrap(), b"TWO");
+    assert_eq!(std::fs::read(out_dir.join("wood.png")).unwrap(), b"unrelated");
+}
+
+#[test]
+fn the_inputs_images_are_protected_like_its_buffers() {
+    let mut j = gltf(&TIMES, "track.bin");
+    j["images"] = json!([{"uri": "tex.bin", "mimeType": "image/png"}]);
+    let c = Case::new(&j, &TIMES);
+    std::fs::write(c.asset().join("tex.bin"), "image").unwrap();
+    let input = c.input();
+    let out = c.asset().join("tex.gltf");
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_ne!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("overwrite the input's image 0"), "{err}");
+    assert_eq!(std::fs::read(c.asset().join("tex.bin")).unwrap(), b"image");
+    assert!(!out.exists());
+}

@@ -88,7 +88,7 @@ pub fn write_with(
     fill: Fill<'_>,
 ) -> Result<(RepackStats, Vec<PathBuf>), String> {
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut files = place_images(doc, &out_dir, container)?;
+    let mut files = place_images(doc, path, &out_dir, container)?;
     let (stats, laid) = repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb })?;
     let main = match container {
         Container::Glb => glb_content(doc, &laid)?,
@@ -98,12 +98,28 @@ pub fn write_with(
         }
     };
     files.push(Output { path: path.to_path_buf(), content: main });
+    refuse_overwriting_images(doc, &files)?;
     if doc.buffers.iter().filter_map(|b| b.file()).any(|f| !f.unchanged()) {
         return Err("the input changed while it was being processed; nothing was written".into());
     }
     let written = files.iter().map(|f| f.path.clone()).collect();
     commit(doc, &laid, files, fill)?;
     Ok((stats, written))
+}
+
+/// The input's images are protected like its buffers: no output file may replace one (an
+/// output `tex.gltf` writes `tex.bin`, which may be the input's image).
+fn refuse_overwriting_images(doc: &Document, files: &[Output]) -> Result<(), String> {
+    for f in files {
+        let Ok(c) = f.path.canonicalize() else { continue };
+        if let Some((i, _)) = doc.images.iter().find(|(_, p)| **p == c) {
+            return Err(format!(
+                "writing '{}' would overwrite the input's image {i}: choose another -o",
+                f.path.display()
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every file the written output would consist of (for refusing to overwrite the input).
@@ -123,8 +139,9 @@ fn buffer_path(path: &Path, i: usize) -> PathBuf {
 }
 
 /// Images: into the BIN chunk (GLB), into data URIs (--embed), or copied beside the output.
-fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Result<Vec<Output>, String> {
+fn place_images(doc: &mut Document, path: &Path, out_dir: &Path, container: Container) -> Result<Vec<Output>, String> {
     let mut copies = Vec::new();
+    let mut copies_to = ImageNames::new(path);
     let count = doc.array("images").len();
     for i in 0..count {
         let Some(uri) = doc.array("images")[i].get("uri").and_then(Value::as_str).map(String::from) else {
@@ -167,17 +184,20 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
             }
             Container::Gltf { embed: false } => {
                 let inside = Path::new(&rel).components().all(|c| matches!(c, Component::Normal(_)));
-                let dst_rel = if inside {
+                let candidate = if inside {
                     rel.clone()
                 } else {
                     Path::new(&rel).file_name().and_then(|n| n.to_str()).unwrap_or("image").to_string()
                 };
-                let dst = out_dir.join(&dst_rel);
-                if same_file(&src, &dst) {
+                if same_file(&src, &out_dir.join(&candidate)) {
                     continue;
                 }
                 let bytes = read()?;
-                if super::read::read_regular(&dst).ok().as_deref() != Some(bytes.as_slice()) {
+                let dst_rel = copies_to.place(&candidate, &src, &bytes, out_dir)?;
+                let dst = out_dir.join(&dst_rel);
+                if super::read::read_regular(&dst).ok().as_deref() != Some(bytes.as_slice())
+                    && !copies.iter().any(|o: &Output| o.path == dst)
+                {
                     copies.push(Output { path: dst, content: Content::Bytes(bytes) });
                 }
                 if dst_rel != rel {
@@ -187,6 +207,75 @@ fn place_images(doc: &mut Document, out_dir: &Path, container: Container) -> Res
         }
     }
     Ok(copies)
+}
+
+/// Where images copied beside a .gltf go: their own relative path, or their file name when it
+/// leaves the folder, made unique (`wood_1.png`) when that name is taken by another image of
+/// this output, or by a file that is not this output's previous version of it (a copy never
+/// overwrites anything that is not part of this output).
+struct ImageNames {
+    /// The output, whose previous version's image URIs may be replaced.
+    output: PathBuf,
+    /// The previous version's image files, read when first needed.
+    previous: Option<Vec<String>>,
+    /// Names given in this output, with the source they copy.
+    given: HashMap<String, PathBuf>,
+}
+
+impl ImageNames {
+    fn new(output: &Path) -> Self {
+        ImageNames { output: output.to_path_buf(), previous: None, given: HashMap::new() }
+    }
+
+    /// The name below `out_dir` for the image at `src` (its `bytes`), from `candidate`.
+    fn place(&mut self, candidate: &str, src: &Path, bytes: &[u8], out_dir: &Path) -> Result<String, String> {
+        for k in 0..1000 {
+            let name = if k == 0 { candidate.to_string() } else { numbered(candidate, k) };
+            match self.given.get(&name) {
+                Some(s) if s == src => return Ok(name),
+                Some(_) => continue,
+                None => {}
+            }
+            let dst = out_dir.join(&name);
+            let free = !dst.exists()
+                || super::read::read_regular(&dst).ok().as_deref() == Some(bytes)
+                || self.previous_images().contains(&name);
+            if free && !dst.is_dir() {
+                self.given.insert(name.clone(), src.to_path_buf());
+                return Ok(name);
+            }
+        }
+        Err(format!("no free name for a copy of '{candidate}' beside the output"))
+    }
+
+    /// The image URIs (decoded) of the output's previous version, if it is a .gltf.
+    fn previous_images(&mut self) -> &[String] {
+        let output = &self.output;
+        self.previous.get_or_insert_with(|| {
+            let json: Option<Value> =
+                super::read::read_regular(output).ok().and_then(|b| serde_json::from_slice(&b).ok());
+            let images = json.as_ref().and_then(|j| j.get("images")).and_then(Value::as_array);
+            images
+                .into_iter()
+                .flatten()
+                .filter_map(|i| i.get("uri").and_then(Value::as_str))
+                .filter(|u| !u.starts_with("data:"))
+                .map(percent_decode)
+                .collect()
+        })
+    }
+}
+
+/// `dir/wood.png` → `dir/wood_k.png`.
+fn numbered(name: &str, k: usize) -> String {
+    let (dir, file) = name.rsplit_once('/').map_or(("", name), |(d, f)| (d, f));
+    let (stem, ext) = file.rsplit_once('.').filter(|(s, _)| !s.is_empty()).map_or((file, ""), |(s, e)| (s, e));
+    let file = if ext.is_empty() { format!("{stem}_{k}") } else { format!("{stem}_{k}.{ext}") };
+    if dir.is_empty() {
+        file
+    } else {
+        format!("{dir}/{file}")
+    }
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -549,10 +638,51 @@ fn commit(doc: &mut Document, laid: &LaidOut, files: Vec<Output>, fill: Fill<'_>
         .and_then(|_| w.flush())
         .map_err(|e| fail(&f.path, e))?;
     }
-    for t in &mut temps {
-        t.commit().map_err(|e| fail(&t.dst, e))?;
+    commit_set(&mut temps).map_err(|(dst, e)| fail(&dst, e))
+}
+
+/// Renames every finished file into place, the main file last, as one: when one cannot be
+/// (a folder of that name, an immutable file, a full directory), those already in place are
+/// put back as they were (the previous file restored from a hard link made before, or
+/// removed if there was none). A single file needs none of this: its rename is atomic.
+fn commit_set(temps: &mut [Temp]) -> Result<(), (PathBuf, std::io::Error)> {
+    if let Some(t) = temps.iter().find(|t| t.dst.is_dir()) {
+        return Err((t.dst.clone(), std::io::Error::other("a folder of that name is in the way")));
     }
-    Ok(())
+    if temps.len() == 1 {
+        return temps[0].commit().map_err(|e| (temps[0].dst.clone(), e));
+    }
+    // the previous files, kept under hidden names until every new one is in place
+    let backups: Vec<Option<PathBuf>> = temps
+        .iter()
+        .map(|t| {
+            let b = temp_path(&t.dst);
+            (t.dst.is_file() && std::fs::hard_link(&t.dst, &b).is_ok()).then_some(b)
+        })
+        .collect();
+    let existed: Vec<bool> = temps.iter().map(|t| t.dst.exists()).collect();
+    let mut result = Ok(());
+    let mut done = 0;
+    for t in temps.iter_mut() {
+        if let Err(e) = t.commit() {
+            result = Err((t.dst.clone(), e));
+            break;
+        }
+        done += 1;
+    }
+    if result.is_err() {
+        for (k, t) in temps[..done].iter().enumerate() {
+            match &backups[k] {
+                Some(b) => drop(std::fs::rename(b, &t.dst)),
+                None if !existed[k] => drop(std::fs::remove_file(&t.dst)),
+                None => {} // no hard link on this file system: the new file stays
+            }
+        }
+    }
+    for b in backups.iter().flatten() {
+        let _ = std::fs::remove_file(b); // gone already when restored
+    }
+    result
 }
 
 /// Byte length of the compact JSON.
@@ -631,6 +761,27 @@ fn temp_path(path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 17: when one file of a set cannot be put in place, the others are put back.
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_set_is_committed_whole_or_not_at_all() {
+        let d = tempfile::tempdir().unwrap();
+        let (bin, sub) = (d.path().join("a.bin"), d.path().join("sub"));
+        std::fs::write(&bin, "old").unwrap();
+        std::fs::create_dir(&sub).unwrap();
+        let mut temps = Vec::new();
+        for dst in [bin.clone(), d.path().join("new.bin"), sub.join("a.gltf")] {
+            let t = Temp::create(&dst).unwrap();
+            write_all_at(&t.file, b"new", 0).unwrap();
+            temps.push(t);
+        }
+        std::fs::remove_dir(&sub).unwrap(); // the last file can no longer be named
+        let (dst, _) = commit_set(&mut temps).unwrap_err();
+        assert_eq!(dst, sub.join("a.gltf"));
+        assert_eq!(std::fs::read(&bin).unwrap(), b"old", "the previous file is back");
+        assert_eq!(names(d.path()), ["a.bin"], "the new one is gone, no backup is left");
+    }
 
     fn names(dir: &Path) -> Vec<String> {
         let mut n: Vec<String> =
