@@ -57,7 +57,7 @@ pub fn outline_of(bytes: &[u8]) -> Option<Outline> {
 
 /// Reads the outline of a glTF file's JSON (for a .glb: the 20-byte header and the JSON chunk).
 pub fn read_outline(path: &Path) -> Option<Outline> {
-    let mut f = std::fs::File::open(path).ok()?;
+    let mut f = limits::open_regular(path).ok()?; // an output path that is a FIFO is not waited on
     let mut head = [0u8; 20];
     let n = read_up_to(&mut f, &mut head).ok()?;
     if n >= 20 && &head[..4] == b"glTF" {

@@ -76,6 +76,11 @@ pub struct Hermite {
     /// Estimated error of each knot's length: the sum of |rule − rule on the halves| of the
     /// intervals before it (an overestimate: the halves' sum is kept, which is far better).
     errors: Vec<f64>,
+    /// Whether some interval was kept at [`MAX_DEPTH`] or [`MAX_SPLITS`] before it met the
+    /// tolerance (a cusp): halving further would not do better within the bounds.
+    exhausted: bool,
+    /// The tolerance the table was built to (per unit of u): what a refinement can reach.
+    tol: f64,
 }
 
 /// Relative accuracy the Hermite table is built to (of the segment's control-polygon length).
@@ -84,6 +89,8 @@ const HERMITE_REL_TOL: f64 = 1e-13;
 pub const MAX_DEPTH: u32 = 40;
 /// Most halvings for one segment's table (at most 2 · 4096 + 1 knots).
 pub const MAX_SPLITS: u32 = 4096;
+/// Most halvings of one [`ParamCurveArclen::arclen_to`] asked for more than the table holds.
+const MAX_REFINE_SPLITS: u32 = 256;
 
 /// The state of one table's subdivision.
 struct Subdivision {
@@ -91,24 +98,27 @@ struct Subdivision {
     splits_left: u32,
     knots: Vec<(f64, f64)>,
     errors: Vec<f64>,
+    exhausted: bool,
 }
 
 impl Hermite {
     /// Builds the segment and its length table.
     pub fn new(p0: DVec3, m0: DVec3, p1: DVec3, m1: DVec3) -> Self {
-        let mut h = Hermite { p0, m0, p1, m1, knots: Vec::new(), errors: Vec::new() };
+        let mut h = Hermite { p0, m0, p1, m1, knots: Vec::new(), errors: Vec::new(), exhausted: false, tol: 0.0 };
         // Control polygon of the equivalent Bézier bounds the length from above.
         let (b1, b2) = (p0 + m0 / 3.0, p1 - m1 / 3.0);
         let bound = p0.distance(b1) + b1.distance(b2) + b2.distance(p1);
         let tol = (bound * HERMITE_REL_TOL).max(1e-300);
-        let mut s = Subdivision { tol, splits_left: MAX_SPLITS, knots: vec![(0.0, 0.0)], errors: vec![0.0] };
+        h.tol = tol;
+        let mut s =
+            Subdivision { tol, splits_left: MAX_SPLITS, knots: vec![(0.0, 0.0)], errors: vec![0.0], exhausted: false };
         if bound > 0.0 {
             h.subdivide(0.0, 1.0, h.gl(0.0, 1.0), 0, &mut s);
         } else {
             s.knots.push((1.0, 0.0));
             s.errors.push(0.0);
         }
-        (h.knots, h.errors) = (s.knots, s.errors);
+        (h.knots, h.errors, h.exhausted) = (s.knots, s.errors, s.exhausted);
         h
     }
 
@@ -129,7 +139,9 @@ impl Hermite {
         let (left, right) = (self.gl(a, m), self.gl(m, b));
         let diff = (whole - (left + right)).abs();
         // Scale the tolerance with the interval so the errors of the pieces add up to ≤ tol.
-        if depth >= MAX_DEPTH || s.splits_left == 0 || diff <= s.tol * (b - a) {
+        let met = diff <= s.tol * (b - a);
+        if met || depth >= MAX_DEPTH || s.splits_left == 0 {
+            s.exhausted |= !met;
             let base = s.knots.last().unwrap().1;
             let err = s.errors.last().unwrap() + diff;
             s.knots.push((m, base + left));
@@ -148,7 +160,8 @@ impl Hermite {
     fn refine(&self, a: f64, b: f64, whole: f64, accuracy: f64, depth: u32, budget: &mut u32) -> f64 {
         let m = 0.5 * (a + b);
         let (left, right) = (self.gl(a, m), self.gl(m, b));
-        if depth >= MAX_DEPTH || *budget == 0 || (whole - (left + right)).abs() <= accuracy {
+        let enough = accuracy.max(self.tol * (b - a));
+        if depth >= MAX_DEPTH || *budget == 0 || (whole - (left + right)).abs() <= enough {
             return left + right;
         }
         *budget -= 1;
@@ -190,26 +203,31 @@ impl ParamCurve for Hermite {
 }
 
 impl ParamCurveArclen for Hermite {
-    /// From the table when its estimated error through u's interval is within `accuracy`
-    /// (always, at the accuracy the paths ask for); else by halving as the table is built, to
-    /// `accuracy`: the part of u's interval when its knot's error leaves room, else all of [0, u].
+    /// The table's length to u's knot plus the rule on the rest of u's interval, checked
+    /// against the rule on its halves: when they agree to what the knot's estimated error
+    /// leaves of `accuracy` (never less than the table's own tolerance on that width: finer
+    /// cannot be had), that sum; else the rest is halved as the table was (at most 256 times).
+    /// A table that reached its bounds (a cusp) answers as it is.
     fn arclen_to(&self, u: f64, accuracy: f64) -> f64 {
         let u = u.clamp(0.0, 1.0);
         let j = self.interval_of_u(u);
-        if self.errors[j + 1] <= accuracy {
-            if u == 1.0 {
-                return self.length();
-            }
-            let (uj, lj) = self.knots[j];
-            return lj + self.gl(uj, u);
-        }
-        let mut budget = MAX_SPLITS;
         let (uj, lj) = self.knots[j];
-        if self.errors[j] <= 0.5 * accuracy {
-            let part = self.gl(uj, u);
-            return lj + self.refine(uj, u, part, accuracy - self.errors[j], 0, &mut budget);
+        if u == 1.0 && (self.errors[j + 1] <= accuracy || self.exhausted) {
+            return self.length();
         }
-        self.refine(0.0, u, self.gl(0.0, u), accuracy, 0, &mut budget)
+        let part = self.gl(uj, u);
+        if self.exhausted || u == uj {
+            return lj + part;
+        }
+        let rest = (accuracy - self.errors[j]).max(self.tol * (u - uj));
+        let m = 0.5 * (uj + u);
+        let (left, right) = (self.gl(uj, m), self.gl(m, u));
+        if (part - (left + right)).abs() <= rest {
+            return lj + part;
+        }
+        let mut budget = MAX_REFINE_SPLITS;
+        let half = 0.5 * rest;
+        lj + self.refine(uj, m, left, half, 1, &mut budget) + self.refine(m, u, right, half, 1, &mut budget)
     }
 
     fn inv_arclen(&self, s: f64, accuracy: f64) -> f64 {
@@ -308,6 +326,20 @@ mod tests {
         b + (b - a) / 15.0
     }
 
+    /// Reference length on [0, u]: composite Simpson on 2^16 and 2^17 intervals, Richardson.
+    fn reference_to(h: &Hermite, u: f64) -> f64 {
+        let simpson = |n: usize| {
+            let dx = u / n as f64;
+            let mut s = h.deriv(0.0).length() + h.deriv(u).length();
+            for i in 1..n {
+                s += if i % 2 == 1 { 4.0 } else { 2.0 } * h.deriv(i as f64 * dx).length();
+            }
+            s * dx / 3.0
+        };
+        let (a, b) = (simpson(1 << 16), simpson(1 << 17));
+        b + (b - a) / 15.0
+    }
+
     #[test]
     fn straight_hermite_has_chord_length() {
         let p0 = DVec3::new(1.0, 2.0, 3.0);
@@ -353,6 +385,15 @@ mod tests {
         for h in [cusp, huge, tiny, sub] {
             assert!(h.knot_count() <= 2 * MAX_SPLITS as usize + 1);
             assert!(h.length().is_finite() && h.length_error().is_finite());
+            // asked for more than can be had, it ends (at most 256 halvings); at the accuracy
+            // the paths ask for (1e-13 of the length) it is within 1e-9 of the length
+            let (fine, asked) = (h.arclen_to(0.3, 1e-300), h.arclen_to(0.3, 1e-13 * h.length()));
+            let r = reference_to(&h, 0.3);
+            let tol = 1e-9 * h.length().max(1e-300);
+            assert!((fine - r).abs() <= tol && (asked - r).abs() <= tol, "{fine}, {asked} vs {r}");
+            if h.exhausted {
+                assert_eq!(fine, h.arclen_to(0.3, f64::INFINITY), "a table at its bounds is not halved again");
+            }
         }
     }
 
