@@ -42,7 +42,7 @@ use std::path::Path;
 /// Eases `input` into `output` (.glb or .gltf by extension). The input is never modified
 /// (unless `in_place` and `output` is the input); nothing is written when an error occurs.
 pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Report> {
-    pipeline::ease_with(input, output, opts, || gltf::read::read_with(input, opts.file_backed_min))
+    pipeline::ease_with(input, output, opts, || gltf::read::read_limited(input, opts.file_backed_min, &opts.limits))
 }
 
 /// [`ease_file`] for an input whose bytes were read already (`bytes`: the whole file at
@@ -50,5 +50,5 @@ pub fn ease_file(input: &Path, output: &Path, opts: &EaseOptions) -> Result<Repo
 /// first: this eases what was hashed, and reads it once (a large GLB excepted, whose buffer is
 /// read from its file as [`ease_file`] reads it: [`gltf::read::read_from`]).
 pub fn ease_read(input: &Path, bytes: Vec<u8>, output: &Path, opts: &EaseOptions) -> Result<Report> {
-    pipeline::ease_with(input, output, opts, || gltf::read::read_from(input, bytes, opts.file_backed_min))
+    pipeline::ease_with(input, output, opts, || gltf::read::read_from(input, bytes, opts.file_backed_min, &opts.limits))
 }

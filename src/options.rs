@@ -105,6 +105,8 @@ pub struct EaseOptions {
     /// Written to the output's `asset.extras["ease-gltf"]` when set (batch runs record the
     /// input's hash and the options there, to skip outputs that are up to date).
     pub stamp: Option<Value>,
+    /// Which files the input's URIs may name and what it may ask for ([`crate::gltf::limits::Limits`]).
+    pub limits: crate::gltf::limits::Limits,
 }
 
 /// The timing of one node's translation, as the spacing chart states it: its key-frames on the
@@ -137,6 +139,7 @@ impl Default for EaseOptions {
             report_times: false,
             file_backed_min: crate::gltf::read::FILE_BACKED_MIN,
             stamp: None,
+            limits: crate::gltf::limits::Limits::default(),
         }
     }
 }

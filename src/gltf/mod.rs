@@ -3,6 +3,7 @@
 //!
 //! - [`document`]: the in-memory asset: JSON + decoded buffers + data waiting to be written.
 //! - [`json`]: JSON text ↔ values, the elements of large top-level arrays in parallel.
+//! - [`limits`]: which files an asset's URIs may name, and the bounds on what it may ask for.
 //! - [`read`]: bytes → document (GLB container, .gltf, data URIs, external files).
 //! - [`accessor`]: decode accessors (component types, normalized, strides, sparse); encode f32.
 //! - [`names`]: node and animation names, and how a user's reference (name or index) finds one.
@@ -16,6 +17,7 @@ pub mod accessor;
 pub mod animation;
 pub mod document;
 pub mod json;
+pub mod limits;
 pub mod names;
 pub mod read;
 pub mod repack;

@@ -47,6 +47,7 @@ pub(crate) fn ease_with(
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let (fps, fps_from) = rate::output_rate(&doc, &plan, opts.fps).map_err(|m| Error::file(input, m))?;
+    gltf::limits::check_frames(&doc, fps, opts.on, &opts.limits).map_err(|m| Error::file(input, m))?;
     let mut report = new_report(input, output, opts, (fps, fps_from));
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.
