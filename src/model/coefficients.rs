@@ -47,7 +47,10 @@ pub struct SpeedModel {
     /// Category thresholds.
     pub thresholds: Thresholds,
     /// The Δ interval on which δ(t̂, Δ) > 0 for all t̂ ∈ [-1, 1], computed from the table.
+    /// Both spacings accept the same Δ range (see [`SpeedModel::check_accel`]).
     pub positive_range: (f64, f64),
+    /// How Δ becomes spacing ([`super::Spacing`]).
+    pub spacing: super::Spacing,
 }
 
 impl Default for SpeedModel {
@@ -89,6 +92,7 @@ impl SpeedModel {
             coefficients,
             thresholds,
             positive_range: (0.0, 0.0),
+            spacing: super::Spacing::default(),
         };
         if model.min_speed(0.0) <= 0.0 {
             return Err("the model's speed is not positive at Δ = 0".into());
@@ -184,7 +188,10 @@ impl SpeedModel {
 
     /// Checks that Δ lies in the positive-speed range, rounded inward to 3 decimals: exactly
     /// the range the error message prints ([-0.682, 0.693] for the built-in table, whose exact
-    /// bounds are -0.682386 and 0.693564).
+    /// bounds are -0.682386 and 0.693564). The same in both spacings: the calibrated one could
+    /// reach further (its speed is positive for every Δ), but the range is what the add-on's
+    /// slider, the chart's A and the fit share, and beyond it the speed ratio from the first
+    /// to the last step passes about 5.
     pub fn check_accel(&self, delta: f64) -> Result<(), String> {
         let (lo, hi) = self.printed_range();
         if delta >= lo && delta <= hi {

@@ -5,15 +5,18 @@
 //!   slope of δ over t̂ (the *average normalized acceleration*).
 //! - [`coefficients`]: Eq. 3, the cubic δ(t̂, Δ) with coefficient polynomials from Table 2.
 //! - [`spacing`]: Eq. 4, from model speeds back to arc-length fractions, time-weighted for
-//!   non-uniform steps, with the negative-step guard.
+//!   non-uniform steps, with the negative-step guard ([`Spacing::Literal`]).
+//! - [`calibrated`]: the spacing whose measured Δ is the requested Δ on every grid
+//!   ([`Spacing::Calibrated`]); the model carries which one [`arc_fractions`] gives.
 
+pub mod calibrated;
 pub mod coefficients;
 pub mod normalize;
 pub mod spacing;
 
 pub use coefficients::SpeedModel;
 pub use normalize::{measure_accel, measure_accel_from_positions};
-pub use spacing::arc_fractions;
+pub use spacing::{arc_fractions, Spacing};
 
 use serde::Serialize;
 

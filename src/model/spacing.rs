@@ -7,9 +7,24 @@
 //! On a uniform grid this is MODEL.md's Eq. 4, s_k = (δ_k - (mean δ - 1))/(N-1): the shift
 //! keeps the slope. If a step still comes out negative, the guard uses max(δ_k, 0),
 //! time-weighted and renormalized. ẇ_1 = 0 and ẇ_N = 1 exactly, and ẇ never decreases.
+//!
+//! That is [`Spacing::Literal`]. The model carries its spacing: [`Spacing::Calibrated`] gives
+//! the fractions of [`super::calibrated`] instead (measured Δ = requested Δ on every grid),
+//! through the same functions.
 
 use super::coefficients::eval_cubic;
 use super::SpeedModel;
+
+/// How the model's Δ becomes the spacing of a subsequence.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Spacing {
+    /// Eq. 3-4 evaluated at every sample (the paper's equations as printed, on any grid).
+    #[default]
+    Literal,
+    /// The cubic where it was learned, its parameter calibrated so that the spacing measures
+    /// the requested Δ on the subsequence's own grid ([`super::calibrated`]).
+    Calibrated,
+}
 
 /// ẇ_1..ẇ_N for the N sample times `times` (strictly increasing, N ≥ 2) and Δ = `delta`.
 pub fn arc_fractions(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
@@ -25,6 +40,11 @@ pub fn arc_fractions_into(model: &SpeedModel, times: &[f64], delta: f64, out: &m
     out.clear();
     if n == 2 {
         out.extend([0.0, 1.0]);
+        return;
+    }
+    if model.spacing == Spacing::Calibrated {
+        super::calibrated::steps_into(model, times, delta, out);
+        cumulate_in_place(out);
         return;
     }
     let m = n - 1;
@@ -83,6 +103,11 @@ mod tests {
     use crate::model::measure_accel;
     use proptest::prelude::*;
 
+    /// These tests are of Eq. 3-4 as printed: the literal spacing, whatever the default.
+    fn literal() -> SpeedModel {
+        SpeedModel { spacing: Spacing::Literal, ..SpeedModel::default() }
+    }
+
     fn uniform(n: usize) -> Vec<f64> {
         (0..n).map(|k| k as f64 / 12.0).collect()
     }
@@ -90,7 +115,7 @@ mod tests {
     /// MODEL.md's reference values (an independent implementation), to 1e-6.
     #[test]
     fn reference_values() {
-        let m = SpeedModel::default();
+        let m = literal();
         let cases: &[(usize, f64, &[f64], f64)] = &[
             (5, -0.3, &[0.0, 0.331708, 0.573514, 0.789442, 1.0], -0.2336),
             (5, 0.0, &[0.0, 0.244167, 0.497407, 0.750833, 1.0], 0.0091),
@@ -138,7 +163,7 @@ mod tests {
     /// MODEL.md: on a 24 fps grid Δ = 0.2 measures 0.18 and Δ = 0.4 measures 0.30.
     #[test]
     fn measured_accel_on_24fps_grid() {
-        let m = SpeedModel::default();
+        let m = literal();
         let t = uniform(13);
         let at = |d: f64| measure_accel(&t, &arc_fractions(&m, &t, d)).unwrap();
         assert!((at(0.2) - 0.18).abs() < 0.006, "{}", at(0.2));
@@ -147,7 +172,7 @@ mod tests {
 
     #[test]
     fn guard_keeps_steps_non_negative_outside_range() {
-        let m = SpeedModel::default();
+        let m = literal();
         let t = uniform(13);
         for d in [-1.5, -0.9, 0.9, 1.5] {
             let w = arc_fractions(&m, &t, d);
@@ -169,7 +194,7 @@ mod tests {
         /// Steps sum to 1; arc length never decreases; ẇ_1 = 0 and ẇ_N = 1 exactly.
         #[test]
         fn fractions_are_a_monotone_partition(times in times_strategy(), delta in -0.682f64..0.694) {
-            let m = SpeedModel::default();
+            let m = literal();
             let w = arc_fractions(&m, &times, delta);
             prop_assert_eq!(w.len(), times.len());
             prop_assert_eq!(w[0], 0.0);
@@ -180,7 +205,7 @@ mod tests {
         /// On a uniform grid the time-weighted form is exactly Eq. 4 as printed.
         #[test]
         fn time_weighted_form_is_eq4_on_uniform_grid(n in 3usize..30, delta in -0.682f64..0.694) {
-            let m = SpeedModel::default();
+            let m = literal();
             let t = uniform(n);
             let w = arc_fractions(&m, &t, delta);
             let speeds: Vec<f64> = crate::model::normalize::normalized_time(&t).iter().map(|&x| m.speed(x, delta)).collect();
