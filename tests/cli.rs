@@ -617,6 +617,53 @@ fn model_file_is_used() {
 }
 
 #[test]
+fn spacing_flag_selects_the_spacing() {
+    let dir = tmp();
+    let input = fixture("bouncing_ball.glb");
+    let measured = |r: &Value| -> Vec<f64> {
+        r["channels"][0]["subsequences"].as_array().unwrap().iter().map(|s| f(&s["measured_accel"])).collect()
+    };
+    // 0.5 s subsequences at 24 fps (13 samples): the literal cubic measures short of 0.4
+    let lit = ease(&input, &dir.path().join("l.glb"), &["--accel", "0.4", "--spacing", "literal"]);
+    assert!(measured(&lit).iter().all(|m| (m - 0.299).abs() < 0.002), "{:?}", measured(&lit));
+    let out = dir.path().join("c.glb");
+    let cal = ease(&input, &out, &["--accel", "0.4", "--spacing", "calibrated"]);
+    assert!(measured(&cal).iter().all(|m| (m - 0.4).abs() < 1e-3), "{:?}", measured(&cal));
+    // --model works with both
+    let custom = dir.path().join("flat.json");
+    std::fs::write(&custom, r#"{"coefficients": [[1.0], [0.0, 1.0], [0.0], [0.0]]}"#).unwrap();
+    let c = ease(
+        &input,
+        &dir.path().join("m.glb"),
+        &["--accel", "-0.5", "--spacing", "calibrated", "--model", custom.to_str().unwrap()],
+    );
+    assert!(measured(&c).iter().all(|m| (m + 0.5).abs() < 1e-3), "{:?}", measured(&c));
+    // analyze fits the calibrated spacing back to its Δ
+    let o = run(&[
+        "analyze".as_ref(),
+        out.as_os_str(),
+        "--keys".as_ref(),
+        "0,0.5,1,1.5,2,2.5,3".as_ref(),
+        "--spacing".as_ref(),
+        "calibrated".as_ref(),
+        "--json".as_ref(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for s in a["channels"][0]["subsequences"].as_array().unwrap() {
+        assert!((f(&s["model_accel"]) - 0.4).abs() < 0.01, "{s}");
+    }
+    let bad = run(&[
+        input.as_os_str(),
+        "-o".as_ref(),
+        dir.path().join("x.glb").as_os_str(),
+        "--spacing".as_ref(),
+        "exact".as_ref(),
+    ]);
+    assert_eq!(bad.status.code(), Some(2));
+}
+
+#[test]
 fn json_report_matches_the_documented_schema() {
     let dir = tmp();
     let r = ease(&fixture("bent_linear.gltf"), &dir.path().join("r.glb"), &["--accel", "0.2"]);

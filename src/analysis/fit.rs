@@ -145,6 +145,9 @@ pub fn fit_model(model: &SpeedModel, times: &[f64], w: &[f64]) -> Option<ModelFi
         return None;
     }
     let y = normalized_speed(times, w)?;
+    if model.spacing == crate::model::Spacing::Calibrated {
+        return Some(crate::model::calibrated::fit(model, times, &y)).map(|(accel, error)| ModelFit { accel, error });
+    }
     let polys = model_speed_polys(model, times);
     let rss = rss_poly(&y, &polys, |_| 1.0);
     let (lo, hi) = model.positive_range;
@@ -155,6 +158,9 @@ pub fn fit_model(model: &SpeedModel, times: &[f64], w: &[f64]) -> Option<ModelFi
 
 /// The model's normalized speeds on the grid `times` for Δ (what [`fit_model`] compares with).
 pub fn model_speeds(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
+    if model.spacing == crate::model::Spacing::Calibrated {
+        return crate::model::calibrated::model_speeds(model, times, delta);
+    }
     model_speed_polys(model, times).iter().map(|p| eval(p, delta)).collect()
 }
 

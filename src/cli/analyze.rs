@@ -36,7 +36,8 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
         Err(code) => return code,
     };
     let run = || -> Result<_, Error> {
-        let opts = AnalyzeOptions { model: load_model(&cli.common.model)?, ..cli.common.options()? };
+        let opts =
+            AnalyzeOptions { model: load_model(&cli.common.model, cli.common.spacing)?, ..cli.common.options()? };
         analyze_file(&cli.input, &opts)
     };
     match run() {

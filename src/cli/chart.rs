@@ -33,7 +33,8 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
         Err(code) => return code,
     };
     let run = || -> Result<_, Error> {
-        let opts = AnalyzeOptions { model: load_model(&cli.common.model)?, ..cli.common.options()? };
+        let opts =
+            AnalyzeOptions { model: load_model(&cli.common.model, cli.common.spacing)?, ..cli.common.options()? };
         let doc = ease_gltf::gltf::read::read(&cli.input).map_err(|m| Error::file(&cli.input, m))?;
         let analysis = analyze_document(&doc, &cli.input, &opts)?;
         Ok(chart_of(&analysis, &Names::of(&doc)))

@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
+use ease_gltf::model::Spacing;
 use ease_gltf::plan::Selection;
 use ease_gltf::{Error, KeySpec, SpeedModel};
 use std::path::PathBuf;
@@ -30,6 +31,9 @@ pub struct Common {
     /// Coefficient table (JSON, as for the single-file command).
     #[arg(long)]
     pub model: Option<PathBuf>,
+
+    #[command(flatten)]
+    pub spacing: SpacingFlag,
 }
 
 impl Common {
@@ -47,8 +51,45 @@ impl Common {
     }
 }
 
-/// The coefficient table of `--model`, or the built-in one.
-pub fn load_model(path: &Option<PathBuf>) -> Result<SpeedModel, Error> {
+/// `--spacing`, shared by the single-file command and the analysis subcommands.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct SpacingFlag {
+    /// How Δ becomes spacing: `literal` (Eq. 3-4 of the paper evaluated at every sample; the
+    /// coefficients were learned on 5-7 drawings per subsequence, so on finer grids the Δ
+    /// measured in the result falls short, e.g. 0.2 → 0.18 at 24 fps, and beyond |Δ| ≈ 0.35
+    /// the speed wobbles) or `calibrated` (the paper's cubic where it was learned, its
+    /// parameter solved per subsequence so that the Δ measured in the result is the Δ asked
+    /// for, at any frame rate and duration, with a strictly monotone speed for |Δ| ≥ 0.2).
+    /// Both take the same Δ range and work with --model; `analyze`, `chart` and `plot` fit and
+    /// draw the model in the spacing given.
+    #[arg(long, value_enum, default_value_t = SpacingArg::Literal)]
+    pub spacing: SpacingArg,
+}
+
+/// The values of `--spacing`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SpacingArg {
+    Calibrated,
+    Literal,
+}
+
+impl SpacingFlag {
+    /// `model` with this spacing.
+    pub fn apply(self, mut model: SpeedModel) -> SpeedModel {
+        model.spacing = match self.spacing {
+            SpacingArg::Calibrated => Spacing::Calibrated,
+            SpacingArg::Literal => Spacing::Literal,
+        };
+        model
+    }
+}
+
+/// The coefficient table of `--model` (or the built-in one) with the `--spacing` given.
+pub fn load_model(path: &Option<PathBuf>, spacing: SpacingFlag) -> Result<SpeedModel, Error> {
+    load_table(path).map(|m| spacing.apply(m))
+}
+
+fn load_table(path: &Option<PathBuf>) -> Result<SpeedModel, Error> {
     match path {
         None => Ok(SpeedModel::default()),
         Some(p) => {

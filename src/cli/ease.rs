@@ -1,9 +1,9 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
-use super::common::{SpaceArg, WarpArg};
+use super::common::{SpaceArg, SpacingFlag, WarpArg};
 use clap::Parser;
 use ease_gltf::plan::Selection;
-use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec, SpeedModel};
+use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -93,6 +93,9 @@ struct Cli {
     #[arg(long)]
     model: Option<PathBuf>,
 
+    #[command(flatten)]
+    spacing: SpacingFlag,
+
     /// For .gltf output: embed buffers and images as data URIs instead of files beside it.
     #[arg(long)]
     embed: bool,
@@ -123,15 +126,7 @@ fn coherence(cli: &Cli) -> Result<Coherence, Error> {
 }
 
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
-    let model = match &cli.model {
-        None => SpeedModel::default(),
-        Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| {
-                Error::Usage(format!("{}: cannot read --model: {}", p.display(), ease_gltf::gltf::read::io_reason(&e)))
-            })?;
-            SpeedModel::from_json(&text).map_err(|e| Error::Usage(format!("{}: {e}", p.display())))?
-        }
-    };
+    let model = super::common::load_model(&cli.model, cli.spacing)?;
     let (timings, stamp) = match &cli.chart {
         None => (Vec::new(), None),
         Some(p) => {

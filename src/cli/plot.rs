@@ -69,7 +69,8 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
         if cli.output.extension().and_then(|e| e.to_str()) != Some("svg") {
             return Err(Error::Usage(format!("{}: the plot is written as .svg", cli.output.display())));
         }
-        let opts = AnalyzeOptions { model: load_model(&cli.common.model)?, ..cli.common.options()? };
+        let opts =
+            AnalyzeOptions { model: load_model(&cli.common.model, cli.common.spacing)?, ..cli.common.options()? };
         let first = analyze_file(&cli.input, &opts)?;
         let second = cli.other.as_ref().map(|p| analyze_file(p, &opts)).transpose()?;
         let c1 = pick(&first, &cli.node)?;
