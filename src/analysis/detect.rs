@@ -739,7 +739,7 @@ mod tests {
 
     /// Two model subsequences of 0.5 s at 24 fps meeting at 0.5 s with a speed change.
     fn two_pieces() -> (Vec<f64>, Vec<f64>) {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let t: Vec<f64> = (0..=24).map(|k| k as f64 / 24.0).collect();
         let first = arc_fractions(&m, &t[..=12], 0.3);
         let second = arc_fractions(&m, &t[12..], -0.2);
@@ -753,7 +753,7 @@ mod tests {
         // f32 key times of a baked clip: uniform to rounding, so the cache is used
         let times: Vec<f64> = (0..200).map(|k| (k as f32 / 24.0) as f64).collect();
         let w: Vec<f64> = times.iter().map(|t| t * t + (5.0 * t).sin()).collect();
-        let model = SpeedModel::default();
+        let model = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let mut cache = FractionCache::new(&times);
         assert!(cache.uniform);
         for (a, b) in [(0, 12), (100, 130), (150, 199), (3, 5)] {
@@ -770,7 +770,7 @@ mod tests {
         let times: Vec<f64> = (0..130).map(|k| (k as f32 / 24.0) as f64).collect();
         let mut rng = fastrand::Rng::with_seed(5);
         let w: Vec<f64> = times.iter().map(|t| t * t + (5.0 * t).sin() + 0.01 * rng.f64()).collect();
-        let model = SpeedModel::default();
+        let model = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let mut cache = FractionCache::new(&times);
         for a in 0..times.len() {
             for b in a + 2..times.len().min(a + 100) {
@@ -803,7 +803,7 @@ mod tests {
 
     #[test]
     fn model_motion_costs_nothing() {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let (t, w) = two_pieces();
         assert!(segment_cost(&m, &t, &w, 0, 12) < 1e-14);
         assert!(segment_cost(&m, &t, &w, 12, 24) < 1e-14);
@@ -812,7 +812,7 @@ mod tests {
 
     #[test]
     fn finds_the_key_frame_of_clean_model_motion() {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let (t, w) = two_pieces();
         assert_eq!(detect_keys(&t, &w, &m, &DetectOptions::default()), vec![0, 12, 24]);
         // the scan finds it too, and more: a window inside a subsequence is not a model
@@ -823,7 +823,7 @@ mod tests {
 
     #[test]
     fn still_and_even_motion_have_no_inner_key_frames() {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let t: Vec<f64> = (0..48).map(|k| k as f64 / 24.0).collect();
         assert_eq!(detect_keys(&t, &vec![2.0; 48], &m, &DetectOptions::default()), vec![0, 47]);
         let fr = arc_fractions(&m, &t, 0.0);
@@ -841,7 +841,7 @@ mod tests {
 
     #[test]
     fn finds_the_key_frame_of_noisy_model_motion_and_nothing_else() {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         // σ = 0.05 × the mean step (0.125 units)
         for seed in 0..10 {
             let (t, p) = noisy_two_pieces(0.05 * 0.125, seed);
@@ -854,7 +854,7 @@ mod tests {
     fn short_subsequences_pay_the_length_term() {
         // a kink-free noisy ramp: without the length term and with a small penalty, noise is
         // split off into short pieces; the length term removes them
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         let mut rng = fastrand::Rng::with_seed(3);
         let t: Vec<f64> = (0..97).map(|k| k as f64 / 24.0).collect();
         let w: Vec<f64> = t.iter().map(|x| x + 0.01 * super::super::synth::gauss(&mut rng)).collect();

@@ -180,7 +180,7 @@ mod tests {
 
     #[test]
     fn polys_reproduce_eq4() {
-        let m = SpeedModel::default();
+        let m = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() };
         for times in [grid(7, 12.0), grid(13, 24.0), vec![0.0, 0.03, 0.07, 0.2, 0.21, 0.4]] {
             for d in [-0.4, 0.0, 0.25] {
                 let w = arc_fractions(&m, &times, d);
@@ -196,13 +196,17 @@ mod tests {
     /// uneven ones, to 1e-6 (exact arithmetic would give A; the scan + Newton is that precise).
     #[test]
     fn fit_returns_the_generating_accel() {
-        let m = SpeedModel::default();
-        for times in [grid(5, 12.0), grid(7, 12.0), grid(13, 24.0), grid(30, 24.0), vec![0.0, 0.04, 0.09, 0.13, 0.2]] {
-            for a in [-0.6, -0.3, -0.1, 0.0, 0.15, 0.4, 0.6] {
-                let w: Vec<f64> = arc_fractions(&m, &times, a).iter().map(|f| 2.0 + 3.5 * f).collect();
-                let fit = fit_model(&m, &times, &w).unwrap();
-                assert!((fit.accel - a).abs() < 1e-6, "N={} A={a}: {}", times.len(), fit.accel);
-                assert!(fit.error < 1e-9);
+        for spacing in [crate::model::Spacing::Literal, crate::model::Spacing::Calibrated] {
+            let m = SpeedModel { spacing, ..SpeedModel::default() };
+            for times in
+                [grid(5, 12.0), grid(7, 12.0), grid(13, 24.0), grid(30, 24.0), vec![0.0, 0.04, 0.09, 0.13, 0.2]]
+            {
+                for a in [-0.6, -0.3, -0.1, 0.0, 0.15, 0.4, 0.6] {
+                    let w: Vec<f64> = arc_fractions(&m, &times, a).iter().map(|f| 2.0 + 3.5 * f).collect();
+                    let fit = fit_model(&m, &times, &w).unwrap();
+                    assert!((fit.accel - a).abs() < 1e-6, "N={} A={a}: {}", times.len(), fit.accel);
+                    assert!(fit.error < 1e-9);
+                }
             }
         }
     }

@@ -190,7 +190,7 @@ pub fn evaluate(
     detect: &DetectOptions,
     baseline: &BaselineOptions,
 ) -> Vec<EvalRow> {
-    let model = SpeedModel::default();
+    let model = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() }; // the detector's template is literal
     let mut rows = Vec::new();
     for &fps in fps_list {
         for &noise in noise_list {

@@ -267,7 +267,8 @@ pub fn model_speeds(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
 }
 
 /// The best-fitting Δ of normalized speeds `y` (on the grid `times`) in calibrated spacing:
-/// least squares over Δ in the positive-speed range (a scan of 48 points, then golden section),
+/// least squares over Δ in the positive-speed range (a scan of 48 points, golden section, then
+/// Gauss-Newton),
 /// and the mean absolute difference there.
 pub fn fit(model: &SpeedModel, times: &[f64], y: &[f64]) -> (f64, f64) {
     let cost = |d: f64| -> f64 { model_speeds(model, times, d).iter().zip(y).map(|(m, v)| (m - v) * (m - v)).sum() };
@@ -290,7 +291,28 @@ pub fn fit(model: &SpeedModel, times: &[f64], y: &[f64]) -> (f64, f64) {
             f2 = cost(x2);
         }
     }
-    let accel = (0.5 * (a + b)).clamp(lo, hi);
+    // then Gauss-Newton on the residuals (the sum of squares is too flat near its minimum to
+    // place it closer than ~1e-8 by comparing values), kept only while the cost falls
+    let (mut accel, mut best) = if f1 <= f2 { (x1, f1) } else { (x2, f2) };
+    for _ in 0..8 {
+        let h = 1e-6;
+        let (m0, m1) = (model_speeds(model, times, accel), model_speeds(model, times, accel + h));
+        let (mut num, mut den) = (0.0, 0.0);
+        for ((a0, a1), v) in m0.iter().zip(&m1).zip(y) {
+            let j = (a1 - a0) / h;
+            num += (a0 - v) * j;
+            den += j * j;
+        }
+        if den <= 0.0 {
+            break;
+        }
+        let next = (accel - num / den).clamp(lo, hi);
+        let c = cost(next);
+        if c >= best || c.is_nan() {
+            break;
+        }
+        (accel, best) = (next, c);
+    }
     let m = model_speeds(model, times, accel);
     let error = m.iter().zip(y).map(|(m, v)| (m - v).abs()).sum::<f64>() / y.len() as f64;
     (accel, error)
