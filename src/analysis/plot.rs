@@ -225,11 +225,12 @@ fn speed_panel(
     let th = normalized_time(times);
     // the model's curve on this grid: δ(t̂, Δ) - c(Δ), c from the grid (what the fit compares with)
     let grid_model = model_speeds(model, times, delta);
-    let shift = th.iter().zip(&grid_model).map(|(t, m)| model.speed(*t, delta) - m).sum::<f64>() / th.len() as f64;
+    let curve = crate::model::calibrated::speed_curve(model, times, delta); // the spacing's own curve
+    let shift = th.iter().zip(&grid_model).map(|(t, m)| curve(*t) - m).sum::<f64>() / th.len() as f64;
     let pts: Vec<String> = (0..=60)
         .map(|i| {
             let t = -1.0 + i as f64 / 30.0;
-            format!("{:.2},{:.2}", px(t), py(model.speed(t, delta) - shift))
+            format!("{:.2},{:.2}", px(t), py(curve(t) - shift))
         })
         .collect();
     let _ = writeln!(

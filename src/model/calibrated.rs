@@ -253,6 +253,21 @@ pub fn steps_into(model: &SpeedModel, times: &[f64], delta: f64, out: &mut Vec<f
     c
 }
 
+/// The model's normalized speed as a curve over the grid's t̂ (N = `times.len()` ≥ 3), for
+/// drawing: in the literal spacing δ(t̂, Δ) itself; in the calibrated one v_p / ∫v_p at the
+/// time where a step of the grid whose start has that t̂ has its middle (exact on a uniform
+/// grid, where the steps' normalized speeds are the averages of this curve over them).
+pub fn speed_curve<'a>(model: &'a SpeedModel, times: &[f64], delta: f64) -> Box<dyn Fn(f64) -> f64 + 'a> {
+    if model.spacing != super::Spacing::Calibrated || times.len() < 3 {
+        return Box::new(move |t| model.speed(t, delta));
+    }
+    let mut scratch = Vec::new();
+    let prof = Profile::new(model, steps_into(model, times, delta, &mut scratch));
+    let total = prof.integral(0.0, 1.0);
+    let m = (times.len() - 1) as f64;
+    Box::new(move |t| prof.speed((0.5 * (t * (m - 1.0) / m + 1.0)).clamp(0.0, 1.0)) / total)
+}
+
 /// The model's normalized speeds δ_k on the grid `times` for Δ in calibrated spacing (what a
 /// motion written with Δ shows): s_k / (Δt_k / T).
 pub fn model_speeds(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
@@ -422,6 +437,20 @@ mod tests {
             }
         }
         assert!(dw < 0.03 && dd < 0.16, "fractions {dw}, speeds {dd}");
+    }
+
+    /// The drawn curve passes through the steps' normalized speeds (its averages over them).
+    #[test]
+    fn speed_curve_follows_the_steps() {
+        let m = calibrated();
+        let t: Vec<f64> = (0..=24).map(|k| k as f64 / 24.0).collect();
+        let th = crate::model::normalize::normalized_time(&t);
+        for delta in [-0.5, 0.3, 0.6] {
+            let curve = speed_curve(&m, &t, delta);
+            for (x, d) in th.iter().zip(model_speeds(&m, &t, delta)) {
+                assert!((curve(*x) - d).abs() < 0.01 * d, "Δ={delta} t̂={x}: {} vs {d}", curve(*x));
+            }
+        }
     }
 
     /// Beyond the positive-speed range of the literal spacing the calibrated speed stays
