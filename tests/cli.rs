@@ -116,7 +116,7 @@ fn bouncing_ball_eases_and_validates() {
     check_eased_channel(&input, &out, &report, "Ball", 0, node_index(&input, "Ball"), 24.0);
     for s in channel(&report, "Ball")["subsequences"].as_array().unwrap() {
         let m = f(&s["measured_accel"]);
-        assert!(m > 0.15 && m < 0.2, "Δ 0.2 on 13 samples measures about 0.18, got {m}");
+        assert!((m - 0.2).abs() < 1e-3, "the calibrated spacing measures the request on 13 samples, got {m}");
         assert_eq!(s["category"], "ease-out");
         assert_eq!(s["accel"], 0.2);
     }

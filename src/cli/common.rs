@@ -62,7 +62,7 @@ pub struct SpacingFlag {
     /// for, at any frame rate and duration, with a strictly monotone speed for |Δ| ≥ 0.2).
     /// Both take the same Δ range and work with --model; `analyze`, `chart` and `plot` fit and
     /// draw the model in the spacing given.
-    #[arg(long, value_enum, default_value_t = SpacingArg::Literal)]
+    #[arg(long, value_enum, default_value_t = SpacingArg::Calibrated)]
     pub spacing: SpacingArg,
 }
 

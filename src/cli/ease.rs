@@ -35,8 +35,8 @@ struct Cli {
 
     /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
     /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
-    /// [-0.682, 0.693]. On a 24 fps grid the Δ measured in the result is smaller (0.2 → 0.18);
-    /// the report shows both.
+    /// [-0.682, 0.693]. The Δ measured in the result is the Δ asked for (see --spacing); the
+    /// report shows both.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     accel: f64,
 

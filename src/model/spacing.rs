@@ -19,10 +19,10 @@ use super::SpeedModel;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Spacing {
     /// Eq. 3-4 evaluated at every sample (the paper's equations as printed, on any grid).
-    #[default]
     Literal,
     /// The cubic where it was learned, its parameter calibrated so that the spacing measures
-    /// the requested Δ on the subsequence's own grid ([`super::calibrated`]).
+    /// the requested Δ on the subsequence's own grid ([`super::calibrated`]). The default.
+    #[default]
     Calibrated,
 }
 
