@@ -97,6 +97,8 @@ pub(crate) struct CanonicalPass<'a> {
     pub on: u32,
     /// sha256 of the coefficient table file, or "built-in".
     pub model: String,
+    /// How Δ becomes spacing (the model's default: a batch has no `--spacing`).
+    pub spacing: &'static str,
     /// `node`, `none` or `driver:NODE:local|world`.
     pub coherence: String,
 }
@@ -161,6 +163,7 @@ impl Pass {
             fps: self.fps,
             on: self.on,
             model: models.get(self.model.as_deref()).1,
+            spacing: crate::SpeedModel::default().spacing.as_str(),
             coherence: self.coherence.as_ref().map_or_else(|e| e.clone(), |c| c.describe()),
         }
     }

@@ -1,6 +1,6 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
-use super::common::{load_model, SpaceArg, WarpArg};
+use super::common::{load_model, SpaceArg, SpacingFlag, WarpArg};
 use clap::Parser;
 use ease_gltf::gltf::limits::{self, Limits};
 use ease_gltf::plan::Selection;
@@ -37,8 +37,8 @@ struct Cli {
 
     /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
     /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
-    /// [-0.682, 0.693]. On a 24 fps grid the Δ measured in the result is smaller (0.2 → 0.18);
-    /// the report shows both.
+    /// [-0.682, 0.693]. The Δ measured in the result is the Δ asked for (see --spacing); the
+    /// report shows both.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     accel: f64,
 
@@ -98,6 +98,9 @@ struct Cli {
     #[arg(long)]
     model: Option<PathBuf>,
 
+    #[command(flatten)]
+    spacing: SpacingFlag,
+
     /// For .gltf output: embed buffers and images as data URIs instead of files beside it.
     #[arg(long)]
     embed: bool,
@@ -156,7 +159,7 @@ fn limits(cli: &Cli) -> Result<Limits, Error> {
 
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {
     let limits = limits(cli)?;
-    let model = load_model(&cli.model)?;
+    let model = load_model(&cli.model, cli.spacing)?;
     let timings = match &cli.chart {
         None => Vec::new(),
         Some(p) => {

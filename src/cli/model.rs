@@ -2,7 +2,7 @@
 //! computes it, so that front ends (the Blender add-on) read its range and thresholds instead
 //! of copying them.
 
-use super::common::{load_model, parse_or_exit};
+use super::common::{load_model, parse_or_exit, SpacingFlag};
 use clap::Parser;
 use ease_gltf::{Error, SpeedModel};
 use serde::Serialize;
@@ -25,6 +25,9 @@ struct Cli {
     /// Print the model as JSON on stdout (else a short text).
     #[arg(long)]
     json: bool,
+
+    #[command(flatten)]
+    spacing: SpacingFlag,
 }
 
 /// What `--json` prints.
@@ -37,6 +40,8 @@ struct ModelReport<'a> {
     /// The `--model` path as given, or null.
     file: Option<String>,
     name: &'a str,
+    /// How Δ becomes spacing: "calibrated" (the default) or "literal".
+    spacing: &'static str,
     positive_range: [f64; 2],
     accepted_range: [f64; 2],
     thresholds: Thresholds,
@@ -60,6 +65,7 @@ impl<'a> ModelReport<'a> {
             origin: if file.is_some() { "file" } else { "built-in" },
             file: file.as_ref().map(|p| p.display().to_string()),
             name: &model.name,
+            spacing: model.spacing.as_str(),
             positive_range: [lo, hi],
             accepted_range: [alo, ahi],
             thresholds: Thresholds {
@@ -92,7 +98,7 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
         Ok(c) => c,
         Err(code) => return code,
     };
-    let model: Result<SpeedModel, Error> = load_model(&cli.model);
+    let model: Result<SpeedModel, Error> = load_model(&cli.model, cli.spacing);
     match model {
         Ok(model) => {
             let report = ModelReport::new(&model, &cli.model);
