@@ -10,6 +10,7 @@
 //! - [`animation`]: the animation objects the planner needs (channels, samplers), validated.
 //! - [`sampling`]: any channel's value at any time, as glTF defines it (STEP, LINEAR, slerp, CUBICSPLINE).
 //! - [`scene`]: the node hierarchy and world space under an animation.
+//! - `positioned`: positional writes into an output file, with holes for parts written later.
 //! - [`repack`]: drop what the edit made unreferenced and lay out the buffers again.
 //! - [`write`]: document → .glb / .gltf (+ .bin, images), written atomically.
 
@@ -19,6 +20,7 @@ pub mod document;
 pub mod json;
 pub mod limits;
 pub mod names;
+mod positioned;
 pub mod read;
 pub mod repack;
 pub mod sampling;

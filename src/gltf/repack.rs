@@ -266,7 +266,7 @@ impl LaidOut {
         &self,
         doc: &Document,
         i: usize,
-        out: &mut super::write::Positioned,
+        out: &mut super::positioned::Positioned,
     ) -> std::io::Result<()> {
         self.write_pieces(doc, i, out, |out, view| out.skip(view.len()))
     }

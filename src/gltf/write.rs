@@ -5,6 +5,7 @@
 //! either the old output or the new one, never a partial file.
 
 use super::document::{get_usize, Document, ViewBytes};
+use super::positioned::{write_all_at, Positioned};
 use super::read::io_reason;
 use super::repack::{repack, LaidOut, RepackOptions, RepackStats};
 use super::uri::{decode_data_uri, encode_data_uri, image_mime, percent_decode, percent_encode};
@@ -405,63 +406,6 @@ fn start_writeback(file: &std::fs::File) {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = file;
-}
-
-/// Positional write of all of `bytes` at `offset`.
-fn write_all_at(file: &std::fs::File, bytes: &[u8], offset: u64) -> std::io::Result<()> {
-    #[cfg(unix)]
-    return std::os::unix::fs::FileExt::write_all_at(file, bytes, offset);
-    #[cfg(windows)]
-    {
-        let (mut bytes, mut offset) = (bytes, offset);
-        while !bytes.is_empty() {
-            let n = std::os::windows::fs::FileExt::seek_write(file, bytes, offset)?;
-            bytes = &bytes[n..];
-            offset += n as u64;
-        }
-        Ok(())
-    }
-}
-
-/// A buffered writer at a position of a file, which can leave holes ([`Positioned::skip`]).
-pub(crate) struct Positioned<'a> {
-    file: &'a std::fs::File,
-    at: u64,
-    buf: Vec<u8>,
-}
-
-impl<'a> Positioned<'a> {
-    fn new(file: &'a std::fs::File, at: u64) -> Self {
-        Positioned { file, at, buf: Vec::with_capacity(1 << 20) }
-    }
-
-    /// Leaves `n` bytes as they are (written later, or zeros).
-    pub(crate) fn skip(&mut self, n: usize) -> std::io::Result<()> {
-        self.flush()?;
-        self.at += n as u64;
-        Ok(())
-    }
-}
-
-impl Write for Positioned<'_> {
-    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
-        if self.buf.len() + b.len() > self.buf.capacity() {
-            self.flush()?;
-        }
-        if b.len() >= self.buf.capacity() {
-            write_all_at(self.file, b, self.at)?;
-            self.at += b.len() as u64;
-        } else {
-            self.buf.extend_from_slice(b);
-        }
-        Ok(b.len())
-    }
-    fn flush(&mut self) -> std::io::Result<()> {
-        write_all_at(self.file, &self.buf, self.at)?;
-        self.at += self.buf.len() as u64;
-        self.buf.clear();
-        Ok(())
-    }
 }
 
 /// A temporary file being written for `dst`, removed on drop unless kept.
