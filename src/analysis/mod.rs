@@ -2,6 +2,8 @@
 //!
 //! - [`fit`]: the best-fitting model Δ of a subsequence (least squares of the model's curve to
 //!   the normalized speeds, inside the positive-speed range) and the model error.
+//! - [`dcc`]: the key poses of DCC-sampled curves (breaks of a per-axis piecewise cubic in
+//!   time), and the `--keys auto` detector that uses them, else [`detect`]'s.
 //! - [`detect`]: speed key-frames of a dense (baked) trajectory: penalized least squares over
 //!   segmentations, solved by dynamic programming, and the paper's windowed F-test scan
 //!   (section 5.3) as the baseline it is measured against.
@@ -15,6 +17,7 @@
 //! taken from the channel's path.
 
 pub mod chart;
+pub mod dcc;
 pub mod detect;
 pub mod fit;
 pub mod keys;
@@ -32,6 +35,7 @@ use glam::DVec3;
 use serde::Serialize;
 use serde_json::Value;
 
+pub use dcc::{dcc_keys, detect_keys_auto, DccOptions};
 pub use detect::{detect_keys, detect_keys_baseline, detect_keys_in_positions, BaselineOptions, DetectOptions};
 pub use fit::{fit_model, ModelFit};
 
@@ -160,16 +164,14 @@ pub fn analyze_samples(s: &Samples, keys: &[usize], fps: f64, model: &SpeedModel
 }
 
 /// The speed key-frames found in `path` (the `--keys auto` rule): when its keys are one frame
-/// apart, the detector's key-frames ([`detect_keys`]); otherwise every key of the path.
+/// apart, the detector's key-frames ([`detect_keys_auto`]: a DCC curve's key poses, else the
+/// speed-model segmentation); otherwise every key of the path.
 pub fn auto_keys(path: &Path, fps: f64, model: &SpeedModel) -> Vec<f64> {
     if !keys_one_frame_apart(path.times()) {
         return path.times().to_vec();
     }
     let s = Samples::of_path(path, fps);
-    detect_keys_in_positions(&s.times, &s.positions, model, &DetectOptions::default())
-        .iter()
-        .map(|&i| s.times[i])
-        .collect()
+    detect_keys_auto(&s.times, &s.positions, model, &DetectOptions::default()).iter().map(|&i| s.times[i]).collect()
 }
 
 /// What to analyze and how.

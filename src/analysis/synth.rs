@@ -11,7 +11,8 @@
 //! motion (so a noise level means the same absolute jitter at 12 and 24 samples/s). Everything
 //! is drawn from a seeded generator: the same spec gives the same trajectories.
 
-use super::detect::{detect_keys_baseline, detect_keys_in_positions, BaselineOptions, DetectOptions};
+use super::dcc::detect_keys_auto;
+use super::detect::{detect_keys_baseline, BaselineOptions, DetectOptions};
 use super::Samples;
 use crate::geometry::Path;
 use crate::model::{arc_fractions, SpeedModel};
@@ -181,7 +182,7 @@ pub struct EvalRow {
     pub score: Score,
 }
 
-/// Evaluates both detectors on `count` trajectories per (fps, noise), seeded by `seed`.
+/// Evaluates both detectors (`--keys auto`: [`detect_keys_auto`], and the paper's scan) on `count` trajectories per (fps, noise), seeded by `seed`.
 pub fn evaluate(
     fps_list: &[f64],
     noise_list: &[f64],
@@ -200,7 +201,7 @@ pub fn evaluate(
                 let spec = SynthSpec { fps, noise, subsequences: 8 };
                 let s = generate(&spec, &model, &mut rng);
                 let samples = Samples::from_positions(s.times.clone(), s.positions.clone());
-                let found = detect_keys_in_positions(&s.times, &s.positions, &model, detect);
+                let found = detect_keys_auto(&s.times, &s.positions, &model, detect);
                 ours.add(&score(&s.times, &s.keys, &found, 2));
                 let found = detect_keys_baseline(&samples.times, &samples.arclen, &model, baseline);
                 paper.add(&score(&s.times, &s.keys, &found, 2));
