@@ -310,6 +310,22 @@ mod tests {
     }
 
     #[test]
+    fn keys_are_found_exactly_under_extra_rounding_noise() {
+        // f32 rounding plus uniform noise of RMS 4 × 2⁻²⁴ × the largest |coordinate| per
+        // coordinate (a quarter of τ): the pieces still fit and every key still breaks its fit
+        for seed in 0..40 {
+            let (mut positions, keys) = blocking(seed, |r| if r.bool() { Kind::Bezier } else { Kind::Linear }, 0.0);
+            let scale = positions.iter().map(|p| p.abs().max_element()).fold(0.0, f64::max);
+            let amp = 4.0 * 3f64.sqrt() * scale * (-24f64).exp2();
+            let mut rng = fastrand::Rng::with_seed(seed);
+            for p in &mut positions {
+                *p += DVec3::new(rng.f64(), rng.f64(), rng.f64()) * (2.0 * amp) - amp;
+            }
+            assert_eq!(dcc_keys(&positions, &DccOptions::default()).as_deref(), Some(&keys[..]), "seed {seed}");
+        }
+    }
+
+    #[test]
     fn breaks_are_sharp_on_blender_curves() {
         let (positions, keys) = blocking(5, |_| Kind::Bezier, 0.0);
         let breaks = cubic_pieces(&positions, &DccOptions::default());
