@@ -29,6 +29,7 @@ use rate::RateFrom;
 use report::{channel_reports, kept_channel_reports, warn_if_baked};
 use serde_json::Value;
 use std::path::Path;
+use times::InputTimes;
 use tracks::{bake_deferred, retime_tracks, Retimed};
 
 /// Above this many retimed tracks the report keeps per-channel summaries only (unless asked).
@@ -46,14 +47,15 @@ pub(crate) fn ease_with(
     let mut doc = read().map_err(|m| Error::file(input, m))?;
     refuse_overwriting_input(&doc, input, output, container, opts.in_place)?;
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
-    let (fps, fps_from) = rate::output_rate(&doc, &plan, opts.fps).map_err(|m| Error::file(input, m))?;
+    let input_times = InputTimes::default();
+    let (fps, fps_from) = rate::output_rate(&doc, &plan, opts.fps, &input_times).map_err(|m| Error::file(input, m))?;
     gltf::limits::check_frames(&doc, fps, opts.on, &opts.limits).map_err(|m| Error::file(input, m))?;
     let mut report = new_report(input, output, opts, (fps, fps_from));
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.
     let defer = container != (Container::Gltf { embed: true });
     let Retimed { dropped, deferred, baking, key_frames } =
-        retime_tracks(&mut doc, &plan, (opts, fps), input, &mut report, defer)?;
+        retime_tracks(&mut doc, &plan, (opts, fps), input_times, input, &mut report, defer)?;
     record_run(&mut doc, opts.stamp.as_ref(), &key_frames);
     let fill = |sink: &DeferredSink| bake_deferred(deferred, sink, &baking, (input, output));
     let (stats, _, baked_later) =

@@ -11,11 +11,13 @@
 //! the same, and no channel with 4 or more keys has none. Channels keyed by hand (keys 0.1 s or
 //! more apart) have none; a file whose channels disagree keeps 24, and the report says why.
 
-use crate::gltf::animation::sampler_times;
+use super::times::InputTimes;
+use crate::gltf::animation::{sampler_times, track_source};
 use crate::gltf::Document;
 use crate::options::DEFAULT_FPS;
 use crate::plan::Plan;
 use std::collections::HashSet;
+use std::sync::Arc;
 
 /// Where the output's frame rate came from (the report's `fps_from`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -66,13 +68,20 @@ fn on_frames(times: &[f64], rate: f64) -> bool {
 }
 
 /// The output rate for `plan`'s tracks of `doc`, and where it came from. Each time accessor is
-/// read once (tracks often share one). A world path votes with the channels that follow it.
-pub fn output_rate(doc: &Document, plan: &Plan, given: Option<f64>) -> Result<(f64, RateFrom), String> {
+/// read once (tracks often share one), into `input_times`, which the planning then uses. A
+/// world path votes with the channels that follow it.
+pub(crate) fn output_rate(
+    doc: &Document,
+    plan: &Plan,
+    given: Option<f64>,
+    input_times: &InputTimes,
+) -> Result<(f64, RateFrom), String> {
     if let Some(fps) = given {
         return Ok((fps, RateFrom::Given));
     }
     let mut rate: Option<f64> = None;
     let mut seen = HashSet::new();
+    let mut same_times = HashSet::new();
     // a world path's own samplers are its node's and ancestors' channels: its followers
     let samplers = plan.tracks.iter().flat_map(|t| match t.world {
         None => vec![(t.animation, t.sampler)],
@@ -83,7 +92,15 @@ pub fn output_rate(doc: &Document, plan: &Plan, given: Option<f64>) -> Result<(f
         if input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
             continue; // the same times as a track seen already
         }
-        let times = sampler_times(doc, a, s)?;
+        // read through the run's shared input times: equal time accessors are decoded once,
+        // and the planning that follows finds them decoded (a rate costs a hash of the bytes)
+        let times = match track_source(doc, a, s)? {
+            Some(source) => input_times.get(&source, &doc.buffers)?.0,
+            None => Arc::new(sampler_times(doc, a, s)?), // sparse
+        };
+        if !same_times.insert(Arc::as_ptr(&times)) {
+            continue; // the same times as a sampler seen already
+        }
         if times.len() < 4 {
             continue; // too few keys to say
         }

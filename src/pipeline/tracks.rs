@@ -176,6 +176,7 @@ pub(crate) fn retime_tracks(
     doc: &mut Document,
     plan: &Plan,
     (opts, fps): (&EaseOptions, f64),
+    input_times: InputTimes,
     file: &Path,
     report: &mut Report,
     defer: bool,
@@ -191,7 +192,7 @@ pub(crate) fn retime_tracks(
     // errors are raised in track order, with those of the tracks baked now.
     let todo: Vec<Result<Todo>> = match defer {
         true => {
-            let shared = Shared { grids: Grids::new(fps, opts.on), times: InputTimes::default() };
+            let shared = Shared { grids: Grids::new(fps, opts.on), times: input_times };
             map_on(pool, &plan.tracks, |t| plan_deferred(doc, t, &timing, file, &shared))
         }
         false => plan.tracks.iter().map(|_| Ok(Todo::Now)).collect(),
