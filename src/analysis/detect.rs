@@ -66,7 +66,8 @@
 //! half-window (the largest F). Each half-window has at least 3 steps, so that the test has
 //! residual degrees of freedom at 12 samples/s.
 
-use super::fit::{eval_poly, minimize_poly, model_fraction_polys, rss_poly, Poly};
+use super::fit::{minimize_poly, rss_poly};
+use crate::model::polynomial::{eval_poly, model_fraction_polys, Poly};
 use crate::model::SpeedModel;
 use glam::{DMat4, DVec3, DVec4};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};

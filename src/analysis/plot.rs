@@ -10,9 +10,9 @@
 //! Elements carry classes (`frame-tick`, `key-mark`, `frame-dot`, `key-dot`, `speed-dot`,
 //! `model-curve`) so that tests can check the picture against the analysis.
 
-use super::fit::model_speeds;
 use super::ChannelAnalysis;
 use crate::model::normalize::{normalized_speed, normalized_time};
+use crate::model::spacing::model_speeds;
 use crate::model::SpeedModel;
 use std::fmt::Write;
 

@@ -36,6 +36,18 @@ impl Spacing {
     }
 }
 
+/// The model's normalized speed of each step of the grid `times` for Δ = `delta`, in the
+/// model's spacing: what a fit of Δ compares measured speeds with.
+pub fn model_speeds(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
+    match model.spacing {
+        Spacing::Calibrated => super::calibrated::model_speeds(model, times, delta),
+        Spacing::Literal => super::polynomial::model_speed_polys(model, times)
+            .iter()
+            .map(|p| super::polynomial::eval_poly(p, delta))
+            .collect(),
+    }
+}
+
 /// ẇ_1..ẇ_N for the N sample times `times` (strictly increasing, N ≥ 2) and Δ = `delta`.
 pub fn arc_fractions(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
     let mut out = Vec::with_capacity(times.len());

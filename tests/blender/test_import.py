@@ -136,8 +136,34 @@ def compare_positions(scene, G: Gltf, anim: int, nodes, times, label: str, colle
 # the checker of one tool output
 
 
+def input_rate(G, retimed) -> float:
+    """The output rate the tool must choose without --fps (docs/CLI.md): the whole or NTSC rate
+    of 10/s or more whose frames every retimed channel with 4 or more keys sits on (to 1/1000
+    frame), the same for all; else 24. Written here again on purpose, from the file's times."""
+    rates = set()
+    for c in retimed:
+        ts = np.asarray(G.channel_times(c["animation"], c["channel"]), dtype=np.float64)
+        if len(ts) < 4:
+            continue
+        gap = float(np.min(np.diff(ts)))
+        if not 0 < gap <= 0.1 + 1e-9:
+            return 24.0
+        raw = 1.0 / gap
+        found = None
+        for r in (round(raw), round(raw * 1.001) * 1000.0 / 1001.0):
+            f = ts * r
+            if abs(raw - r) <= 2e-3 * r and np.all(np.abs(f - np.round(f)) <= 1e-3 + 1e-6 * np.abs(f)):
+                found = r
+                break
+        if found is None:
+            return 24.0
+        rates.add(found)
+    return rates.pop() if len(rates) == 1 else 24.0
+
+
+
 class OutputChecker:
-    def __init__(self, run, input_path: Path, *, fps: float = 24.0, on: int = 1, accel=0.2,
+    def __init__(self, run, input_path: Path, *, fps: float | None = None, on: int = 1, accel=0.2,
                  accels=None, keys: str = "input", blender: bool = True, work_dir: Path | None = None):
         self.run = run
         self.input_path = Path(input_path)
@@ -158,6 +184,8 @@ class OutputChecker:
         rep = run.report
         self.G_in = Gltf(str(self.input_path))
         self.G_out = Gltf(str(run.output))
+        if self.fps is None:  # no --fps: the input's own rate (CLI.md), checked independently
+            self.fps = input_rate(self.G_in, [c for c in rep["channels"] if c.get("status") == "retimed"])
         for f in self.G_out.external_files():
             assert os.path.isfile(f), f"output references a missing file {f}"
         for key in ("buffers", "images"):
