@@ -13,8 +13,6 @@
 //!   [`Limits::max_accessor_bytes`]. Accessors with a bufferView are bounded by their buffer.
 
 use super::accessor::Layout;
-use super::document::{get_usize, Document};
-use serde_json::Value;
 use std::path::{Component, Path, PathBuf};
 
 /// Limits on what an input may make the tool read, compute and allocate. The defaults refuse
@@ -110,38 +108,6 @@ pub fn open_regular(path: &Path) -> std::io::Result<std::fs::File> {
         return Err(std::io::Error::other(format!("{}, not a regular file", kind_of(&meta))));
     }
     Ok(file)
-}
-
-/// Checks every translation channel's output frames (its span at `fps`, a frame every `on`)
-/// against `limits.max_frames`, before anything is allocated for them. Channels whose times
-/// cannot be read are left to the reader, which says what is wrong.
-pub fn check_frames(doc: &Document, fps: f64, on: u32, limits: &Limits) -> Result<(), String> {
-    for (a, anim) in doc.array("animations").iter().enumerate() {
-        let samplers = anim.get("samplers").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
-        let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
-        for ch in channels {
-            if ch.get("target").and_then(|t| t.get("path")).and_then(Value::as_str) != Some("translation") {
-                continue;
-            }
-            let Some(s) = get_usize(ch, "sampler") else { continue };
-            let Some(input) = samplers.get(s).and_then(|s| get_usize(s, "input")) else { continue };
-            let Some((first, last)) = span(doc, input) else { continue };
-            let frames = crate::retime::samples::frame_count(first, last, fps, on);
-            if frames > limits.max_frames as f64 {
-                return Err(format!(
-                    "animation {a} sampler {s}: times {first} s to {last} s are {frames:.0} frames at {fps} fps, more than the limit of {} frames per channel (--max-frames raises it)",
-                    limits.max_frames
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The first and last values of a SCALAR accessor (`None` when they cannot be read).
-fn span(doc: &Document, input: usize) -> Option<(f64, f64)> {
-    let (t, l) = super::accessor::read_ends(doc, input).ok()?;
-    (l.components == 1).then_some(t)
 }
 
 /// Checks the bytes accessor `index` without a bufferView, of layout `l`, decodes to (8 per

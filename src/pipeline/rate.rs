@@ -3,8 +3,9 @@
 //! A DCC export samples every frame at the scene's rate (Blender's glTF exporter by default), so
 //! its keys sit at frame / fps; some exporters then drop keys where nothing moves, leaving gaps.
 //! A channel *has* a rate when its keys (4 or more) all sit on the frames of one whole or NTSC
-//! rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, with two neighbouring frames
-//! somewhere (the rate is then 1 / the smallest gap, snapped: f32 times 1/30 s apart give exactly
+//! rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, fill at least half of its
+//! frames (24 fps frames with off-frame key-frames between them are not 120 fps), with two
+//! neighbouring frames somewhere (the rate is then 1 / the smallest gap, snapped: f32 times 1/30 s apart give exactly
 //! 30; a whole rate is tried before its NTSC neighbour, and over a second or more the 0.1 %
 //! between them moves the frames apart by more than the tolerance). The input has a rate when
 //! every retimed channel that has one (a driver's world path: the channels that follow it) has
@@ -13,9 +14,12 @@
 
 use super::times::InputTimes;
 use crate::gltf::animation::{sampler_times, track_source};
+use crate::gltf::document::get_usize;
+use crate::gltf::limits::Limits;
 use crate::gltf::Document;
 use crate::options::DEFAULT_FPS;
 use crate::plan::Plan;
+use serde_json::Value;
 use std::collections::HashSet;
 use std::sync::Arc;
 
@@ -56,7 +60,15 @@ pub fn sampling_rate(times: &[f64]) -> Option<f64> {
     [raw.round(), (raw * 1.001).round() * 1000.0 / 1001.0]
         .into_iter()
         .filter(|r| (raw - r).abs() <= 2e-3 * r)
-        .find(|&r| on_frames(times, r))
+        .find(|&r| on_frames(times, r) && mostly_filled(times, r))
+}
+
+/// Whether the keys fill at least half the frames of their span at `rate`: an exporter drops
+/// keys where nothing moves, but frames of 24 fps with key-frames between them (an eased file
+/// with key-frames off the frames) are not a 120 fps sampling.
+fn mostly_filled(times: &[f64], rate: f64) -> bool {
+    let frames = (times[times.len() - 1] - times[0]) * rate + 1.0;
+    2.0 * times.len() as f64 >= frames
 }
 
 /// Whether every time is a whole frame of `rate` (to 1/1000 frame, and f32 rounding).
@@ -113,6 +125,38 @@ pub(crate) fn output_rate(
     Ok(rate.map_or((DEFAULT_FPS, RateFrom::Default), |r| (r, RateFrom::Input)))
 }
 
+/// Checks every translation channel's output frames (its span at `fps`, a frame every `on`)
+/// against `limits.max_frames`, before anything is allocated for them. Channels whose times
+/// cannot be read are left to the reader, which says what is wrong.
+pub(crate) fn check_frames(doc: &Document, fps: f64, on: u32, limits: &Limits) -> Result<(), String> {
+    for (a, anim) in doc.array("animations").iter().enumerate() {
+        let samplers = anim.get("samplers").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+        let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
+        for ch in channels {
+            if ch.get("target").and_then(|t| t.get("path")).and_then(Value::as_str) != Some("translation") {
+                continue;
+            }
+            let Some(s) = get_usize(ch, "sampler") else { continue };
+            let Some(input) = samplers.get(s).and_then(|s| get_usize(s, "input")) else { continue };
+            let Some((first, last)) = span(doc, input) else { continue };
+            let frames = crate::retime::samples::frame_count(first, last, fps, on);
+            if frames > limits.max_frames as f64 {
+                return Err(format!(
+                    "animation {a} sampler {s}: times {first} s to {last} s are {frames:.0} frames at {fps} fps, more than the limit of {} frames per channel (--max-frames raises it)",
+                    limits.max_frames
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The first and last values of a SCALAR accessor (`None` when they cannot be read).
+fn span(doc: &Document, input: usize) -> Option<(f64, f64)> {
+    let (t, l) = crate::gltf::accessor::read_ends(doc, input).ok()?;
+    (l.components == 1).then_some(t)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,6 +174,11 @@ mod tests {
         assert_eq!(sampling_rate(&frames(24.3, 50)), None);
         assert_eq!(sampling_rate(&[0.0, 0.5, 1.0, 1.5, 2.0]), None);
         assert_eq!(sampling_rate(&frames(30.0, 3)), None);
+        // 24 fps frames and key-frames between them (an eased file): not 120 fps
+        let mut eased = frames(24.0, 60);
+        eased.extend([0.8f32 as f64, 1.6f32 as f64]);
+        eased.sort_by(f64::total_cmp);
+        assert_eq!(sampling_rate(&eased), None);
         // an exporter that drops keys where nothing moves: still on the frames (Fox.glb's Run)
         let mut sparse = frames(24.0, 60);
         sparse.drain(10..15);

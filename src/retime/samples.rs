@@ -6,7 +6,7 @@
 
 /// The number of frames (a frame every `on`) in the span [first, last] at `fps`: what
 /// [`sample_times`] makes room for, checked against a limit before it is called
-/// ([`crate::gltf::limits::check_frames`]). Infinite or NaN for a span that is.
+/// (the pipeline's frame limit, `--max-frames`). Infinite or NaN for a span that is.
 pub fn frame_count(first: f64, last: f64, fps: f64, on: u32) -> f64 {
     ((last - first) * fps / on as f64).max(0.0)
 }
