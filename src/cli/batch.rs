@@ -49,7 +49,8 @@ struct Cli {
     #[arg(long)]
     keys: Option<String>,
 
-    /// Output frame rate (default 24).
+    /// Output frame rate (default: each input's own when it is sampled at one rate, else 24;
+    /// as for the single-file command).
     #[arg(long)]
     fps: Option<f64>,
 

@@ -56,8 +56,9 @@ struct Cli {
     keys: String,
 
     /// Output frame rate: the retimed track gets a key at every frame k/fps of its span.
-    /// [default: the input's, when its retimed channels are sampled uniformly at one rate of 10
-    /// or more per second (a DCC export: 24, 25, 30, 60, 29.97...), else 24]
+    /// [default: the input's, when the keys of its retimed channels sit on the frames of one
+    /// whole or NTSC rate of 10 or more per second (a DCC export: 24, 25, 30, 60, 29.97...),
+    /// else 24]
     #[arg(long)]
     fps: Option<f64>,
 
