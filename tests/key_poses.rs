@@ -6,14 +6,7 @@ mod common;
 
 use common::*;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
-
-fn tmp(name: &str) -> PathBuf {
-    let d = repo().join("target/test-key-poses").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use std::path::Path;
 
 /// Per time warp of the report: (its subsequences, the shortest one in frames).
 fn warp_subsequences(report: &Value) -> Vec<(usize, f64)> {
@@ -30,7 +23,8 @@ fn warp_subsequences(report: &Value) -> Vec<(usize, f64)> {
 
 #[test]
 fn a_world_space_driver_gets_key_poses_not_pieces_of_frames() {
-    let dir = tmp("world");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     // the Fox's hips and CesiumMan's right hand, moved by their ancestors' rotations; before,
     // their 4-per-frame polyline samples were taken for baked keys (373 pieces of 0.2 frames)
     for (file, driver) in [("Fox.glb", "b_Hip_01"), ("CesiumMan.glb", "Skeleton_arm_joint_R__3_")] {
@@ -54,7 +48,8 @@ fn track(path: &Path) -> Vec<(f32, [f32; 3])> {
 
 #[test]
 fn easing_an_eased_file_again_is_easing_the_original() {
-    let dir = tmp("again");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     // hand-keyed LINEAR paths with a bend: the key-frames are the input's keys
     for fixture_name in ["bent_linear.gltf", "bouncing_ball.glb"] {
         let original = fixture(fixture_name);
@@ -81,7 +76,8 @@ fn easing_an_eased_file_again_is_easing_the_original() {
 
 #[test]
 fn analysis_of_an_output_finds_the_key_frames_it_was_eased_with() {
-    let dir = tmp("analysis");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let original = fixture("bouncing_ball.glb");
     let out = dir.join("ball.glb");
     ease(&original, &out, &["--accel", "0.3"]);
@@ -99,4 +95,31 @@ fn analysis_of_an_output_finds_the_key_frames_it_was_eased_with() {
     for (a, b) in k0.iter().zip(k1) {
         assert!((a.as_f64().unwrap() - b.as_f64().unwrap()).abs() < 1e-6);
     }
+}
+
+#[test]
+fn a_broken_record_in_the_input_is_ignored_not_trusted() {
+    // the record is the file's: times out of order (an edit, a hostile file) must neither
+    // panic nor be used; the channel's key-frames are then its input keys, as with no record
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let once = dir.join("once.gltf");
+    ease(&fixture("bent_linear.gltf"), &once, &["--accel", "0.3"]);
+    let mut json: Value = serde_json::from_slice(&std::fs::read(&once).unwrap()).unwrap();
+    let record = &mut json["asset"]["extras"]["ease-gltf"]["key_frames"];
+    for group in record.as_array_mut().expect("the output records its key-frames") {
+        group["times"] = serde_json::json!([0.0, 1.5, 0.7, 1.0, 1e308, -3.0]);
+    }
+    let broken = dir.join("broken.gltf");
+    std::fs::write(&broken, serde_json::to_vec(&json).unwrap()).unwrap();
+    let out = dir.join("out.glb");
+    let report = ease(&broken, &out, &["--accel", "0.2"]);
+    let o = run(&["analyze".as_ref(), broken.as_os_str(), "--json".as_ref()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let analysis: Value = serde_json::from_slice(&o.stdout).unwrap();
+    for c in analysis["channels"].as_array().unwrap() {
+        assert_ne!(c["keys_from"], "recorded", "{c}");
+    }
+    assert!(!report["channels"].as_array().unwrap().is_empty());
+    assert_valid(&[out]);
 }

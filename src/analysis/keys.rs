@@ -107,11 +107,18 @@ impl KeyFrames {
         Value::Array(self.groups.iter().map(|(times, nodes)| json!({"times": times, "nodes": nodes})).collect())
     }
 
-    /// The key-frames recorded in `doc`, by (animation, node); what cannot be read is ignored.
+    /// The key-frames recorded in `doc`, by (animation, node). The record is the file's, so it
+    /// is read as input: a list that is not finite times, strictly increasing, is ignored (the
+    /// channel's key-frames are then chosen as for a file without a record), as is what cannot
+    /// be read.
     pub fn recorded_in(doc: &Document) -> HashMap<(usize, usize), Vec<f64>> {
         let mut out = HashMap::new();
         let record = doc.json.pointer("/asset/extras/ease-gltf");
-        let times_of = |v: Option<&Value>| -> Option<Vec<f64>> { v?.as_array()?.iter().map(Value::as_f64).collect() };
+        let times_of = |v: Option<&Value>| -> Option<Vec<f64>> {
+            let times: Vec<f64> = v?.as_array()?.iter().map(Value::as_f64).collect::<Option<_>>()?;
+            let increasing = times.iter().all(|t| t.is_finite()) && times.windows(2).all(|p| p[1] > p[0]);
+            increasing.then_some(times)
+        };
         for group in record.and_then(|r| r.get("key_frames")).and_then(Value::as_array).into_iter().flatten() {
             let Some(times) = times_of(group.get("times")) else { continue };
             for pair in group.get("nodes").and_then(Value::as_array).into_iter().flatten() {
@@ -157,6 +164,21 @@ mod tests {
         assert_eq!(r[&(0, 7)], vec![0.0, 0.5, 1.25]);
         assert_eq!(r[&(0, 3)], vec![0.0, 0.5, 1.25], "the new record wins over the old");
         assert_eq!(r[&(2, 5)], vec![0.0, 1.0]);
+    }
+
+    #[test]
+    fn a_record_that_is_not_increasing_finite_times_is_ignored() {
+        let record = json!([
+            {"times": [0.0, 1.5, 0.7, 2.0], "nodes": [[0, 0]]},
+            {"times": [0.0, 1.0, 1.0], "nodes": [[0, 1]]},
+            {"times": [0.0, "1", 2.0], "nodes": [[0, 2]]},
+            {"times": [0.0, 1.0], "nodes": [[0, 3]]}
+        ]);
+        let old = json!([{"animation": 0, "node": 4, "keys": [1.0, 0.0]}]);
+        let text = json!({"asset": {"version": "2.0", "extras": {"ease-gltf": {"key_frames": record, "chart": old}}}});
+        let doc = crate::gltf::read::parse(text.to_string().as_bytes(), std::path::Path::new(".")).unwrap();
+        let r = KeyFrames::recorded_in(&doc);
+        assert_eq!(r.keys().collect::<Vec<_>>(), vec![&(0, 3)]);
     }
 
     #[test]
