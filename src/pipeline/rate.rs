@@ -5,12 +5,16 @@
 //! A channel *has* a rate when its keys (4 or more) all sit on the frames of one whole or NTSC
 //! rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, fill at least half of its
 //! frames (24 fps frames with off-frame key-frames between them are not 120 fps), with two
-//! neighbouring frames somewhere (the rate is then 1 / the smallest gap, snapped: f32 times 1/30 s apart give exactly
-//! 30; a whole rate is tried before its NTSC neighbour, and over a second or more the 0.1 %
-//! between them moves the frames apart by more than the tolerance). The input has a rate when
-//! every retimed channel that has one (a driver's world path: the channels that follow it) has
-//! the same, and no channel with 4 or more keys has none. Channels keyed by hand (keys 0.1 s or
-//! more apart) have none; a file whose channels disagree keeps 24, and the report says why.
+//! neighbouring frames somewhere (the rate is then 1 / the smallest gap, snapped: f32 times
+//! 1/30 s apart give exactly 30; a whole rate is tried before its NTSC neighbour, and over a
+//! second or more the 0.1 % between them moves the frames apart by more than the tolerance).
+//! The input has a rate when every retimed channel that has one (a driver's world path: the
+//! channels that follow it) has the same, and no channel with 4 or more keys has none. Channels
+//! keyed by hand (keys 0.1 s or more apart) have none; a file whose channels disagree keeps 24,
+//! and the report says why.
+//!
+//! The rate bounds the work: [`check_frames`] refuses a channel whose span holds more output
+//! frames than `--max-frames` before anything is allocated for them.
 
 use super::times::InputTimes;
 use crate::gltf::animation::{sampler_times, track_source};
@@ -106,11 +110,13 @@ pub(crate) fn output_rate(
         }
         // read through the run's shared input times: equal time accessors are decoded once,
         // and the planning that follows finds them decoded (a rate costs a hash of the bytes)
-        let times = match track_source(doc, a, s)? {
-            Some(source) => input_times.get(&source, &doc.buffers)?.0,
-            None => Arc::new(sampler_times(doc, a, s)?), // sparse
+        let (times, kept) = match track_source(doc, a, s)? {
+            Some(source) => input_times.get(&source, &doc.buffers)?,
+            None => (Arc::new(sampler_times(doc, a, s)?), false), // sparse
         };
-        if !same_times.insert(Arc::as_ptr(&times)) {
+        // kept times live as long as `input_times`, so their address names them; others are
+        // dropped below and their address may be reused
+        if kept && !same_times.insert(Arc::as_ptr(&times)) {
             continue; // the same times as a sampler seen already
         }
         if times.len() < 4 {

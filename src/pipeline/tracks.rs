@@ -144,7 +144,6 @@ impl<'a> Timing<'a> {
 }
 
 /// How tracks are baked: the output's rate and drawings, the model, what the report measures.
-#[derive(Clone)]
 pub(crate) struct Baking {
     fps: f64,
     on: u32,
@@ -170,8 +169,9 @@ enum Todo {
 }
 
 /// Retimes every planned track (in parallel) at the output rate `fps` and writes the results
-/// into the document and the report. With `defer`, tracks that nothing follows get their samplers and accessors now but
-/// are baked later, straight into the output file ([`bake_deferred`]).
+/// into the document and the report. With `defer`, tracks that nothing follows get their
+/// samplers and accessors now but are baked later, straight into the output file
+/// ([`bake_deferred`]); their input times are read through `input_times`.
 pub(crate) fn retime_tracks(
     doc: &mut Document,
     plan: &Plan,
