@@ -50,13 +50,6 @@ fn baked_file(dir: &Path, name: &str, fps: f64, frames: usize) -> PathBuf {
     path
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let d = repo().join("target/test-rate").join(name);
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 /// The output's key times as frames of `fps`: every one on a frame (to f32 rounding).
 fn frames_of(out: &Path, fps: f64) -> Vec<f64> {
     let (times, _, _) = read_translation(out, 0, 0);
@@ -69,9 +62,10 @@ fn frames_of(out: &Path, fps: f64) -> Vec<f64> {
 
 #[test]
 fn a_uniformly_sampled_input_keeps_its_rate() {
-    let dir = tmp("keeps");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     for fps in [24.0, 25.0, 30.0, 60.0] {
-        let input = baked_file(&dir, &format!("ball{fps}"), fps, (2.0 * fps) as usize);
+        let input = baked_file(dir, &format!("ball{fps}"), fps, (2.0 * fps) as usize);
         let out = dir.join(format!("ball{fps}_out.glb"));
         let report = ease(&input, &out, &["--accel", "0.3"]);
         assert_eq!(report["fps"].as_f64(), Some(fps), "{report}");
@@ -84,8 +78,9 @@ fn a_uniformly_sampled_input_keeps_its_rate() {
 
 #[test]
 fn fps_overrides_and_an_unevenly_keyed_input_gets_24() {
-    let dir = tmp("overrides");
-    let input = baked_file(&dir, "ball30", 30.0, 60);
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let input = baked_file(dir, "ball30", 30.0, 60);
     let out = dir.join("ball30_at_24.glb");
     // key-frames at the ends only: every output time is a frame of the rate asked for
     let report = ease(&input, &out, &["--accel", "0.3", "--fps", "24", "--keys", "0,2"]);

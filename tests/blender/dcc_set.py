@@ -62,8 +62,10 @@ def fcurves(action):
             for fc in strip.channelbag(slot).fcurves]
 
 
-def key_file(path: Path, fps: int, interp: str, keys, rng: random.Random):
-    """A fresh scene at `fps` with one object keyed at `keys`, exported to `path` (defaults)."""
+def keyed_mover(fps: int, keys):
+    """A fresh scene at `fps` (set before keying, as an animator's scene is) with one empty,
+    "Mover", location-keyed at `keys` ((frame, (x, y, z)) pairs); the scene's frame range is
+    the keys'. Returns the object."""
     bpy.ops.wm.read_factory_settings(use_empty=True)
     sc = bpy.context.scene
     sc.render.fps = fps
@@ -73,13 +75,19 @@ def key_file(path: Path, fps: int, interp: str, keys, rng: random.Random):
     for frame, p in keys:
         ob.location = p
         ob.keyframe_insert("location", frame=frame)
+    sc.frame_start, sc.frame_end = keys[0][0], keys[-1][0]
+    return ob
+
+
+def key_file(path: Path, fps: int, interp: str, keys, rng: random.Random):
+    """A fresh scene at `fps` with one object keyed at `keys`, exported to `path` (defaults)."""
+    ob = keyed_mover(fps, keys)
     kinds = [("LINEAR" if interp == "linear" else "BEZIER" if interp == "bezier" else
               rng.choice(("BEZIER", "LINEAR"))) for _ in keys]
     for fc in fcurves(ob.animation_data.action):
         for kp, kind in zip(fc.keyframe_points, kinds):
             kp.interpolation = kind
         fc.update()
-    sc.frame_start, sc.frame_end = keys[0][0], keys[-1][0]
     saved = os.dup(1)  # the exporter logs to stdout
     with tempfile.TemporaryFile() as tmp:
         os.dup2(tmp.fileno(), 1)

@@ -22,6 +22,7 @@ import bpy
 import gltf_read
 from gltf_read import Gltf, gltf_to_blender, measured_accel
 from conftest import STATS, DEFAULT_CORPUS, FIXTURES, import_for_test, import_gltf
+from dcc_set import fcurves, keyed_mover
 
 POS_TOL_REL = 1e-5          # Blender vs gltf_read world position, times max(1, extent)
 KEY_TOL_REL = 1e-6          # output vs input local translation at key-frames
@@ -847,23 +848,10 @@ def test_corpus_output_in_blender(name, run_id, flags, kw, corpus_dir, ease, out
 
 
 def _build_and_export(path: Path, fps: int, keys):
-    bpy.ops.wm.read_factory_settings(use_empty=True)
-    sc = bpy.context.scene
-    sc.render.fps = fps
-    sc.render.fps_base = 1.0
-    ob = bpy.data.objects.new("Mover", None)
-    sc.collection.objects.link(ob)
-    for f, loc in keys:
-        ob.location = loc
-        ob.keyframe_insert("location", frame=f)
-    action = ob.animation_data.action
-    for layer in action.layers:
-        for strip in layer.strips:
-            for bag in strip.channelbags:
-                for fc in bag.fcurves:
-                    for kp in fc.keyframe_points:
-                        kp.interpolation = "LINEAR"
-    sc.frame_start, sc.frame_end = keys[0][0], keys[-1][0]
+    ob = keyed_mover(fps, keys)
+    for fc in fcurves(ob.animation_data.action):
+        for kp in fc.keyframe_points:
+            kp.interpolation = "LINEAR"
     res = bpy.ops.export_scene.gltf(filepath=str(path), export_format="GLB", export_animations=True,
                                     export_force_sampling=False)
     assert res == {"FINISHED"}, res
