@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example eval_keys -- [--count N] [--seed S] [--fps 12,24] [--noise 0,0.1,...] [--json]
-//!     [--penalty P] [--length-penalty Q] [--min-duration S] [--floor F] [--window W] [--reach R] [--temperature T]
+//!     [--spacing calibrated|literal] [--penalty P] [--length-penalty Q] [--min-duration S] [--floor F] [--window W] [--reach R] [--temperature T]
 //! ```
 
 use ease_gltf::analysis::synth::{evaluate, table};
@@ -21,6 +21,7 @@ fn main() {
     let mut noise = vec![0.0, 0.05, 0.1, 0.125, 0.15, 0.2, 0.3];
     let mut json = false;
     let mut detect = DetectOptions::default();
+    let mut model = ease_gltf::SpeedModel::default();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut val = || args.next().unwrap_or_else(|| panic!("{a} needs a value"));
@@ -36,11 +37,18 @@ fn main() {
             "--window" => detect.window = val().parse().expect("a number"),
             "--reach" => detect.reach = val().parse().expect("a number"),
             "--temperature" => detect.temperature = val().parse().expect("a number"),
+            "--spacing" => {
+                model.spacing = match val().as_str() {
+                    "literal" => ease_gltf::model::Spacing::Literal,
+                    "calibrated" => ease_gltf::model::Spacing::Calibrated,
+                    other => panic!("unknown spacing {other}"),
+                }
+            }
             "--json" => json = true,
             other => panic!("unknown argument {other} (see the source's doc comment)"),
         }
     }
-    let rows = evaluate(&fps, &noise, count, seed, &detect, &BaselineOptions::default());
+    let rows = evaluate(&model, &fps, &noise, count, seed, &detect, &BaselineOptions::default());
     if json {
         println!("{}", serde_json::to_string_pretty(&rows).unwrap());
     } else {

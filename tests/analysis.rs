@@ -24,11 +24,17 @@ fn s(p: &Path) -> &str {
 
 /// Detection on seeded synthetic trajectories: at noise 0.1 (the paper's scan finds about 80%
 /// there) the DP detector finds ≥ 85% of the key-frames with ≥ 85% precision, and more than the
-/// scan. The full table: scripts/eval-keys.
+/// scan, with either spacing writing the trajectories and being the template. The full table:
+/// scripts/eval-keys.
 #[test]
 fn detection_beats_the_paper_scan_on_synthetic_trajectories() {
     use ease_gltf::analysis::synth::evaluate;
-    let rows = evaluate(&[12.0, 24.0], &[0.1], 30, 7, &Default::default(), &Default::default());
+    use ease_gltf::model::Spacing;
+    let mut rows = Vec::new();
+    for spacing in [Spacing::Calibrated, Spacing::Literal] {
+        let model = ease_gltf::SpeedModel { spacing, ..Default::default() };
+        rows.extend(evaluate(&model, &[12.0, 24.0], &[0.1], 30, 7, &Default::default(), &Default::default()));
+    }
     eprint!("{}", ease_gltf::analysis::synth::table(&rows));
     for pair in rows.chunks(2) {
         let (dp, scan) = (&pair[0], &pair[1]);

@@ -7,8 +7,13 @@
 //! C(a, b) = min over Δ in the positive range of  Σ_{a<i<b} ( w_i - w_a - L ẇ_i(Δ) )²,   L = w_b - w_a
 //! ```
 //!
-//! with ẇ_i(Δ) the model's arc-length fractions on the subsequence's grid (Eq. 4; exact, see
-//! [`super::fit`]). Residuals in arc length, not in speed: position noise of SD σ adds about
+//! with ẇ_i(Δ) the model's arc-length fractions on the subsequence's grid, in the model's
+//! spacing: the one the tool bakes with. In the literal spacing they are polynomials in Δ
+//! ([`crate::model::polynomial`], exact); in the calibrated one (the default) they are
+//! F(u_i, p), one family of curves in a parameter p that rises with Δ on every grid, so the
+//! minimum over Δ is one over p ∈ [p(lo), p(hi)], with F tabulated and factored as
+//! u + Σ_k A_k(p) B_k(u), K = 8 terms, within 1e-4 ([`crate::model::family`]; the cost is then
+//! minimized over its p nodes, then by Brent's method). Residuals in arc length, not in speed: position noise of SD σ adds about
 //! σ to each w_i (the step errors telescope), independently from sample to sample, where it
 //! would add correlated errors of √2 σ to every step length.
 //!
@@ -28,7 +33,7 @@
 //! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
 //! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
 //! the same operations in the same order as the general [`segment_cost_free`], so the same
-//! bits). The candidates a for b are tried in order of their total without the cost,
+//! bits; the calibrated family's grids are shared by the whole process). The candidates a for b are tried in order of their total without the cost,
 //! best(a) + β; once that total is no better than the best found for b the rest are skipped:
 //! C ≥ 0 and rounded addition is monotone, so they could not have won (an exact skip).
 //!
@@ -67,10 +72,12 @@
 //! residual degrees of freedom at 12 samples/s.
 
 use super::fit::{minimize_poly, rss_poly};
+use crate::model::family::{Family, FamilyGrid};
 use crate::model::polynomial::{eval_poly, model_fraction_polys, Poly};
-use crate::model::SpeedModel;
+use crate::model::{Spacing, SpeedModel};
 use glam::{DMat4, DVec3, DVec4};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+use std::sync::Arc;
 
 /// Options of [`detect_keys`].
 #[derive(Clone, Debug, PartialEq)]
@@ -137,6 +144,11 @@ pub fn segment_cost(model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: u
     if length <= 0.0 {
         return w[a + 1..b].iter().map(|x| (x - w[a]).powi(2)).sum();
     }
+    if model.spacing == Spacing::Calibrated {
+        let family = Family::of(model);
+        let grid = family.on_grid(model, &times[a..=b]);
+        return family_cost_fixed_ends(&family, &grid, &w[a..=b]);
+    }
     let polys = model_fraction_polys(model, &times[a..=b]);
     let interior: Vec<Vec<f64>> =
         polys[1..polys.len() - 1].iter().map(|p| p.iter().map(|c| c * length).collect()).collect();
@@ -154,8 +166,197 @@ pub fn segment_cost_free(model: &SpeedModel, times: &[f64], w: &[f64], a: usize,
     if b <= a + 1 {
         return 0.0;
     }
+    if model.spacing == Spacing::Calibrated {
+        let family = Family::of(model);
+        let grid = family.on_grid(model, &times[a..=b]);
+        return family_cost(&family, &grid, &w[a..=b], &mut Vec::new());
+    }
     let polys = model_fraction_polys(model, &times[a..=b]);
     cost_with_polys(&w[a..=b], &polys, model.positive_range)
+}
+
+/// A family's uniform grids by segment length (samples).
+type FamilyGrids = Vec<Option<Arc<FamilyGrid>>>;
+
+/// Most coefficients (K + 1) of a family [`family_cost`] works with on the stack.
+const MAX_FAMILY_COEFS: usize = 17;
+
+/// [`segment_cost_free`] in the calibrated spacing: the fractions are a(p) · r_i on `grid`
+/// ([`crate::model::family`]), so with P(p) = a(p) · Σ (w_i - w̄)(r_i - r̄) and
+/// Q(p) = a(p)ᵀ gram a(p) the cost is min over p of Σ (w_i - w̄)² - P²/Q (P ≤ 0: no length).
+/// Between nodes a(p) is Σ_m l_m a(p_m), so P is Σ_m l_m P(p_m) and Q is Σ_mn l_m l_n of the
+/// grid's node pairs: after P at the nodes (K + 1 products each), a value costs ~40 operations.
+fn family_cost(family: &Family, grid: &FamilyGrid, ws: &[f64], p_at_nodes: &mut Vec<f64>) -> f64 {
+    match grid.coefs {
+        9 => family_cost_sized::<9>(family, grid, ws, p_at_nodes),
+        _ => family_cost_sized::<MAX_FAMILY_COEFS>(family, grid, ws, p_at_nodes),
+    }
+}
+
+/// [`family_cost`] on arrays of C ≥ `grid.coefs` (C = the built-in table's 9: unrolled).
+fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f64], p_at_nodes: &mut Vec<f64>) -> f64 {
+    let n = ws.len() as f64;
+    let mean_w = ws.iter().sum::<f64>() / n;
+    let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
+    if ws.len() <= 2 || sww <= 0.0 {
+        return 0.0;
+    }
+    let c = grid.coefs;
+    let mut pp = [0.0; C];
+    for (x, g) in ws.iter().zip(grid.centered.chunks_exact(c)) {
+        let d = x - mean_w;
+        if C == c {
+            for k in 0..C {
+                pp[k] += d * g[k];
+            }
+        } else {
+            for k in 0..c {
+                pp[k] += d * g[k];
+            }
+        }
+    }
+    p_at_nodes.clear();
+    p_at_nodes.extend(
+        grid.span
+            .clone()
+            .map(|j| pp[0] + family.weights_at_node(j).iter().zip(&pp[1..c]).map(|(a, x)| a * x).sum::<f64>()),
+    );
+    let start = grid.span.start;
+    let rss_of = |p: f64, q: f64| if p <= 0.0 || q <= 0.0 { sww } else { (sww - p * p / q).max(0.0) };
+    let at_node = |j: usize| rss_of(p_at_nodes[j - start], grid.q_at_node(j));
+    let at = |p: f64| {
+        let (i0, l) = family.interpolation(p);
+        let mut big_p = 0.0;
+        let mut q = 0.0;
+        for m in 0..4 {
+            big_p += l[m] * p_at_nodes[i0 + m - start];
+            q += l[m] * l[m] * grid.q_between(i0 + m, i0 + m);
+            for k in m + 1..4 {
+                q += 2.0 * l[m] * l[k] * grid.q_between(i0 + m, i0 + k);
+            }
+        }
+        rss_of(big_p, q)
+    };
+    min_over_family(family, grid, at_node, at)
+}
+
+/// [`segment_cost`] in the calibrated spacing: the key-frames' arc lengths fixed, min over p of
+/// Σ_{a<i<b} (w_i - w_a - L a(p) · r_i)².
+fn family_cost_fixed_ends(family: &Family, grid: &FamilyGrid, ws: &[f64]) -> f64 {
+    let (c, n) = (grid.coefs, ws.len());
+    let length = ws[n - 1] - ws[0];
+    let rss = |a: &[f64]| -> f64 {
+        (1..n - 1)
+            .map(|i| {
+                let f: f64 = a.iter().zip(&grid.rows[i * c..(i + 1) * c]).map(|(a, r)| a * r).sum();
+                (ws[i] - ws[0] - length * f).powi(2)
+            })
+            .sum()
+    };
+    let at = |p: f64| {
+        let mut a = [1.0; MAX_FAMILY_COEFS];
+        family.weights_at(p, &mut a[1..c]);
+        rss(&a[..c])
+    };
+    let at_node = |j: usize| {
+        let mut a = [1.0; MAX_FAMILY_COEFS];
+        a[1..c].copy_from_slice(family.weights_at_node(j));
+        rss(&a[..c])
+    };
+    min_over_family(family, grid, at_node, at).max(0.0)
+}
+
+/// min over p in `grid`'s range of the cost: the best of the range's ends and the nodes inside
+/// it (`at_node`), refined by Brent's method (`at`) between that point's neighbours.
+fn min_over_family(family: &Family, grid: &FamilyGrid, at_node: impl Fn(usize) -> f64, at: impl Fn(f64) -> f64) -> f64 {
+    let (lo, hi) = grid.range;
+    let p = family.nodes();
+    let x = |i: usize| match i {
+        0 => lo,
+        i if i <= grid.nodes.len() => p[grid.nodes.start + i - 1],
+        _ => hi,
+    };
+    let last = grid.nodes.len() + 1;
+    let (mut bi, mut bv) = (0, at(lo));
+    for i in 1..=last {
+        let v = if i < last { at_node(grid.nodes.start + i - 1) } else { at(hi) };
+        if v < bv {
+            (bi, bv) = (i, v);
+        }
+    }
+    // 1e-5 in p: the cost's curvature in p is at most ~1e4 L² on 240 samples, so its value is
+    // then within 1e-6 L² of the minimum's
+    let (_, v) = brent_min(&at, x(bi.saturating_sub(1)), x((bi + 1).min(last)), 1e-5);
+    bv.min(v)
+}
+
+/// The minimum of `f` on [a, b] by Brent's method (golden section with parabolic steps, as in
+/// Numerical Recipes' `brent`), to `tol` in x: (x, f(x)).
+fn brent_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
+    const CGOLD: f64 = 0.381_966_011_250_105;
+    let mut x = a + CGOLD * (b - a);
+    let (mut w, mut v) = (x, x);
+    let mut fx = f(x);
+    let (mut fw, mut fv) = (fx, fx);
+    let (mut d, mut e) = (0.0f64, 0.0f64);
+    for _ in 0..100 {
+        let xm = 0.5 * (a + b);
+        let tol1 = tol + 1e-12 * x.abs();
+        let tol2 = 2.0 * tol1;
+        if (x - xm).abs() <= tol2 - 0.5 * (b - a) {
+            break;
+        }
+        let mut parabolic = false;
+        if e.abs() > tol1 {
+            let r = (x - w) * (fx - fv);
+            let q0 = (x - v) * (fx - fw);
+            let mut p = (x - v) * q0 - (x - w) * r;
+            let mut q = 2.0 * (q0 - r);
+            if q > 0.0 {
+                p = -p;
+            }
+            q = q.abs();
+            let etemp = e;
+            e = d;
+            if p.abs() < (0.5 * q * etemp).abs() && p > q * (a - x) && p < q * (b - x) {
+                d = p / q;
+                let u = x + d;
+                if u - a < tol2 || b - u < tol2 {
+                    d = tol1.copysign(xm - x);
+                }
+                parabolic = true;
+            }
+        }
+        if !parabolic {
+            e = if x >= xm { a - x } else { b - x };
+            d = CGOLD * e;
+        }
+        let u = if d.abs() >= tol1 { x + d } else { x + tol1.copysign(d) };
+        let fu = f(u);
+        if fu <= fx {
+            if u >= x {
+                a = x;
+            } else {
+                b = x;
+            }
+            (v, fv) = (w, fw);
+            (w, fw) = (x, fx);
+            (x, fx) = (u, fu);
+        } else {
+            if u < x {
+                a = u;
+            } else {
+                b = u;
+            }
+            if fu <= fw || w == x {
+                (v, fv) = (w, fw);
+                (w, fw) = (u, fu);
+            } else if fu <= fv || v == x || v == w {
+                (v, fv) = (u, fu);
+            }
+        }
+    }
+    (x, fx)
 }
 
 /// [`segment_cost_free`] for the arc lengths `ws` of a segment whose model fractions (as
@@ -544,6 +745,10 @@ fn most_probable_window(ks: &[usize], cs: &[f64], scale: f64, window: usize) -> 
 struct FractionCache {
     uniform: bool,
     by_len: Vec<Option<Fractions>>,
+    /// The calibrated spacing's family and its grids, by segment length.
+    family: Option<(Arc<Family>, FamilyGrids)>,
+    /// [`family_cost`]'s P at the nodes.
+    scratch: Vec<f64>,
 }
 
 /// The fractions of one segment length: as polynomials, and what [`cost_fixed`] needs of them
@@ -636,7 +841,7 @@ impl FractionCache {
         // uniform to 1/1000 of a step (f32 key times of a baked clip are): the fractions then
         // differ by far less than the noise the cost is compared against
         let uniform = n > 1 && step > 0.0 && times.windows(2).all(|p| ((p[1] - p[0]) - step).abs() <= 1e-3 * step);
-        FractionCache { uniform, by_len: Vec::new() }
+        FractionCache { uniform, by_len: Vec::new(), family: None, scratch: Vec::new() }
     }
 
     fn cost(&mut self, model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
@@ -644,6 +849,14 @@ impl FractionCache {
             return segment_cost_free(model, times, w, a, b);
         }
         let len = b - a + 1;
+        if model.spacing == Spacing::Calibrated {
+            let (family, grids) = self.family.get_or_insert_with(|| (Family::of(model), Vec::new()));
+            if grids.len() <= len {
+                grids.resize(len + 1, None);
+            }
+            let grid = grids[len].get_or_insert_with(|| family.on_uniform(model, len - 1));
+            return family_cost(family, grid, &w[a..=b], &mut self.scratch);
+        }
         if self.by_len.len() <= len {
             self.by_len.resize_with(len + 1, || None);
         }
@@ -809,6 +1022,38 @@ mod tests {
         assert!(segment_cost(&m, &t, &w, 0, 12) < 1e-14);
         assert!(segment_cost(&m, &t, &w, 12, 24) < 1e-14);
         assert!(segment_cost(&m, &t, &w, 0, 24) > 1e-4);
+    }
+
+    /// The calibrated template: the tool's own (default) spacing costs nothing beyond the
+    /// family's table error, on the cached uniform grid as on the general path, and its
+    /// key-frame is found.
+    #[test]
+    fn calibrated_motion_costs_nothing_and_its_key_frame_is_found() {
+        let m = SpeedModel::default();
+        assert_eq!(m.spacing, Spacing::Calibrated);
+        let t: Vec<f64> = (0..=60).map(|k| k as f64 / 24.0).collect();
+        let mut w = arc_fractions(&m, &t[..=24], 0.55);
+        w.extend(arc_fractions(&m, &t[24..], -0.45)[1..].iter().map(|f| 1.0 + 3.0 * f));
+        // 1e-4 of the length per sample at most: below (1e-4 L)² per sample
+        let bound = |steps: usize, length: f64| (steps + 1) as f64 * (1e-4 * length).powi(2);
+        assert!(segment_cost(&m, &t, &w, 0, 24) < bound(24, 1.0));
+        assert!(segment_cost_free(&m, &t, &w, 24, 60) < bound(36, 3.0));
+        let mut cache = FractionCache::new(&t);
+        assert!(cache.uniform);
+        for (a, b) in [(0, 24), (24, 60), (0, 60), (10, 40)] {
+            let (direct, cached) = (segment_cost_free(&m, &t, &w, a, b), cache.cost(&m, &t, &w, a, b));
+            assert!((direct - cached).abs() <= 1e-5 * direct + 1e-12, "{a}..{b}: {direct} vs {cached}");
+        }
+        assert!(segment_cost_free(&m, &t, &w, 0, 60) > 1e3 * bound(60, 4.0));
+        assert_eq!(detect_keys(&t, &w, &m, &DetectOptions::default()), vec![0, 24, 60]);
+    }
+
+    #[test]
+    fn brent_finds_a_minimum() {
+        let (x, v) = brent_min(|x: f64| (x - 0.3).powi(2) + 1.0, -1.0, 1.0, 1e-9);
+        assert!((x - 0.3).abs() < 1e-8 && (v - 1.0).abs() < 1e-15);
+        let (x, _) = brent_min(|x: f64| x, 0.0, 1.0, 1e-9);
+        assert!(x < 1e-8);
     }
 
     #[test]

@@ -182,8 +182,11 @@ pub struct EvalRow {
     pub score: Score,
 }
 
-/// Evaluates both detectors (`--keys auto`: [`detect_keys_auto`], and the paper's scan) on `count` trajectories per (fps, noise), seeded by `seed`.
+/// Evaluates both detectors (`--keys auto`: [`detect_keys_auto`], and the paper's scan) on
+/// `count` trajectories per (fps, noise), seeded by `seed`, made and detected with `model` (its
+/// spacing writes the trajectories and is the detectors' template).
 pub fn evaluate(
+    model: &SpeedModel,
     fps_list: &[f64],
     noise_list: &[f64],
     count: usize,
@@ -191,7 +194,6 @@ pub fn evaluate(
     detect: &DetectOptions,
     baseline: &BaselineOptions,
 ) -> Vec<EvalRow> {
-    let model = SpeedModel { spacing: crate::model::Spacing::Literal, ..SpeedModel::default() }; // the detector's template is literal
     let mut rows = Vec::new();
     for &fps in fps_list {
         for &noise in noise_list {
@@ -199,11 +201,11 @@ pub fn evaluate(
             let (mut ours, mut paper) = (Score::default(), Score::default());
             for _ in 0..count {
                 let spec = SynthSpec { fps, noise, subsequences: 8 };
-                let s = generate(&spec, &model, &mut rng);
+                let s = generate(&spec, model, &mut rng);
                 let samples = Samples::from_positions(s.times.clone(), s.positions.clone());
-                let found = detect_keys_auto(&s.times, &s.positions, &model, detect);
+                let found = detect_keys_auto(&s.times, &s.positions, model, detect);
                 ours.add(&score(&s.times, &s.keys, &found, 2));
-                let found = detect_keys_baseline(&samples.times, &samples.arclen, &model, baseline);
+                let found = detect_keys_baseline(&samples.times, &samples.arclen, model, baseline);
                 paper.add(&score(&s.times, &s.keys, &found, 2));
             }
             rows.push(EvalRow { method: "dp", fps, noise, trajectories: count, score: ours });

@@ -52,6 +52,9 @@ const FLOOR: f64 = 0.1;
 const RAMP: (f64, f64) = (0.08, 0.16);
 /// The continuation's largest exponent (Δ at it is beyond the positive-speed range on every grid).
 const MAX_POWER: f64 = 64.0;
+/// The |p| where v_p is not smooth in p: the floor's ramp starts and ends, the power
+/// continuation begins ([`super::family`] puts a table node on each).
+pub(crate) const KINKS: [f64; 3] = [RAMP.0, RAMP.1, CUBIC_UP_TO];
 
 /// The speed profile v_p(u) on u ∈ [0, 1].
 #[derive(Clone, Copy, Debug)]
@@ -177,6 +180,21 @@ fn quadratic_roots(h: [f64; 3]) -> [f64; 2] {
         return [0.0, f64::NAN];
     }
     [q / a, c / q]
+}
+
+/// F(u, p) = ∫_0^u v_p / ∫_0^1 v_p at each of the ascending normalized times `u` (in [0, 1]),
+/// into `out`: the cumulative fractions the calibrated spacing writes at those times when its
+/// parameter is p.
+pub(crate) fn cumulative_into(model: &SpeedModel, p: f64, u: &[f64], out: &mut Vec<f64>) {
+    let prof = Profile::new(model, p);
+    let total = prof.integral(0.0, 1.0);
+    out.clear();
+    let (mut acc, mut from) = (0.0, 0.0);
+    for &x in u {
+        acc += prof.integral(from, x);
+        from = x;
+        out.push(acc / total);
+    }
 }
 
 /// Steps s_k of profile p on the grid (normalized times `u`), summing to 1, into `out`; and

@@ -8,11 +8,14 @@
 //!   non-uniform steps, with the negative-step guard ([`Spacing::Literal`]).
 //! - [`calibrated`]: the spacing whose measured Δ is the requested Δ on every grid
 //!   ([`Spacing::Calibrated`]); the model carries which one [`arc_fractions`] gives.
+//! - [`family`]: the calibrated spacing as one tabulated, factored family of curves in its
+//!   parameter (for segment costs over Δ).
 //! - [`polynomial`]: the literal spacing as polynomials in Δ on a given grid (for exact fits
 //!   and segment costs over Δ).
 
 pub mod calibrated;
 pub mod coefficients;
+pub mod family;
 pub mod normalize;
 pub mod polynomial;
 pub mod spacing;

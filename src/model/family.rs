@@ -1,0 +1,547 @@
+//! The calibrated spacing as one family of curves, tabulated and factored, for fits over Δ.
+//!
+//! On any grid the calibrated spacing ([`super::calibrated`]) writes the cumulative fractions of
+//! one speed profile v_p at the samples' normalized times u_i = (t_i - t_1)/T:
+//!
+//! ```text
+//! ẇ_i = F(u_i, p),   F(u, p) = ∫_0^u v_p / ∫_0^1 v_p,   p = p(Δ, grid) increasing in Δ
+//! ```
+//!
+//! so a fit over Δ in the positive range is a fit over p in [p(lo), p(hi)] of the same curves,
+//! and F does not depend on the grid. F is tabulated once per model on u = k/256 and on p nodes
+//! at most 0.02 apart (240 nodes at most: a custom table that needs a wider reach gets wider
+//! gaps), with a node on every |p| where v_p is not smooth in p
+//! ([`super::calibrated::KINKS`]), and factored by its singular value decomposition:
+//!
+//! ```text
+//! F(u, p) ≈ u + Σ_{k=1..K} A_k(p) B_k(u)
+//! ```
+//!
+//! K the smallest rank whose largest error on the table is at most [`ACCURACY`] (8 for the
+//! built-in coefficients: 4.6e-5; between nodes, where the cubic in p adds its error, 1e-4,
+//! tested). Between nodes A_k and B_k
+//! are cubic (4-point Lagrange; in p within one smooth piece). A least-squares fit of the
+//! spacing to arc lengths then has K + 1 basis functions whose weights (1, A_1(p), ..., A_K(p))
+//! are known functions of p, as the literal spacing's fractions are polynomials in Δ
+//! ([`super::polynomial`]); `analysis::detect` minimizes segment costs that way.
+
+use super::calibrated::{cumulative_into, steps_into, KINKS};
+use super::SpeedModel;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// The table's largest error |F - (u + Σ A_k B_k)| the rank is chosen for.
+pub const ACCURACY: f64 = 5e-5;
+/// Cells of the u table.
+const U_CELLS: usize = 256;
+/// Largest gap between p nodes.
+const P_STEP: f64 = 0.02;
+/// Most p nodes: a table whose range needs more (one with a wide positive range, whose coarse
+/// grids need |p| far into the power continuation) gets wider gaps, and a larger error
+/// ([`Family::table_error`]), rather than a build time that grows with the cube of the nodes.
+const MAX_NODES: usize = 240;
+/// Resolution of the cell lookup (below the narrowest cell, so the search moves ≤ 1 cell).
+const LOOKUP_STEP: f64 = 0.005;
+/// The highest rank tried.
+const MAX_RANK: usize = 16;
+
+/// The factored table of F for one model.
+#[derive(Debug)]
+pub struct Family {
+    rank: usize,
+    /// p nodes, ascending.
+    p: Vec<f64>,
+    /// For each p cell c (nodes c, c + 1): the first of the 4 nodes it interpolates from (all
+    /// in c's smooth piece) and their Lagrange denominators' inverses.
+    stencil: Vec<(usize, [f64; 4])>,
+    /// A_k(p_j), `rank` per node.
+    a: Vec<f64>,
+    /// B_k(k'/U_CELLS), `rank` per u node.
+    b: Vec<f64>,
+    /// The largest error on the table.
+    error: f64,
+    /// The cell holding p_0 + k·LOOKUP_STEP (the cell search starts there).
+    lookup: Vec<usize>,
+    /// p(lo), p(hi) on a uniform grid, by its number of steps.
+    ranges: Mutex<Vec<Option<(f64, f64)>>>,
+    /// The family on a uniform grid, by its number of steps.
+    uniform: Mutex<Vec<Option<Arc<FamilyGrid>>>>,
+}
+
+/// The family on one grid of N samples: with r_i = (u_i, B_1(u_i), ..., B_K(u_i)) and
+/// a(p) = (1, A_1(p), ..., A_K(p)), the fractions are ẇ_i(p) = a(p) · r_i.
+#[derive(Debug)]
+pub struct FamilyGrid {
+    /// K + 1.
+    pub coefs: usize,
+    /// r_i, `coefs` per sample.
+    pub rows: Vec<f64>,
+    /// r_i - r̄, `coefs` per sample.
+    pub centered: Vec<f64>,
+    /// Σ (r_i - r̄)(r_i - r̄)ᵀ, `coefs`² (row-major).
+    pub gram: Vec<f64>,
+    /// [p(lo), p(hi)] of the model's positive range (from a uniform grid of as many steps).
+    pub range: (f64, f64),
+    /// The nodes j with range.0 < p_j < range.1.
+    pub nodes: std::ops::Range<usize>,
+    /// The nodes any p of the range interpolates from (`nodes` and up to 3 more on each side).
+    pub span: std::ops::Range<usize>,
+    /// a(p_j)ᵀ gram a(p_{j+d}) for j in `span` (from its start) and d = 0..3: Q(p) = a(p)ᵀ gram
+    /// a(p) of an interpolated a(p) is Σ_mn l_m l_n of these.
+    pub q_pairs: Vec<[f64; 4]>,
+}
+
+impl FamilyGrid {
+    /// a(p_x)ᵀ gram a(p_y) for nodes x, y of `span` at most 3 apart.
+    pub fn q_between(&self, x: usize, y: usize) -> f64 {
+        let (lo, hi) = if x <= y { (x, y) } else { (y, x) };
+        self.q_pairs[lo - self.span.start][hi - lo]
+    }
+
+    /// Q at node j of `span`.
+    pub fn q_at_node(&self, j: usize) -> f64 {
+        self.q_pairs[j - self.span.start][0]
+    }
+}
+
+impl Family {
+    /// The family of `model`'s calibrated spacing, built once per process and model.
+    pub fn of(model: &SpeedModel) -> Arc<Family> {
+        type Key = ([Vec<u64>; 4], u64, u64);
+        type Built = Mutex<Vec<(Key, Arc<Family>)>>;
+        static BUILT: OnceLock<Built> = OnceLock::new();
+        let key: Key = (
+            model.coefficients.clone().map(|row| row.iter().map(|c| c.to_bits()).collect()),
+            model.positive_range.0.to_bits(),
+            model.positive_range.1.to_bits(),
+        );
+        let built = BUILT.get_or_init(Mutex::default);
+        if let Some((_, f)) = built.lock().unwrap().iter().find(|(k, _)| *k == key) {
+            return f.clone();
+        }
+        // built outside the lock (tens of ms); a second builder's copy is the same and dropped
+        let family = Arc::new(Family::build(model));
+        let mut built = built.lock().unwrap();
+        if let Some((_, f)) = built.iter().find(|(k, _)| *k == key) {
+            return f.clone();
+        }
+        built.push((key, family.clone()));
+        family
+    }
+
+    fn build(model: &SpeedModel) -> Family {
+        let p = p_nodes(model);
+        let u: Vec<f64> = (0..=U_CELLS).map(|k| k as f64 / U_CELLS as f64).collect();
+        let (rows, cols) = (p.len(), u.len());
+        // D[j][i] = F(u_i, p_j) - u_i
+        let mut d = Vec::with_capacity(rows * cols);
+        let mut f = Vec::new();
+        for &pj in &p {
+            cumulative_into(model, pj, &u, &mut f);
+            d.extend(f.iter().zip(&u).map(|(f, u)| f - u));
+        }
+        // D Dᵀ = V Λ Vᵀ: A_k(p_j) = V_jk √λ_k, B_k = Dᵀ V_k / √λ_k
+        let mut gram = vec![0.0; rows * rows];
+        for i in 0..rows {
+            for j in 0..=i {
+                let s: f64 =
+                    d[i * cols..(i + 1) * cols].iter().zip(&d[j * cols..(j + 1) * cols]).map(|(x, y)| x * y).sum();
+                gram[i * rows + j] = s;
+                gram[j * rows + i] = s;
+            }
+        }
+        let (values, vectors) = symmetric_eigen(&mut gram, rows);
+        let mut order: Vec<usize> = (0..rows).collect();
+        order.sort_by(|&x, &y| values[y].total_cmp(&values[x]));
+        let mut full_a = vec![0.0; rows * MAX_RANK];
+        let mut full_b = vec![0.0; cols * MAX_RANK];
+        for (k, &e) in order.iter().take(MAX_RANK).enumerate() {
+            let s = values[e].max(0.0).sqrt();
+            if s == 0.0 {
+                continue;
+            }
+            for j in 0..rows {
+                full_a[j * MAX_RANK + k] = vectors[j * rows + e] * s;
+            }
+            for i in 0..cols {
+                let dot: f64 = (0..rows).map(|j| d[j * cols + i] * vectors[j * rows + e]).sum();
+                full_b[i * MAX_RANK + k] = dot / s;
+            }
+        }
+        // the smallest rank meeting ACCURACY on the table (else the highest)
+        let mut rank = MAX_RANK;
+        let mut error = f64::INFINITY;
+        let mut approx = vec![0.0; rows * cols];
+        for k in 0..MAX_RANK {
+            let mut worst = 0.0f64;
+            for j in 0..rows {
+                for i in 0..cols {
+                    approx[j * cols + i] += full_a[j * MAX_RANK + k] * full_b[i * MAX_RANK + k];
+                    worst = worst.max((approx[j * cols + i] - d[j * cols + i]).abs());
+                }
+            }
+            error = worst;
+            if worst <= ACCURACY {
+                rank = k + 1;
+                break;
+            }
+        }
+        let a = full_a.chunks_exact(MAX_RANK).flat_map(|r| r[..rank].to_vec()).collect();
+        let b = full_b.chunks_exact(MAX_RANK).flat_map(|r| r[..rank].to_vec()).collect();
+        let stencil = pieces(&p)
+            .iter()
+            .enumerate()
+            .map(|(c, &(first, last))| {
+                let i0 = c.saturating_sub(1).clamp(first, last - 3);
+                let n = &p[i0..i0 + 4];
+                let inv =
+                    std::array::from_fn(|i| 1.0 / (0..4).filter(|&j| j != i).map(|j| n[i] - n[j]).product::<f64>());
+                (i0, inv)
+            })
+            .collect();
+        let lookup = (0..=((p[p.len() - 1] - p[0]) / LOOKUP_STEP) as usize + 1)
+            .map(|k| (p.partition_point(|&x| x <= p[0] + k as f64 * LOOKUP_STEP).saturating_sub(1)).min(p.len() - 2))
+            .collect();
+        Family { rank, p, stencil, a, b, error, lookup, ranges: Mutex::default(), uniform: Mutex::default() }
+    }
+
+    /// The family on the grid `times` (N ≥ 3, strictly increasing).
+    pub fn on_grid(&self, model: &SpeedModel, times: &[f64]) -> FamilyGrid {
+        let n = times.len();
+        let c = self.rank + 1;
+        let total = times[n - 1] - times[0];
+        let mut rows = vec![0.0; n * c];
+        for (row, t) in rows.chunks_exact_mut(c).zip(times) {
+            let u = (t - times[0]) / total;
+            row[0] = u;
+            self.basis_at(u, &mut row[1..]);
+        }
+        let mut mean = vec![0.0; c];
+        for row in rows.chunks_exact(c) {
+            for (m, r) in mean.iter_mut().zip(row) {
+                *m += r / n as f64;
+            }
+        }
+        let centered: Vec<f64> =
+            rows.chunks_exact(c).flat_map(|r| r.iter().zip(&mean).map(|(r, m)| r - m).collect::<Vec<_>>()).collect();
+        let mut gram = vec![0.0; c * c];
+        for row in centered.chunks_exact(c) {
+            for i in 0..c {
+                for j in 0..c {
+                    gram[i * c + j] += row[i] * row[j];
+                }
+            }
+        }
+        let range = self.p_range(model, n - 1);
+        let nodes = self.p.partition_point(|&x| x <= range.0)..self.p.partition_point(|&x| x < range.1);
+        let span = nodes.start.saturating_sub(3)..(nodes.end + 3).min(self.p.len());
+        let a_at =
+            |j: usize| -> Vec<f64> { std::iter::once(1.0).chain(self.weights_at_node(j).iter().copied()).collect() };
+        let ma: Vec<Vec<f64>> = span
+            .clone()
+            .map(|j| {
+                let a = a_at(j);
+                (0..c).map(|i| gram[i * c..(i + 1) * c].iter().zip(&a).map(|(g, x)| g * x).sum()).collect()
+            })
+            .collect();
+        let q_pairs = span
+            .clone()
+            .map(|j| {
+                let mut q = [0.0; 4];
+                for (d, v) in q.iter_mut().enumerate() {
+                    if j + d < span.end {
+                        *v = a_at(j + d).iter().zip(&ma[j - span.start]).map(|(a, m)| a * m).sum();
+                    }
+                }
+                q
+            })
+            .collect();
+        FamilyGrid { coefs: c, rows, centered, gram, range, nodes, span, q_pairs }
+    }
+
+    /// [`Family::on_grid`] for a uniform grid of `steps` steps, computed once per number of steps.
+    pub fn on_uniform(&self, model: &SpeedModel, steps: usize) -> Arc<FamilyGrid> {
+        if let Some(Some(g)) = self.uniform.lock().unwrap().get(steps) {
+            return g.clone();
+        }
+        let times: Vec<f64> = (0..=steps).map(|k| k as f64).collect();
+        let grid = Arc::new(self.on_grid(model, &times));
+        let mut uniform = self.uniform.lock().unwrap();
+        if uniform.len() <= steps {
+            uniform.resize(steps + 1, None);
+        }
+        uniform[steps] = Some(grid.clone());
+        grid
+    }
+
+    /// K: the number of tabulated basis functions (besides u itself).
+    pub fn rank(&self) -> usize {
+        self.rank
+    }
+
+    /// The largest error of the factored table at its nodes.
+    pub fn table_error(&self) -> f64 {
+        self.error
+    }
+
+    /// The p nodes, ascending.
+    pub fn nodes(&self) -> &[f64] {
+        &self.p
+    }
+
+    /// A_1..A_K at node `j`.
+    pub fn weights_at_node(&self, j: usize) -> &[f64] {
+        &self.a[j * self.rank..(j + 1) * self.rank]
+    }
+
+    /// The interpolation at p: nodes i0..i0 + 4 (of p's smooth piece) and their weights, so
+    /// that A_k(p) = Σ_m l_m A_k(p_{i0+m}).
+    pub fn interpolation(&self, p: f64) -> (usize, [f64; 4]) {
+        let (i0, inv) = self.stencil[self.cell(p)];
+        let d: [f64; 4] = std::array::from_fn(|m| p - self.p[i0 + m]);
+        let l = [
+            d[1] * d[2] * d[3] * inv[0],
+            d[0] * d[2] * d[3] * inv[1],
+            d[0] * d[1] * d[3] * inv[2],
+            d[0] * d[1] * d[2] * inv[3],
+        ];
+        (i0, l)
+    }
+
+    /// A_1..A_K at p (inside the nodes' span), into `out` (`rank` long).
+    pub fn weights_at(&self, p: f64, out: &mut [f64]) {
+        let (i0, l) = self.interpolation(p);
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for (m, lm) in l.iter().enumerate() {
+            for (o, a) in out.iter_mut().zip(self.weights_at_node(i0 + m)) {
+                *o += lm * a;
+            }
+        }
+    }
+
+    /// B_1..B_K at u ∈ [0, 1], into `out` (`rank` long).
+    pub fn basis_at(&self, u: f64, out: &mut [f64]) {
+        let x = u.clamp(0.0, 1.0) * U_CELLS as f64;
+        let c = (x.floor() as usize).min(U_CELLS - 1);
+        let i0 = c.saturating_sub(1).min(U_CELLS - 3);
+        let nodes = [i0 as f64, (i0 + 1) as f64, (i0 + 2) as f64, (i0 + 3) as f64];
+        let l = lagrange4(&nodes, x);
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for (m, lm) in l.iter().enumerate() {
+            let row = &self.b[(i0 + m) * self.rank..(i0 + m + 1) * self.rank];
+            for (o, b) in out.iter_mut().zip(row) {
+                *o += lm * b;
+            }
+        }
+    }
+
+    /// F(u, p) from the factored table.
+    pub fn fraction(&self, u: f64, p: f64) -> f64 {
+        let (mut a, mut b) = (vec![0.0; self.rank], vec![0.0; self.rank]);
+        self.weights_at(p, &mut a);
+        self.basis_at(u, &mut b);
+        u + a.iter().zip(&b).map(|(a, b)| a * b).sum::<f64>()
+    }
+
+    /// [p(lo), p(hi)]: the parameters of the ends of the model's positive range on a uniform grid
+    /// of `steps` steps (≥ 2), computed once per number of steps.
+    pub fn p_range(&self, model: &SpeedModel, steps: usize) -> (f64, f64) {
+        if let Some(Some(r)) = self.ranges.lock().unwrap().get(steps) {
+            return *r;
+        }
+        let times: Vec<f64> = (0..=steps.max(2)).map(|k| k as f64).collect();
+        let mut scratch = Vec::new();
+        let (lo, hi) = model.positive_range;
+        let (first, last) = (self.p[0], self.p[self.p.len() - 1]);
+        let r = (
+            steps_into(model, &times, lo, &mut scratch).clamp(first, last),
+            steps_into(model, &times, hi, &mut scratch).clamp(first, last),
+        );
+        let mut ranges = self.ranges.lock().unwrap();
+        if ranges.len() <= steps {
+            ranges.resize(steps + 1, None);
+        }
+        ranges[steps] = Some(r);
+        r
+    }
+
+    /// The cell c with p_c ≤ p ≤ p_{c+1} (clamped to the span).
+    fn cell(&self, p: f64) -> usize {
+        let k = ((p - self.p[0]) / LOOKUP_STEP).max(0.0) as usize;
+        let mut c = self.lookup[k.min(self.lookup.len() - 1)];
+        while c + 2 < self.p.len() && self.p[c + 1] <= p {
+            c += 1;
+        }
+        c
+    }
+}
+
+/// p nodes covering every grid's [p(lo), p(hi)] (the coarsest grid, 2 steps, needs the most),
+/// with a node on each kink and gaps of at most [`P_STEP`].
+fn p_nodes(model: &SpeedModel) -> Vec<f64> {
+    let mut scratch = Vec::new();
+    let (lo, hi) = model.positive_range;
+    let coarse = [0.0, 1.0, 2.0];
+    let reach = 1.02
+        * steps_into(model, &coarse, lo, &mut scratch).abs().max(steps_into(model, &coarse, hi, &mut scratch).abs());
+    let mut breaks: Vec<f64> = vec![-reach, reach];
+    for k in KINKS {
+        if k < reach - 3.0 * P_STEP {
+            breaks.extend([-k, k]);
+        }
+    }
+    breaks.push(0.0);
+    breaks.sort_by(f64::total_cmp);
+    let step = P_STEP.max(2.0 * reach / (MAX_NODES - 4 * breaks.len()) as f64);
+    let mut p = vec![breaks[0]];
+    for w in breaks.windows(2) {
+        // at least 3 cells per piece, for the 4-point rule inside it
+        let cells = (((w[1] - w[0]) / step).ceil() as usize).max(3);
+        p.extend((1..=cells).map(|i| w[0] + (w[1] - w[0]) * i as f64 / cells as f64));
+    }
+    p
+}
+
+/// For each cell, the first and last node of its smooth piece (pieces end at ±kinks).
+fn pieces(p: &[f64]) -> Vec<(usize, usize)> {
+    let is_break = |x: f64| KINKS.iter().any(|k| (x.abs() - k).abs() < 1e-12);
+    let mut out = Vec::with_capacity(p.len() - 1);
+    let mut first = 0;
+    for c in 0..p.len() - 1 {
+        if c > first && is_break(p[c]) {
+            first = c;
+        }
+        let mut last = c + 1;
+        while last < p.len() - 1 && !is_break(p[last]) {
+            last += 1;
+        }
+        out.push((first, last));
+    }
+    out
+}
+
+/// The 4-point Lagrange weights at x for the nodes `n`.
+fn lagrange4(n: &[f64], x: f64) -> [f64; 4] {
+    let mut l = [1.0; 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            if i != j {
+                l[i] *= (x - n[j]) / (n[i] - n[j]);
+            }
+        }
+    }
+    l
+}
+
+/// Eigenvalues and eigenvectors (columns of the row-major n×n result) of the symmetric `m`
+/// (overwritten), by cyclic Jacobi rotations until the off-diagonal part is 1e-15 of the whole.
+fn symmetric_eigen(m: &mut [f64], n: usize) -> (Vec<f64>, Vec<f64>) {
+    let mut v = vec![0.0; n * n];
+    for i in 0..n {
+        v[i * n + i] = 1.0;
+    }
+    let total: f64 = m.iter().map(|x| x * x).sum();
+    for _sweep in 0..60 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| m[i * n + j].powi(2))
+            .sum();
+        if off <= 1e-30 * total {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                let apq = m[p * n + q];
+                if apq == 0.0 {
+                    continue;
+                }
+                let theta = (m[q * n + q] - m[p * n + p]) / (2.0 * apq);
+                let t = if theta >= 0.0 { 1.0 } else { -1.0 } / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for k in 0..n {
+                    let (mkp, mkq) = (m[k * n + p], m[k * n + q]);
+                    m[k * n + p] = c * mkp - s * mkq;
+                    m[k * n + q] = s * mkp + c * mkq;
+                }
+                for k in 0..n {
+                    let (mpk, mqk) = (m[p * n + k], m[q * n + k]);
+                    m[p * n + k] = c * mpk - s * mqk;
+                    m[q * n + k] = s * mpk + c * mqk;
+                }
+                for k in 0..n {
+                    let (vkp, vkq) = (v[k * n + p], v[k * n + q]);
+                    v[k * n + p] = c * vkp - s * vkq;
+                    v[k * n + q] = s * vkp + c * vkq;
+                }
+            }
+        }
+    }
+    ((0..n).map(|i| m[i * n + i]).collect(), v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{arc_fractions, Spacing};
+    use proptest::prelude::*;
+
+    fn calibrated() -> SpeedModel {
+        SpeedModel { spacing: Spacing::Calibrated, ..SpeedModel::default() }
+    }
+
+    #[test]
+    fn eigen_of_a_small_matrix() {
+        let mut m = vec![2.0, 1.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 5.0];
+        let (mut vals, _) = symmetric_eigen(&mut m, 3);
+        vals.sort_by(f64::total_cmp);
+        for (a, b) in vals.iter().zip([1.0, 3.0, 5.0]) {
+            assert!((a - b).abs() < 1e-12, "{vals:?}");
+        }
+    }
+
+    /// The module doc's rank and accuracy for the built-in table.
+    #[test]
+    fn rank_and_table_error() {
+        let f = Family::of(&calibrated());
+        assert!(f.table_error() <= ACCURACY, "{}", f.table_error());
+        assert_eq!(f.rank(), 8);
+    }
+
+    proptest! {
+        /// Between the nodes too, on any grid and Δ of the range: the family reproduces the
+        /// calibrated spacing's fractions at the calibrated p to 1e-4.
+        #[test]
+        fn reproduces_the_spacing(steps in 2usize..250, delta in -0.682f64..0.693, jitter in 0.0f64..0.9) {
+            let m = calibrated();
+            let f = Family::of(&m);
+            // uneven grids: every step stretched by up to `jitter`
+            let mut t = vec![0.0];
+            for k in 0..steps {
+                let s = 1.0 + jitter * ((k * 7919 % 13) as f64 / 12.0 - 0.5);
+                t.push(t[k] + s);
+            }
+            let mut steps_out = Vec::new();
+            let p = steps_into(&m, &t, delta, &mut steps_out);
+            let w = arc_fractions(&m, &t, delta);
+            let total = t[steps] - t[0];
+            for (ti, wi) in t.iter().zip(&w) {
+                let got = f.fraction((ti - t[0]) / total, p);
+                prop_assert!((got - wi).abs() < 1e-4, "steps {steps} Δ {delta} p {p}: {got} vs {wi}");
+            }
+        }
+    }
+
+    #[test]
+    fn ranges_cover_the_positive_range() {
+        let m = calibrated();
+        let f = Family::of(&m);
+        for steps in [2, 3, 6, 24, 240] {
+            let (a, b) = f.p_range(&m, steps);
+            let t: Vec<f64> = (0..=steps).map(|k| k as f64).collect();
+            let mut s = Vec::new();
+            assert_eq!(a, steps_into(&m, &t, m.positive_range.0, &mut s));
+            assert_eq!(b, steps_into(&m, &t, m.positive_range.1, &mut s));
+            assert!(a > f.nodes()[0] && b < *f.nodes().last().unwrap());
+        }
+    }
+}
