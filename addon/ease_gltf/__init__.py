@@ -5,7 +5,7 @@ objects' location keys, runs the program and puts its result on the objects as a
 core.py holds the logic (no bpy), engine.py the Blender side of Apply.
 """
 
-from . import core, engine, operators, prefs, props, ui  # noqa: F401  (core, engine: for scripts and tests)
+from . import core, engine, glb, operators, prefs, props, ui  # noqa: F401  (core, engine, glb: for scripts and tests)
 
 _modules = (props, prefs, operators, ui)
 

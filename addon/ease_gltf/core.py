@@ -12,7 +12,9 @@ Nothing here imports bpy (tests/addon_core checks it): engine.py reads the keys 
 writes the result back, this module decides everything in between.
 """
 
+import bisect
 import json
+import math
 import os
 import shutil
 import struct
@@ -114,21 +116,138 @@ class TimeMap:
         return len(self.keys) - 2
 
     def __call__(self, x):
+        if x < self.keys[0]:
+            return x + self.new_keys[0] - self.keys[0]     # slope 1 outside, as τ
+        if x > self.keys[-1]:
+            return x + self.new_keys[-1] - self.keys[-1]
         i = self.segment(x)
         return self.new_keys[i] + (x - self.keys[i]) * self.scales[i]
 
     def key(self, x, left_x, right_x):
         """(frame, left handle frame, right handle frame) of a key moved by the map: a key on a
-        key-frame scales each handle with its own side's segment."""
+        key-frame scales each handle with its own side's segment (outside the key-frames: 1)."""
         keys, scales = self.keys, self.scales
         at_key = min(range(len(keys)), key=lambda k: abs(keys[k] - x))
         if abs(keys[at_key] - x) < KEY_MERGE:
-            left = scales[max(at_key - 1, 0)]
-            right = scales[min(at_key, len(scales) - 1)]
+            left = scales[at_key - 1] if at_key > 0 else 1.0
+            right = scales[at_key] if at_key < len(scales) else 1.0
+        elif x < keys[0] or x > keys[-1]:
+            left = right = 1.0
         else:
             left = right = scales[self.segment(x)]
         nx = self(x)
         return nx, nx + (left_x - x) * left, nx + (right_x - x) * right
+
+
+    def inverse(self, x):
+        """new frame -> frame of the source keys (the map is increasing: F >= 1)."""
+        if x < self.new_keys[0] or x > self.new_keys[-1]:
+            return x - (self.new_keys[0] if x < self.new_keys[0] else self.new_keys[-1]) + (
+                self.keys[0] if x < self.new_keys[0] else self.keys[-1])
+        for i in range(len(self.new_keys) - 1):
+            if x < self.new_keys[i + 1] - KEY_MERGE or i == len(self.new_keys) - 2:
+                return self.keys[i] + (x - self.new_keys[i]) / self.scales[i]
+        return x
+
+
+# --------------------------------------------------------------------------------------------
+# The time warp τ: every other channel follows the eased trajectory (docs/CLI.md, "Time warp")
+
+def snap_frame(f, new_keys):
+    """A frame within FRAME_SNAP of a key frame or of a whole frame snaps to it."""
+    near_key = min(new_keys, key=lambda k: abs(k - f))
+    if abs(near_key - f) < FRAME_SNAP:
+        return near_key
+    if abs(round(f) - f) < FRAME_SNAP:
+        return float(round(f))
+    return f
+
+
+class Warp:
+    """τ in frames: an output frame h -> the frame of the input whose pose is shown at h.
+
+    From a report's warp (seconds of the exported file, first key at t0, `rate` frames per
+    second); both frame lists snap to the key frames and whole frames; τ is linear between its
+    samples and of slope 1 outside them, as ease-gltf resamples its followers."""
+
+    def __init__(self, name, times, source_times, t0, rate, new_keys):
+        if len(times) != len(source_times) or len(times) < 2:
+            raise EaseError(f"'{name}': the time warp has {len(times)} times, "
+                            f"{len(source_times)} source times")
+        out, src = [], []
+        for t, s in zip(times, source_times):
+            h = snap_frame(new_keys[0] + (t - t0) * rate, new_keys)
+            u = snap_frame(new_keys[0] + (s - t0) * rate, new_keys)
+            if out and h - out[-1] < KEY_MERGE:
+                if h in new_keys:
+                    out[-1], src[-1] = h, u
+                continue
+            out.append(h)
+            src.append(u)
+        if any(b < a - KEY_MERGE for a, b in zip(src, src[1:])):
+            raise EaseError(f"'{name}': the time warp goes backwards")
+        self.frames, self.source = out, src
+
+    @classmethod
+    def identity(cls, frames):
+        """τ(h) = h sampled at `frames` (with retimed_keys: a channel resampled at them)."""
+        w = cls.__new__(cls)
+        w.frames, w.source = list(frames), list(frames)
+        return w
+
+    def __call__(self, h):
+        out, src = self.frames, self.source
+        if h <= out[0]:
+            return src[0] + (h - out[0])
+        if h >= out[-1]:
+            return src[-1] + (h - out[-1])
+        i = bisect.bisect_right(out, h) - 1
+        return src[i] + (h - out[i]) * (src[i + 1] - src[i]) / (out[i + 1] - out[i])
+
+    def first_showing(self, u):
+        """The first output frame whose pose is the input's at frame u or later (where a CONSTANT
+        key moves: it shows exactly when the input shows it at τ(h))."""
+        out, src = self.frames, self.source
+        if u <= src[0] + KEY_MERGE:
+            return out[0] + (u - src[0]) if u < src[0] - KEY_MERGE else out[0]
+        if u > src[-1] + KEY_MERGE:
+            return out[-1] + (u - src[-1])
+        for h, s in zip(out, src):
+            if s >= u - KEY_MERGE:
+                return h
+        return out[-1]
+
+
+def moved_frames(tmap):
+    """Where a channel is sampled when F moves the key-frames: every whole frame between the
+    new key-frames, and the key-frames. Sampled, not keys moved: a channel's keys between two
+    key-frames whose F differ would move the key poses (its value at a key-frame) otherwise;
+    ease-gltf and Blender then both read the same LINEAR samples."""
+    lo, hi = tmap.new_keys[0], tmap.new_keys[-1]
+    frames = set(tmap.new_keys) | set(range(math.ceil(lo), math.floor(hi) + 1))
+    return sorted(float(f) for f in frames)
+
+
+def retimed_keys(keys, warp, tmap, evaluate):
+    """The keys of a channel that follows τ: [(frame, value, source key index or None)].
+
+    keys: [(frame, value, interpolation)] of the channel in the source action; tmap: the F time
+    map (source frames -> the frames the warp's input has, its key-frames tmap.new_keys);
+    evaluate(frame): the channel's value in the source action. Inside the key-frames one sample
+    per warp frame, the input at τ(h) (written LINEAR, as ease-gltf writes its followers);
+    outside, the channel's own keys with slope 1 (before the first key-frame unchanged, after
+    the last moved with it). A CONSTANT-only channel keeps its keys, each moved to the first
+    frame that shows it. The index: the source key whose interpolation and handles to copy."""
+    lo, hi = tmap.keys[0], tmap.keys[-1]
+    shift = tmap.new_keys[-1] - hi
+    before = [(x, v, i) for i, (x, v, _) in enumerate(keys) if x < lo - KEY_MERGE]
+    after = [(x + shift, v, i) for i, (x, v, _) in enumerate(keys) if x > hi + KEY_MERGE]
+    if keys and all(interp == 'CONSTANT' for _x, _v, interp in keys):
+        moved = [(warp.first_showing(tmap(x)), v, i) for i, (x, v, _) in enumerate(keys)
+                 if lo - KEY_MERGE <= x <= hi + KEY_MERGE]
+        return before + moved + after
+    samples = [(h, evaluate(tmap.inverse(u)), None) for h, u in zip(warp.frames, warp.source)]
+    return before + samples + after
 
 
 # --------------------------------------------------------------------------------------------
@@ -195,18 +314,55 @@ def run_key(seconds, accels):
     return ("accel", tuple(seconds)) if accels is None else ("accels", tuple(seconds), tuple(accels))
 
 
-def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel):
+def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel, driver=None,
+                 space=None):
     """The ease-gltf command of one run ("--flag=value": values that start with "-" must not
-    read as flags)."""
-    cmd = [binary, in_path, "-o", out_path, "--json", "-q",
-           "--fps=" + fmt_float(rate),
-           "--nodes=" + ",".join(nodes),
-           "--keys=" + ",".join(fmt_float(t) for t in seconds)]
+    read as flags). nodes: the eased nodes (None with a driver: every channel follows it);
+    seconds: the key-frame times, or "auto" (ease-gltf finds them in a baked animation)."""
+    cmd = [binary, in_path, "-o", out_path, "--json", "-q", "--fps=" + fmt_float(rate)]
+    if driver is not None:
+        cmd.append("--driver=" + driver)
+        cmd.append("--space=" + (space or "local"))
+    else:
+        cmd.append("--nodes=" + ",".join(nodes))
+    if seconds == "auto":
+        cmd.append("--keys=auto")
+    else:
+        cmd.append("--keys=" + ",".join(fmt_float(t) for t in seconds))
     if accels is not None:
         cmd.append("--accels=" + ",".join(fmt_f32(a) for a in accels))
     else:
         cmd.append("--accel=" + fmt_f32(accel))
     return cmd
+
+
+def pick_driver(candidates):
+    """The driver bone when none is picked: among [(name, depth, travel)] of the bones with
+    location keys, the top-most one (fewest parents: the root or hips) that moves, the one that
+    travels furthest among equals; None when no bone moves."""
+    moving = [c for c in candidates if c[2] > 0]
+    if not moving:
+        return None
+    return min(moving, key=lambda c: (c[1], -c[2]))[0]
+
+
+def driver_channel(report, driver, warp):
+    """The subsequences to show for a driver: its translation channel's (local space) or the
+    world trajectory's, as {"subsequences": [...]}."""
+    if warp.get("space") == "world":
+        return {"subsequences": warp.get("subsequences") or []}
+    for c in report.get("channels", []):
+        if c.get("node_name") == driver and c.get("status") == "retimed":
+            return c
+    return {"subsequences": warp.get("subsequences") or []}
+
+
+def reason_words(reason):
+    """A report's reason for keeping a channel, in Blender's words."""
+    text = str(reason or "")
+    if text.startswith("STEP"):
+        return "its location keys are Constant (stepped): set them to Linear or Bezier to ease them"
+    return text
 
 
 def retimed_channel(report, node_name, label):

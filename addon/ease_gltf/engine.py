@@ -2,8 +2,18 @@
 
     selected objects -> location keys (of the source action) -> one proxy empty per object
     -> temporary .glb (Blender's glTF exporter) -> ease-gltf (one run per distinct setting)
-    -> the eased translation channels read back from ease-gltf's .glb
-    -> a new action "<source>.eased" on each original object (location eased, the rest copied)
+    -> the eased translation channels read back from ease-gltf's .glb, and the time warp τ
+    -> a new action "<source>.eased" on each original object: location eased, every other
+       channel of the action (rotation, scale, custom properties...) resampled through τ
+
+    selected armatures with bone keys -> the driver bone's location keys (picked in the panel,
+    else the top-most bone that moves) -> a copy of the armature in the temporary scene -> its
+    own .glb and ease-gltf run with --driver (and --space) -> τ from the report -> every channel
+    of the action (all bones, the armature object's own) resampled through τ
+
+Resampling through τ in Blender rather than reading ease-gltf's resampled channels back: the
+values are the F-curves' own (Euler angles stay Euler angles, spins past 180° stay spins,
+properties glTF has no channel for follow too), at exactly the times ease-gltf samples them.
 
 What happens between reading and writing (frames F, the time map, frames <-> seconds, the
 command, the report, the baked samples as keys) is decided in core.py, which has no bpy.
@@ -33,7 +43,7 @@ from . import core
 from .core import EaseError
 from .glb import Glb, GlbError
 
-SOURCE_KEY = "ease_gltf_source"      # custom property on an eased action: name of its source
+SOURCE_KEY = "ease_gltf_source"      # ID property on an eased action: its source action (a pointer)
 EASED_SUFFIX = ".eased"
 PROXY_PREFIX = "ease_gltf_proxy_"
 TMP_SCENE_NAME = "ease_gltf_tmp"
@@ -120,11 +130,20 @@ def location_fcurves(action, slot):
     return sorted(fcs, key=lambda fc: fc.array_index)
 
 
+def linked_source(action):
+    """The source action an eased action was made from (an ID pointer; None if not eased)."""
+    if action is None:
+        return None
+    src = action.get(SOURCE_KEY)
+    return src if isinstance(src, bpy.types.Action) else None
+
+
 def source_action(obj):
     """(source action, slot identifier, current action) of an object, or (None, None, None).
 
     When the current action is an eased one made by this add-on and its source still exists,
     the source is what gets eased again (so that sliders can be changed and Apply pressed again).
+    The link is an ID pointer on the eased action: renaming either action keeps it.
     """
     ad = obj.animation_data
     if ad is None or ad.action is None:
@@ -132,24 +151,112 @@ def source_action(obj):
     current = ad.action
     slot = object_slot(obj)
     ident = slot.identifier if slot is not None else None
-    src = current
-    src_name = current.get(SOURCE_KEY)
-    if src_name and src_name in bpy.data.actions:
-        src = bpy.data.actions[src_name]
+    src = linked_source(current) or current
     return src, ident, current
 
 
-def object_keys(obj):
-    """(source action, slot identifier, location F-curves, key frames); raises EaseError."""
+def bone_path(bone_name, prop):
+    return f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
+
+
+def bone_location_fcurves(action, slot, bone_name):
+    path = bone_path(bone_name, "location")
+    fcs = [fc for fc in action_fcurves(action, slot) if fc.data_path == path]
+    return sorted(fcs, key=lambda fc: fc.array_index)
+
+
+def is_rig(obj):
+    """An armature whose action keys its bones (eased as a character, through a driver bone)."""
+    if obj.type != 'ARMATURE':
+        return False
+    src, ident, _current = source_action(obj)
+    return src is not None and any(fc.data_path.startswith("pose.bones[")
+                                   for fc in action_fcurves(src, slot_in(src, ident)))
+
+
+def chain(obj, bone_name):
+    """The names of a bone and its parents (the driver's world position depends on them)."""
+    bone = obj.data.bones[bone_name]
+    return [bone.name] + [b.name for b in bone.parent_recursive]
+
+
+def chain_fcurves(obj, action, slot, bone_name):
+    """The F-curves that move a bone in the world: its own, its parents', the armature's
+    transform (their key frames are the world-space key-frames, as ease-gltf picks them)."""
+    prefixes = tuple(bone_path(n, "") for n in chain(obj, bone_name))
+    own = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+    return [fc for fc in action_fcurves(action, slot)
+            if fc.data_path.startswith(prefixes) or fc.data_path in own]
+
+
+def _travel(fcs):
+    """How far a location keys' values range (a bone that does not move has 0)."""
+    vals = [[kp.co[1] for kp in fc.keyframe_points] for fc in fcs]
+    return sum(max(v) - min(v) for v in vals if v)
+
+
+def driver_candidates(obj):
+    """[(bone name, depth, travel)] of the bones with location keys (source action)."""
     src, ident, _current = source_action(obj)
     if src is None:
-        raise EaseError(f"'{obj.name}' has no action")
-    fcs = location_fcurves(src, slot_in(src, ident))
-    if not fcs:
-        raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys")
+        return []
+    slot = slot_in(src, ident)
+    out = []
+    for bone in obj.data.bones:
+        fcs = bone_location_fcurves(src, slot, bone.name)
+        keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
+        if len(keys) >= 2:
+            out.append((bone.name, len(bone.parent_recursive), _travel(fcs)))
+    return out
+
+
+def driver_bone(obj):
+    """(the driver bone's name, picked in the panel or not); raises EaseError."""
+    picked = obj.ease_gltf.driver_bone.strip()
+    if picked:
+        if picked not in obj.data.bones:
+            raise EaseError(f"'{obj.name}': the driver bone '{picked}' is not a bone of the armature "
+                            f"(pick one in the Ease panel)")
+        return picked, True
+    name = core.pick_driver(driver_candidates(obj))
+    if name is None:
+        raise EaseError(f"'{obj.name}': no bone has location keys to drive the timing: key the hips "
+                        f"or root bone's location (or pick a driver bone in the Ease panel)")
+    return name, False
+
+
+def object_keys(obj):
+    """(source action, slot identifier, location F-curves, key frames); raises EaseError.
+
+    For a rig the location F-curves and key frames are the driver bone's."""
+    src, ident, _current = source_action(obj)
+    if src is None:
+        raise EaseError(f"'{obj.name}' has no animation to ease (no action)")
+    if is_rig(obj):
+        bone, _picked = driver_bone(obj)
+        slot = slot_in(src, ident)
+        if obj.ease_gltf.space == 'WORLD':
+            fcs = chain_fcurves(obj, src, slot, bone)
+            what = f"the driver bone '{bone}' and its parents"
+            if not fcs:
+                raise EaseError(f"'{obj.name}': nothing moves {what}: pick another driver bone "
+                                f"in the Ease panel")
+        else:
+            fcs = bone_location_fcurves(src, slot, bone)
+            what = f"the driver bone '{bone}'"
+            if not fcs:
+                raise EaseError(f"'{obj.name}': {what} has no location keys: key its location, "
+                                f"pick another driver bone in the Ease panel, or measure in World "
+                                f"Space (a hand or foot moved by its parents)")
+    else:
+        fcs = location_fcurves(src, slot_in(src, ident))
+        what = f"action '{src.name}'"
+        if not fcs:
+            raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys (only keyed "
+                            f"location is eased; its other channels follow)")
     keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
     if len(keys) < 2:
-        raise EaseError(f"'{obj.name}': action '{src.name}' has fewer than 2 location keys")
+        raise EaseError(f"'{obj.name}': {what} has fewer than 2 location keys")
     return src, ident, fcs, keys
 
 
@@ -173,7 +280,9 @@ def fill_rows(obj, accel):
 # Proxies and export
 
 class Job:
-    """One original object being eased."""
+    """One original object being eased (its location; its other channels follow τ)."""
+
+    rig = False
 
     def __init__(self, obj, per_subsequence):
         self.obj = obj
@@ -186,6 +295,7 @@ class Job:
         else:
             self.accels = None
             self.new_keys = list(self.keys)
+        self.tmap = core.TimeMap(self.keys, self.new_keys)
         self.proxy = None
         self.proxy_action = None
         self.exported_times = None   # the key times the exporter wrote (seconds)
@@ -193,6 +303,55 @@ class Job:
         self.report_channel = None
         self.frames = None
         self.values = None
+        self.warp = None             # core.Warp: τ of this object (None: nothing follows)
+
+    def moved_warp(self):
+        """F's time map as the samples ease-gltf's input gets (see core.moved_frames)."""
+        return core.Warp.identity(core.moved_frames(self.tmap))
+
+    def speed_key_frames(self, rate):
+        """(source frames, eased frames) of the speed key-frames: the keys', or (a baked rig)
+        the ones ease-gltf found, from its report's subsequences."""
+        subs = (self.report_channel or {}).get("subsequences") or []
+        if not getattr(self, "baked", False) or not subs:
+            return list(self.keys), list(self.new_keys)
+        t0 = self.exported_times[0]
+        frames = [core.snap_frame(self.new_keys[0] + (t - t0) * rate, self.new_keys)
+                  for t in [subs[0]["start"]] + [s["end"] for s in subs]]
+        return frames, frames
+
+    def follows(self, fc):
+        """Whether a channel of the eased action is resampled through τ (location is eased)."""
+        return fc.data_path != "location"
+
+    @property
+    def node(self):
+        """The exported node whose translation is eased."""
+        return self.proxy.name
+
+
+class RigJob(Job):
+    """One armature eased as a character: the driver bone's τ retimes every channel."""
+
+    rig = True
+
+    def __init__(self, obj, per_subsequence):
+        self.driver, self.driver_picked = driver_bone(obj)
+        super().__init__(obj, per_subsequence)
+        self.space = obj.ease_gltf.space
+        # keys on every frame (a baked or imported animation): ease-gltf finds the key-frames
+        self.baked = all(b - a <= 1 + core.KEY_MERGE for a, b in zip(self.keys, self.keys[1:]))
+        if self.baked and self.accels is not None:
+            raise EaseError(f"'{obj.name}': the driver bone '{self.driver}' is keyed on every frame "
+                            f"(a baked animation): its key-frames are found when easing, so "
+                            f"per-subsequence values cannot be set; turn them off")
+
+    def follows(self, fc):
+        return True
+
+    @property
+    def node(self):
+        return self.driver
 
 
 def _copy_keys(src_fc, dst_fc, tmap):
@@ -212,31 +371,75 @@ def _copy_keys(src_fc, dst_fc, tmap):
         d.handle_right = (right_x, s.handle_right[1])
 
 
+FOLLOWER_PATHS = ("rotation_euler", "rotation_quaternion", "scale")  # what the object proxy carries
+
+
+def _new_fcurve(action, owner, path, index):
+    if hasattr(action, "fcurve_ensure_for_datablock"):
+        return action.fcurve_ensure_for_datablock(owner, path, index=index)
+    return action.fcurves.new(path, index=index)
+
+
 def _make_proxy(job, index, scene):
+    """A parentless empty with copies of the object's location, rotation and scale F-curves
+    (F applied): ease-gltf eases its translation, and its other channels make it write τ."""
     name = f"{PROXY_PREFIX}{index:03d}"
     while name in bpy.data.objects:
         name += "_"
     proxy = bpy.data.objects.new(name, None)
     scene.collection.objects.link(proxy)
     job.proxy = proxy
+    proxy.rotation_mode = job.obj.rotation_mode if job.obj.rotation_mode != 'AXIS_ANGLE' else 'XYZ'
     proxy.animation_data_create()
     action = bpy.data.actions.new(name)
     job.proxy_action = action
     proxy.animation_data.action = action
-    tmap = core.TimeMap(job.keys, job.new_keys)
     for src_fc in job.fcurves:
-        if hasattr(action, "fcurve_ensure_for_datablock"):
-            dst = action.fcurve_ensure_for_datablock(proxy, "location", index=src_fc.array_index)
-        else:
-            dst = action.fcurves.new("location", index=src_fc.array_index)
-        _copy_keys(src_fc, dst, tmap)
+        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.tmap)
+    src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
+    wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
+                          else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())
+    followers = [fc for fc in src_fcs if fc.data_path in wanted and len(fc.keyframe_points) > 0]
+    same = core.TimeMap(job.keys, job.keys)
+    for src_fc in followers:
+        dst = _new_fcurve(action, proxy, src_fc.data_path, src_fc.array_index)
+        _copy_keys(src_fc, dst, same)
+        if job.new_keys != job.keys:
+            _retime_fcurve(dst, job.moved_warp(), job.tmap)
+    if not any(fc.data_path == "scale" for fc in followers):
+        # a follower, so that ease-gltf writes τ (a still scale: nothing else changes)
+        fc = _new_fcurve(action, proxy, "scale", 0)
+        fc.keyframe_points.add(2)
+        fc.keyframe_points[0].co = (job.new_keys[0], 1.0)
+        fc.keyframe_points[1].co = (job.new_keys[-1], 1.0)
+    return proxy
+
+
+def _make_rig_proxy(job, scene):
+    """A parentless copy of the armature (same bones, the same world placement) with the
+    source action, its keys moved by F when F changes."""
+    proxy = job.obj.copy()
+    scene.collection.objects.link(proxy)
+    job.proxy = proxy
+    proxy.parent = None
+    proxy.matrix_world = job.obj.matrix_world.copy()
+    proxy.constraints.clear()
+    ad = proxy.animation_data
+    action = job.src
+    if job.new_keys != job.keys:
+        action = job.src.copy()
+        job.proxy_action = action
+        for fc in action_fcurves(action, slot_in(action, job.slot_id)):
+            _retime_fcurve(fc, job.moved_warp(), job.tmap)
+    _assign(proxy, action, job.slot_id)
+    ad.use_nla = False
     return proxy
 
 
 def _export(context, scene, proxies, path):
     view_layer = scene.view_layers[0]
-    for p in proxies:
-        p.select_set(True, view_layer=view_layer)
+    for o in scene.objects:
+        o.select_set(o in proxies, view_layer=view_layer)
     kwargs = dict(
         filepath=path, export_format='GLB', check_existing=False, will_save_settings=False,
         use_selection=True, use_active_scene=True,
@@ -252,7 +455,7 @@ def _export(context, scene, proxies, path):
     with context.temp_override(scene=scene, view_layer=view_layer):
         result = bpy.ops.export_scene.gltf(**kwargs)
     if 'FINISHED' not in result or not os.path.isfile(path):
-        raise EaseError("the glTF export of the location keys failed")
+        raise EaseError("the glTF export of the keys failed")
 
 
 def _exported_channels(glb):
@@ -262,6 +465,17 @@ def _exported_channels(glb):
         _n, _p, _interp, times, values = glb.channel_sampler(ai, ci)
         out[glb.node_name(node)] = (times, values)
     return out
+
+
+def _chain_times(glb, names):
+    """The sorted key times of every channel of the named nodes (world space: the driver's
+    chain; the armature node is named after the proxy)."""
+    times = set()
+    for ai, anim in enumerate(glb.json.get("animations", [])):
+        for ci, ch in enumerate(anim.get("channels", [])):
+            if glb.node_name(ch.get("target", {}).get("node")) in names:
+                times.update(glb.channel_sampler(ai, ci)[3])
+    return sorted(times)
 
 
 def _export_rate(jobs, scene, tmp_scene):
@@ -284,6 +498,18 @@ def _read_result(job, out_glb, channel, rate):
                                              job.new_keys)
 
 
+def _read_warp(job, report, rate):
+    """τ of the job from the report (the node's own warp, or the driver's)."""
+    mode = "driver" if job.rig else "node"
+    for w in report.get("warps") or []:
+        if w.get("mode") == mode and w.get("node_name") == job.node:
+            job.warp = core.Warp(job.obj.name, w.get("times") or [], w.get("source_times") or [],
+                                 job.exported_times[0], rate, job.new_keys)
+            job.warp_report = w
+            return
+    job.warp = None
+
+
 def _assign(obj, action, slot_id):
     ad = obj.animation_data
     ad.action = action
@@ -292,34 +518,76 @@ def _assign(obj, action, slot_id):
         ad.action_slot = slot
 
 
+_KEY_FIELDS = ("interpolation", "easing", "back", "amplitude", "period", "handle_left_type",
+               "handle_right_type")
+
+
+def _retime_fcurve(fc, warp, tmap):
+    """Resample one channel of the eased action through τ (core.retimed_keys says where)."""
+    points = fc.keyframe_points
+    old = [dict(co=tuple(k.co), left=tuple(k.handle_left), right=tuple(k.handle_right),
+                **{f: getattr(k, f) for f in _KEY_FIELDS}) for k in points]
+    if len(old) < 2 or len({o["co"][1] for o in old}) == 1:
+        if old and old[-1]["co"][0] > tmap.keys[-1] + core.KEY_MERGE:
+            pass   # still: it shows the same value at every frame, moved or not
+        return
+    keys = [(o["co"][0], o["co"][1], o["interpolation"]) for o in old]
+    new = core.retimed_keys(keys, warp, tmap, fc.evaluate)
+    points.clear()
+    points.add(len(new))
+    for kp, (x, v, i) in zip(points, new):
+        if i is None:
+            kp.co = kp.handle_left = kp.handle_right = (x, v)
+            kp.interpolation = 'LINEAR'
+            kp.handle_left_type = kp.handle_right_type = 'VECTOR'
+            continue
+        o = old[i]
+        dx = x - o["co"][0]
+        for f in _KEY_FIELDS:
+            setattr(kp, f, o[f])
+        kp.co = (x, v)
+        kp.handle_left = (o["left"][0] + dx, o["left"][1])
+        kp.handle_right = (o["right"][0] + dx, o["right"][1])
+    fc.update()
+
+
+def _write_location(fc, frames, values):
+    i = fc.array_index
+    co = []
+    for f, v in zip(frames, values):
+        co.extend((f, v[i]))
+    points = fc.keyframe_points
+    points.clear()
+    points.add(len(frames))
+    points.foreach_set("co", co)
+    points.foreach_set("handle_left", co)
+    points.foreach_set("handle_right", co)
+    for kp in points:
+        kp.interpolation = 'LINEAR'
+        kp.handle_left_type = 'VECTOR'
+        kp.handle_right_type = 'VECTOR'
+    fc.update()
+
+
 def _make_eased_action(job):
     obj = job.obj
     old = obj.animation_data.action
     src = job.src
     src.use_fake_user = True
     new = src.copy()
-    new[SOURCE_KEY] = src.name
+    new[SOURCE_KEY] = src
     new.use_fake_user = False
     _assign(obj, new, job.slot_id)
-    fcs = location_fcurves(new, slot_in(new, job.slot_id))
-    n = len(job.frames)
-    for fc in fcs:
-        i = fc.array_index
-        co = []
-        for f, v in zip(job.frames, job.values):
-            co.extend((f, v[i]))
-        points = fc.keyframe_points
-        points.clear()
-        points.add(n)
-        points.foreach_set("co", co)
-        points.foreach_set("handle_left", co)
-        points.foreach_set("handle_right", co)
-        for kp in points:
-            kp.interpolation = 'LINEAR'
-            kp.handle_left_type = 'VECTOR'
-            kp.handle_right_type = 'VECTOR'
-        fc.update()
-    if old is not None and old != src and old != new and old.get(SOURCE_KEY) and old.users == 0:
+    slot = slot_in(new, job.slot_id)
+    if not job.rig:
+        for fc in location_fcurves(new, slot):
+            _write_location(fc, job.frames, job.values)
+    if job.warp is not None:
+        for fc in action_fcurves(new, slot):
+            if job.follows(fc):
+                _retime_fcurve(fc, job.warp, job.tmap)
+    if old is not None and old != src and old != new and linked_source(old) is not None \
+            and old.users == 0:
         bpy.data.actions.remove(old)
     new.name = src.name + EASED_SUFFIX
     return new
@@ -328,11 +596,85 @@ def _make_eased_action(job):
 # --------------------------------------------------------------------------------------------
 # The whole Apply
 
-def apply(context, objects, accel, binary, per_subsequence=None):
+def _jobs(objects, per_subsequence, warnings):
+    jobs = []
+    for obj in objects:
+        try:
+            jobs.append((RigJob if is_rig(obj) else Job)(obj, per_subsequence(obj)))
+        except EaseError as exc:
+            if per_subsequence(obj):
+                raise
+            warnings.append(str(exc))
+    return jobs
+
+
+def _tmp_scene(scene):
+    tmp_scene = bpy.data.scenes.new(TMP_SCENE_NAME)
+    tmp_scene.render.fps = scene.render.fps
+    # Blender's glTF exporter (5.0) writes frame / (fps * fps_base) seconds, where the
+    # scene's real rate is fps / fps_base: with 1 / fps_base here its seconds are real ones
+    # (for fps_base 1, the usual case, nothing changes). _export_rate checks what it wrote.
+    tmp_scene.render.fps_base = 1.0 / scene.render.fps_base
+    tmp_scene.frame_start = scene.frame_start
+    tmp_scene.frame_end = scene.frame_end
+    return tmp_scene
+
+
+def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
+    """One ease-gltf run for jobs that share key times and Δs (a rig: alone, with --driver)."""
+    first = members[0]
+    if first.rig:
+        keys = "auto" if first.baked else first.key_seconds
+        cmd = core.ease_command(binary, in_path, out_path, rate, None, keys, first.accels, accel,
+                                driver=first.driver, space=first.space.lower())
+    else:
+        cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
+                                first.key_seconds, first.accels, accel)
+    report = core.run_binary(cmd)
+    runs.append({"command": cmd, "objects": {j.node: j.obj.name for j in members}, "report": report})
+    for w in report.get("warnings") or []:
+        warnings.append(str(w))
+    out_glb = None
+    for job in members:
+        _read_warp(job, report, rate)
+        if job.rig:
+            if job.warp is None:
+                warnings.append(f"'{job.obj.name}' left as it is: the driver bone '{job.driver}' "
+                                f"does not move in {job.space.lower()} space")
+                continue
+            channel = core.driver_channel(report, job.driver, job.warp_report)
+            job.report_channel = channel
+            job.frames = job.warp.frames
+            continue
+        channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
+        if channel is None:
+            warnings.append(f"'{job.obj.name}' left as it is: {core.reason_words(reason)}")
+            continue
+        if out_glb is None:
+            try:
+                out_glb = Glb(out_path)
+            except GlbError as exc:
+                raise EaseError(f"cannot read ease-gltf's output: {exc}") from None
+        job.report_channel = channel
+        _read_result(job, out_glb, channel, rate)
+        if job.warp is None:
+            warnings.append(f"'{job.obj.name}': its other channels were not retimed (no time warp "
+                            f"reported)")
+
+
+def _exported_times(jobs, exported, what):
+    for job in jobs:
+        if job.node not in exported:
+            raise EaseError(f"'{job.obj.name}': the export wrote no location channel for {what(job)}")
+        job.exported_times = exported[job.node][0]
+
+
+def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None):
     """Ease the location keys of `objects`; return the summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
-    default: the object's own "use per-subsequence values" toggle. Raises EaseError.
+    default: the object's own "use per-subsequence values" toggle. keep_dir: a folder the
+    temporary files are copied to (for tests and bug reports). Raises EaseError.
     """
     if per_subsequence is None:
         def per_subsequence(o):
@@ -340,14 +682,7 @@ def apply(context, objects, accel, binary, per_subsequence=None):
     scene = context.scene
     fps = scene_fps(scene)
     warnings = []
-    jobs = []
-    for obj in objects:
-        try:
-            jobs.append(Job(obj, per_subsequence(obj)))
-        except EaseError as exc:
-            if per_subsequence(obj):
-                raise
-            warnings.append(str(exc))
+    jobs = _jobs(objects, per_subsequence, warnings)
     if not jobs:
         raise EaseError("no selected object has location keys to ease" +
                         (f" ({warnings[0]})" if len(warnings) == 1 else ""))
@@ -355,53 +690,46 @@ def apply(context, objects, accel, binary, per_subsequence=None):
     tmp_scene = None
     tmpdir = tempfile.mkdtemp(prefix="ease_gltf_")
     runs = []
+    rate = fps
     try:
-        tmp_scene = bpy.data.scenes.new(TMP_SCENE_NAME)
-        tmp_scene.render.fps = scene.render.fps
-        # Blender's glTF exporter (5.0) writes frame / (fps * fps_base) seconds, where the
-        # scene's real rate is fps / fps_base: with 1 / fps_base here its seconds are real ones
-        # (for fps_base 1, the usual case, nothing changes). _export_rate checks what it wrote.
-        tmp_scene.render.fps_base = 1.0 / scene.render.fps_base
-        tmp_scene.frame_start = scene.frame_start
-        tmp_scene.frame_end = scene.frame_end
-        proxies = [_make_proxy(job, i, tmp_scene) for i, job in enumerate(jobs)]
-        in_path = os.path.join(tmpdir, "keys.glb")
-        _export(context, tmp_scene, proxies, in_path)
-
-        exported = _exported_channels(Glb(in_path))
-        for job in jobs:
-            if job.proxy.name not in exported:
-                raise EaseError(f"'{job.obj.name}': the export wrote no translation channel")
-            job.exported_times = exported[job.proxy.name][0]
-        rate = _export_rate(jobs, scene, tmp_scene)
-        groups = {}   # one run per distinct (key times, accelerations)
-        for job in jobs:
+        tmp_scene = _tmp_scene(scene)
+        plain = [j for j in jobs if not j.rig]
+        rigs = [j for j in jobs if j.rig]
+        if plain:
+            proxies = [_make_proxy(job, i, tmp_scene) for i, job in enumerate(plain)]
+            in_path = os.path.join(tmpdir, "keys.glb")
+            _export(context, tmp_scene, proxies, in_path)
+            _exported_times(plain, _exported_channels(Glb(in_path)), lambda j: "its location")
+            rate = _export_rate(plain, scene, tmp_scene)
+            groups = {}   # one run per distinct (key times, accelerations)
+            for job in plain:
+                job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
+                groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
+            for gi, members in enumerate(groups.values()):
+                _run_group(members, binary, in_path, os.path.join(tmpdir, f"eased_{gi:03d}.glb"),
+                           rate, accel, runs, warnings)
+        for ri, job in enumerate(rigs):
+            proxy = _make_rig_proxy(job, tmp_scene)
+            in_path = os.path.join(tmpdir, f"rig_{ri:03d}.glb")
+            _export(context, tmp_scene, [proxy], in_path)
+            glb = Glb(in_path)
+            if job.space == 'WORLD':
+                times = _chain_times(glb, set(chain(job.obj, job.driver)) | {proxy.name})
+                if len(times) < 2:
+                    raise EaseError(f"'{job.obj.name}': the export wrote no keys that move the "
+                                    f"driver bone '{job.driver}'")
+                job.exported_times = times
+            else:
+                _exported_times([job], _exported_channels(glb),
+                                lambda j: f"the driver bone '{j.driver}'")
+            rate = _export_rate([job], scene, tmp_scene)
             job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
-            groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
-
-        for gi, members in enumerate(groups.values()):
-            out_path = os.path.join(tmpdir, f"eased_{gi:03d}.glb")
-            first = members[0]
-            cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
-                                    first.key_seconds, first.accels, accel)
-            report = core.run_binary(cmd)
-            runs.append({"command": cmd, "objects": {j.proxy.name: j.obj.name for j in members},
-                         "report": report})
-            for w in report.get("warnings") or []:
-                warnings.append(str(w))
-            out_glb = None
-            for job in members:
-                channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
-                if channel is None:
-                    warnings.append(f"'{job.obj.name}' left as it is: {reason}")
-                    continue
-                if out_glb is None:
-                    try:
-                        out_glb = Glb(out_path)
-                    except GlbError as exc:
-                        raise EaseError(f"cannot read ease-gltf's output: {exc}") from None
-                job.report_channel = channel
-                _read_result(job, out_glb, channel, rate)
+            _run_group([job], binary, in_path, os.path.join(tmpdir, f"rig_{ri:03d}_eased.glb"),
+                       rate, accel, runs, warnings)
+        if keep_dir:
+            os.makedirs(keep_dir, exist_ok=True)
+            for name in os.listdir(tmpdir):
+                shutil.copy(os.path.join(tmpdir, name), keep_dir)
     except GlbError as exc:
         raise EaseError(str(exc)) from None
     finally:
@@ -419,8 +747,8 @@ def apply(context, objects, accel, binary, per_subsequence=None):
         if job.frames is None:
             continue
         new = _make_eased_action(job)
-        ch = job.report_channel
-        done[job.obj.name] = {
+        ch = job.report_channel or {}
+        info = {
             "source_action": job.src.name,
             "eased_action": new.name,
             "key_frames": list(job.keys),
@@ -428,7 +756,12 @@ def apply(context, objects, accel, binary, per_subsequence=None):
             "accels": job.accels if job.accels is not None else [accel] * (len(job.keys) - 1),
             "frames": len(job.frames),
             "subsequences": ch.get("subsequences", []),
+            "followers": job.warp is not None,
         }
+        info["speed_key_frames"], info["new_speed_key_frames"] = job.speed_key_frames(rate)
+        if job.rig:
+            info.update(driver=job.driver, space=job.space.lower(), baked=job.baked)
+        done[job.obj.name] = info
     summary = {"fps": fps, "rate": rate, "accel": accel, "objects": done, "warnings": warnings,
                "runs": runs}
     (context.window_manager or bpy.context.window_manager).ease_gltf_last_report = json.dumps(summary)
@@ -444,4 +777,3 @@ def restore(obj):
     if current.users == 0:
         bpy.data.actions.remove(current)
     return src
-

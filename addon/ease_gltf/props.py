@@ -7,7 +7,7 @@ value outside its range with its own error line).
 """
 
 import bpy
-from bpy.props import (BoolProperty, CollectionProperty, FloatProperty, IntProperty,
+from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty, IntProperty,
                        PointerProperty, StringProperty)
 
 NO_MODEL_DESCRIPTION = ("Average normalized acceleration Δ (its range and categories come from the "
@@ -49,6 +49,17 @@ class EASE_GLTF_PG_object(bpy.types.PropertyGroup):
         "of the global acceleration")
     subsequences: CollectionProperty(type=EASE_GLTF_PG_subsequence)
     active_index: IntProperty(name="Active Subsequence", default=0, min=0)
+    driver_bone: StringProperty(
+        name="Driver Bone", default="",
+        description="The bone whose location sets the timing of the whole character (the hips or "
+        "root); every bone's keys follow it. Empty: the top-most bone that has location keys")
+    space: EnumProperty(
+        name="Measured In", default='LOCAL',
+        items=[('LOCAL', "Bone's Own Space", "The spacing of the driver bone's own location keys "
+                "(the hips or root)"),
+               ('WORLD', "World Space", "The spacing of the driver bone's position in the world, "
+                "with its parents' motion (a hand, a foot, the head)")],
+        description="Where the driver bone's spacing is measured and eased")
 
 
 class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):

@@ -22,6 +22,18 @@ class EASE_GLTF_UL_subsequences(bpy.types.UIList):
         row.prop(item, "accel", text="A", slider=True)
 
 
+def _draw_rig(box, obj, osettings):
+    """The driver bone (its timing retimes every bone) and where its spacing is measured."""
+    box.prop_search(osettings, "driver_bone", obj.data, "bones", icon='BONE_DATA')
+    if not osettings.driver_bone.strip():
+        try:
+            name, _picked = engine.driver_bone(obj)
+            box.label(text=f"Automatic: {name}", icon='INFO')
+        except core.EaseError as exc:
+            box.label(text=str(exc), icon='ERROR')
+    box.prop(osettings, "space")
+
+
 def _last_result(context, obj):
     return engine.last_result(context).get("objects", {}).get(obj.name) if obj is not None else None
 
@@ -57,6 +69,8 @@ class EaseSidebarPanel:
                 if current is not None and current != src:
                     box.label(text=f"Eased: {current.name}", icon='IPO_EASE_IN_OUT')
             osettings = obj.ease_gltf
+            if obj.type == 'ARMATURE':
+                _draw_rig(box, obj, osettings)
             box.prop(osettings, "use_per_subsequence")
             box.operator("ease_gltf.refresh_subsequences", icon='FILE_REFRESH')
             sub = box.column()

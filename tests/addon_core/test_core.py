@@ -112,7 +112,55 @@ def test_time_map_moves_keys_and_scales_handles_per_side():
     assert tm.key(10.0, 8.0, 12.0) == (20.0, 16.0, 21.0)
     # between key-frames both handles scale with their segment
     assert tm.key(5.0, 4.0, 6.0) == (10.0, 8.0, 12.0)
-    assert tm.key(0.0, -1.0, 1.0) == (0.0, -2.0, 2.0)
+    assert tm.key(0.0, -1.0, 1.0) == (0.0, -1.0, 2.0)
+    # outside the key-frames: slope 1 (the first key-frame stays, later keys move with the last)
+    assert tm(-3.0) == -3.0 and tm(22.0) == 27.0 and tm.key(22.0, 21.0, 23.0) == (27.0, 26.0, 28.0)
+
+
+def test_time_map_inverse():
+    tm = core.TimeMap([0.0, 10.0, 20.0], [0.0, 20.0, 25.0])
+    for x in (-4.0, 0.0, 3.0, 10.0, 17.5, 20.0, 30.0):
+        assert tm.inverse(tm(x)) == pytest.approx(x)
+
+
+def test_warp_in_frames_snaps_and_extends_with_slope_one():
+    # seconds of a 24 fps export whose first key is at frame 1 (t0 = 1/24); keys at 1 and 3
+    t0 = 1 / 24
+    times = [t0, t0 + 1 / 24 + 1e-7, t0 + 2 / 24]
+    source = [t0, t0 + 0.5 / 24, t0 + 2 / 24]
+    w = core.Warp("o", times, source, t0, 24.0, [1.0, 3.0])
+    assert w.frames == [1.0, 2.0, 3.0]              # 2.0000024 snapped to the whole frame
+    assert w.source == pytest.approx([1.0, 1.5, 3.0])
+    assert w(1.5) == pytest.approx(1.25) and w(2.5) == pytest.approx(2.25)
+    assert w(0.0) == pytest.approx(0.0) and w(5.0) == pytest.approx(5.0)   # slope 1 outside
+    assert w.first_showing(1.4) == 2.0 and w.first_showing(1.5) == 2.0 and w.first_showing(1.6) == 3.0
+    with pytest.raises(core.EaseError):
+        core.Warp("o", [0.0, 1.0], [1.0, 0.0], 0.0, 24.0, [0.0, 24.0])   # backwards
+    with pytest.raises(core.EaseError):
+        core.Warp("o", [0.0], [0.0], 0.0, 24.0, [0.0, 24.0])
+
+
+def test_retimed_keys_sample_inside_and_keep_outside():
+    w = core.Warp("o", [0.0, 1 / 24, 2 / 24], [0.0, 0.5 / 24, 2 / 24], 0.0, 24.0, [0.0, 2.0])
+    tm = core.TimeMap([0.0, 2.0], [0.0, 2.0])
+    keys = [(-5.0, 7.0, 'BEZIER'), (0.0, 0.0, 'LINEAR'), (2.0, 4.0, 'LINEAR'), (9.0, 1.0, 'LINEAR')]
+    out = core.retimed_keys(keys, w, tm, lambda f: 2.0 * f)
+    assert out == [(-5.0, 7.0, 0), (0.0, 0.0, None), (1.0, 1.0, None), (2.0, 4.0, None), (9.0, 1.0, 3)]
+    # F changed: keys after the last key-frame move with it; samples evaluate the source frames
+    tm2 = core.TimeMap([0.0, 1.0], [0.0, 2.0])
+    out = core.retimed_keys([(0.0, 0.0, 'LINEAR'), (1.0, 4.0, 'LINEAR'), (3.0, 0.0, 'LINEAR')], w, tm2,
+                            lambda f: f)
+    assert out[-1] == (4.0, 0.0, 2) and out[1] == (1.0, 0.25, None)
+    # CONSTANT-only: each key moves to the first frame that shows it
+    out = core.retimed_keys([(0.0, 0.0, 'CONSTANT'), (1.0, 1.0, 'CONSTANT'), (2.0, 2.0, 'CONSTANT')], w, tm,
+                            lambda f: 0.0)
+    assert out == [(0.0, 0.0, 0), (2.0, 1.0, 1), (2.0, 2.0, 2)]
+
+
+def test_pick_driver_takes_the_top_most_moving_bone():
+    assert core.pick_driver([("hand", 4, 2.0), ("hips", 1, 0.5), ("root", 0, 0.0)]) == "hips"
+    assert core.pick_driver([("a", 1, 0.5), ("b", 1, 0.9)]) == "b"
+    assert core.pick_driver([("root", 0, 0.0)]) is None and core.pick_driver([]) is None
 
 
 # --- frames <-> seconds ---------------------------------------------------------------------
@@ -165,6 +213,8 @@ def test_ease_command():
                    "--keys=0.0,0.5", "--accel=-0.3"]
     cmd = core.ease_command("bin", "in", "out", 24.0, ["p0"], [0.0, 0.5, 1.0], [0.3, -0.3], 0.2)
     assert cmd[-1] == "--accels=0.3,-0.3" and not any(a.startswith("--accel=") for a in cmd)
+    cmd = core.ease_command("bin", "in", "out", 24.0, None, "auto", None, 0.2, driver="-Hips", space="world")
+    assert cmd[6:] == ["--fps=24.0", "--driver=-Hips", "--space=world", "--keys=auto", "--accel=0.2"]
 
 
 def test_run_key_groups_equal_settings():

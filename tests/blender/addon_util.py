@@ -229,3 +229,80 @@ def subsequence_measures(frames, positions, key_frames_, fps):
 
 def float32_close(a, b, rel=1e-6, abs_=1e-6):
     return all(math.isclose(x, y, rel_tol=rel, abs_tol=abs_) for x, y in zip(a, b))
+
+
+# --- rigs ----------------------------------------------------------------------------------
+
+def make_rig(name="Rig"):
+    """An armature Hips > Spine > Arm: the hips bounce forward (location keys at 1/13/25/37),
+    the spine bends and the arm swings (rotation keys on other frames too), its scale squashes."""
+    scene = bpy.context.scene
+    data = bpy.data.armatures.new(name + "Data")
+    arm = bpy.data.objects.new(name, data)
+    scene.collection.objects.link(arm)
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='EDIT')
+    hips = data.edit_bones.new("Hips")
+    hips.head, hips.tail = (0, 0, 1), (0, 0, 1.3)
+    spine = data.edit_bones.new("Spine")
+    spine.head, spine.tail, spine.parent = (0, 0, 1.3), (0, 0.2, 1.8), hips
+    armb = data.edit_bones.new("Arm")
+    armb.head, armb.tail, armb.parent = (0, 0.2, 1.8), (0.5, 0.2, 1.8), spine
+    bpy.ops.object.mode_set(mode='OBJECT')
+    pose = arm.pose.bones
+    for i, f in enumerate((1, 13, 25, 37)):
+        pose["Hips"].location = (0.0, 0.5 * (i % 2), 1.0 * i)     # bone axes: y up the bone
+        pose["Hips"].keyframe_insert("location", frame=f)
+        pose["Hips"].scale = (1.0, 0.8 if i % 2 else 1.0, 1.0)
+        pose["Hips"].keyframe_insert("scale", frame=f)
+    for f, a in ((1, 0.0), (7, 0.4), (19, -0.3), (31, 0.5), (37, 0.0)):
+        pose["Spine"].rotation_mode = 'XYZ'
+        pose["Spine"].rotation_euler = (a, 0.0, 0.0)
+        pose["Spine"].keyframe_insert("rotation_euler", frame=f)
+        pose["Arm"].rotation_quaternion = (math.cos(a), 0.0, 0.0, math.sin(a))
+        pose["Arm"].keyframe_insert("rotation_quaternion", frame=f)
+    for fc in channelbag_fcurves(arm.animation_data.action, arm):
+        for kp in fc.keyframe_points:
+            kp.interpolation = 'LINEAR'
+    return arm
+
+
+def bone_heads(arm, frame):
+    """{bone: world position of its head} of an armature at a (fractional) frame."""
+    whole = math.floor(frame)
+    bpy.context.scene.frame_set(int(whole), subframe=frame - whole)
+    return {pb.name: tuple(arm.matrix_world @ pb.head) for pb in arm.pose.bones}
+
+
+def import_armatures(path):
+    """Blender's glTF importer into the current scene; returns the armatures it made."""
+    before = set(bpy.data.objects)
+    result = bpy.ops.import_scene.gltf(filepath=str(path))
+    assert result == {'FINISHED'}, result
+    return [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE']
+
+
+def import_glb(path, names):
+    """Blender's glTF importer into the current scene: {node name: new object} for `names`.
+
+    A file with no skin (the add-on exports the armature alone) imports its bones as empties,
+    named after the nodes (".001" when an object of that name exists): their world positions
+    are the bones' heads, whatever bone axes the importer would pick."""
+    before = set(bpy.data.objects)
+    result = bpy.ops.import_scene.gltf(filepath=str(path))
+    assert result == {'FINISHED'}, result
+    out = {}
+    for o in bpy.data.objects:
+        if o in before:
+            continue
+        base = o.name if o.name in names else o.name.rsplit(".", 1)[0]
+        if base in names:
+            out[base] = o
+    return out
+
+
+def node_positions(objects, frame):
+    """{name: world position} of objects at a (fractional) frame."""
+    whole = math.floor(frame)
+    bpy.context.scene.frame_set(int(whole), subframe=frame - whole)
+    return {name: tuple(o.matrix_world.translation) for name, o in objects.items()}

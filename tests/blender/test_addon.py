@@ -90,13 +90,19 @@ def check_eased(obj, src_action, src_snapshot, src_keys, new_keys, fps, summary,
     act = obj.animation_data.action
     assert act is not None and act != src_action
     assert act.name == src_action.name + ".eased"
-    assert act["ease_gltf_source"] == src_action.name
+    assert act["ease_gltf_source"] == src_action
     # the original action: kept (fake user) and untouched
     assert src_action.name in bpy.data.actions
     assert src_action.use_fake_user
     assert U.snapshot(src_action) == src_snapshot
-    # other channels copied unchanged
-    assert non_location(U.snapshot(act)) == non_location(src_snapshot)
+    # other channels follow τ: at each key-frame they show the source's key pose
+    src_fcs = {(fc.data_path, fc.array_index): fc for fc in U.channelbag_fcurves(src_action, obj)}
+    for fc in U.channelbag_fcurves(act, obj):
+        if fc.data_path != "location":
+            old = src_fcs[(fc.data_path, fc.array_index)]
+            for k_old, k_new in zip(src_keys, new_keys):
+                assert fc.evaluate(k_new) == pytest.approx(old.evaluate(k_old), abs=1e-5)
+    assert {c[:3] for c in non_location(U.snapshot(act))} == {c[:3] for c in non_location(src_snapshot)}
     # location keys: LINEAR, from the first to the last key-frame, every whole frame inside
     frames = U.key_frames(act, obj)
     assert frames[0] == pytest.approx(new_keys[0], abs=1e-3)
@@ -198,6 +204,12 @@ class RecordingLayout:
     def prop(self, data, name, **k):
         self._icon(k)
         assert name in data.bl_rna.properties, (data, name)
+        self.calls.append(("prop", name))
+
+    def prop_search(self, data, name, search_data, search_prop, **k):
+        self._icon(k)
+        assert name in data.bl_rna.properties, (data, name)
+        assert search_prop in search_data.bl_rna.properties, (search_data, search_prop)
         self.calls.append(("prop", name))
 
     def operator(self, idname, **k):
@@ -653,3 +665,260 @@ def test_constant_keys_are_left_alone(eased):
     assert "nothing was eased" in msg and "Steps" in msg and "Traceback" not in msg, msg
     assert U.snapshot(obj.animation_data.action) == snap
     assert data_names() == before
+
+
+# --- the object's other channels follow its time warp (as the CLI's --warp node) ------------
+
+def _channel(glb, node_name, path):
+    """(times, values) of one channel of a node in a .glb ease-gltf wrote."""
+    for ai, anim in enumerate(glb.json.get("animations", [])):
+        for ci, ch in enumerate(anim["channels"]):
+            t = ch["target"]
+            if t.get("path") == path and glb.node_name(t.get("node")) == node_name:
+                _n, _p, _i, times, values = glb.channel_sampler(ai, ci)
+                return times, values
+    raise AssertionError(f"no {path} channel for {node_name}")
+
+
+def _squash_ball(interpolation):
+    """A ball bouncing with squash on contact and a spin about Z (keys at 1/13/25/37)."""
+    obj = U.make_object("Ball", [(1, (0, 0, 3)), (13, (1, 0, 0)), (25, (2, 0, 3)), (37, (3, 0, 0))],
+                        interpolation, rotation_keys=False)
+    for f, sz, spin in ((1, 1.0, 0.0), (13, 0.6, 1.2), (25, 1.0, 2.6), (37, 0.6, 3.9)):
+        obj.scale = (1 / sz ** 0.5, 1 / sz ** 0.5, sz)
+        obj.keyframe_insert("scale", frame=f)
+        obj.rotation_euler = (0.0, 0.0, spin)
+        obj.keyframe_insert("rotation_euler", frame=f)
+    for fc in U.channelbag_fcurves(obj.animation_data.action, obj):
+        for kp in fc.keyframe_points:
+            kp.interpolation = interpolation
+    return obj
+
+
+@pytest.mark.parametrize("interpolation,tol", [("LINEAR", 2e-6), ("BEZIER", 2e-3)])
+def test_scale_and_rotation_follow_the_warp(eased, binary, tmp_path, interpolation, tol):
+    """Changed F: squash and spin land on the moved key-frames; at every frame Blender's scale and
+    rotation equal what ease-gltf wrote for the same options (LINEAR: to float32; BEZIER: the
+    exporter's CUBICSPLINE and Blender's Bezier differ between keys, within `tol`)."""
+    Glb = eased.glb.Glb
+    from mathutils import Quaternion
+    obj = _squash_ball(interpolation)
+    U.select_only(obj)
+    assert bpy.ops.ease_gltf.refresh_subsequences() == {'FINISHED'}
+    settings = obj.ease_gltf
+    settings.use_per_subsequence = True
+    rows = settings.subsequences
+    rows[0].frames, rows[0].accel = 18, 0.3
+    rows[1].accel, rows[2].accel = -0.3, 0.3
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    summary = eased.engine.apply(bpy.context, [obj], 0.0, binary, keep_dir=str(tmp_path))
+    info = summary["objects"]["Ball"]
+    assert info["new_key_frames"] == [1, 19, 31, 43] and info["followers"]
+    assert U.snapshot(src) == snap
+    # the squash is on the contact frames 19 and 43, not 13 / 37
+    for f, z, sz in ((19, 0.0, 0.6), (31, 3.0, 1.0), (43, 0.0, 0.6)):
+        assert U.location_at(obj, f)[2] == pytest.approx(z, abs=1e-6)
+        assert obj.scale[2] == pytest.approx(sz, abs=1e-6), f
+    assert U.location_at(obj, 13)[2] > 0.5 and obj.scale[2] > 0.6 + 1e-3
+    # the CLI's output for the same run: scale and rotation at every output time
+    (run,) = summary["runs"]
+    proxy = next(iter(run["objects"]))
+    out = Glb(str(tmp_path / "eased_000.glb"))
+    t0 = _channel(Glb(str(tmp_path / "keys.glb")), proxy, "translation")[0][0]
+    st, sv = _channel(out, proxy, "scale")
+    rt, rv = _channel(out, proxy, "rotation")
+    assert st == rt and len(st) == 43
+    worst = [0.0, 0.0]
+    for t, s, q in zip(st, sv, rv):
+        frame = 1 + (t - t0) * summary["rate"]
+        U.location_at(obj, frame)
+        blender_s = tuple(obj.scale)
+        cli_s = (s[0], s[2], s[1])                       # glTF Y-up -> Blender Z-up
+        worst[0] = max(worst[0], max(abs(a - b) for a, b in zip(blender_s, cli_s)))
+        cli_q = Quaternion((q[3], q[0], -q[2], q[1]))
+        angle = obj.rotation_euler.to_quaternion().rotation_difference(cli_q).angle
+        worst[1] = max(worst[1], min(angle, 2 * math.pi - angle))   # q and -q: one rotation
+    print(f"{interpolation}: largest |scale - CLI| {worst[0]:.2e}, rotation {worst[1]:.2e} rad")
+    assert worst[0] <= tol, worst
+    if interpolation == "LINEAR":
+        assert worst[1] <= tol, worst
+    # Euler Bezier keys: the exporter's CUBICSPLINE quaternions are not Blender's Euler curve
+    # (2.7 rad apart here), so the rotation is checked against the source's Euler at τ(h)
+    (warp,) = run["report"]["warps"]
+    tau = eased.core.Warp("Ball", warp["times"], warp["source_times"], t0, summary["rate"],
+                          info["new_key_frames"])
+    tmap = eased.core.TimeMap(info["key_frames"], info["new_key_frames"])
+    src_rot = [fc for fc in U.channelbag_fcurves(src, obj) if fc.data_path == "rotation_euler"]
+    for h, u in zip(tau.frames, tau.source):
+        U.location_at(obj, h)
+        assert obj.rotation_euler[2] == pytest.approx(src_rot[2].evaluate(tmap.inverse(u)), abs=1e-6)
+
+
+# --- characters: a driver bone's time warp retimes every bone ------------------------------
+
+HEAD_TOL = 2e-5      # world head positions: Blender's eased pose vs ease-gltf's output imported
+
+
+def _compare_with_cli(eased, binary, tmp_path, arm, accel, frames_of, between_keys=False):
+    """Apply on a rig; then Blender's pose at every whole frame of the eased range equals
+    ease-gltf's output for the same run imported with Blender's glTF importer. Returns
+    (summary, largest head error, frames compared[, the source's own Blender-vs-glTF difference
+    between whole frames])."""
+    src = arm.animation_data.action
+    snap = U.snapshot(src)
+    before = data_names()
+    summary = eased.engine.apply(bpy.context, [arm], accel, binary, keep_dir=str(tmp_path))
+    info = summary["objects"][arm.name]
+    assert U.snapshot(src) == snap
+    assert arm.animation_data.action["ease_gltf_source"] == src
+    after = data_names()
+    assert {k: v - before[k] for k, v in after.items() if v - before[k]} == {
+        "actions": {src.name + ".eased"}}
+    lo, hi = info["new_key_frames"][0], info["new_key_frames"][-1]
+    frames = frames_of(lo, hi)
+    ours = {f: U.bone_heads(arm, f) for f in frames}
+    # key poses: at each key-frame the eased pose is the source's pose at the old key-frame
+    eased_action = arm.animation_data.action
+    for k_old, k_new in zip(info["speed_key_frames"], info["new_speed_key_frames"]):
+        arm.animation_data.action = src
+        old_pose = U.bone_heads(arm, k_old)
+        arm.animation_data.action = eased_action
+        new_pose = U.bone_heads(arm, k_new)
+        for name, p in old_pose.items():
+            assert new_pose[name] == pytest.approx(p, abs=HEAD_TOL), (name, k_old, k_new)
+    imported = U.import_glb(tmp_path / "rig_000_eased.glb", set(ours[frames[0]]))
+    assert set(imported) == set(ours[frames[0]])
+    worst = 0.0
+    for f in frames:
+        theirs = U.node_positions(imported, f)
+        for name, p in ours[f].items():
+            worst = max(worst, max(abs(a - b) for a, b in zip(p, theirs[name])))
+    if between_keys:
+        # Blender's quaternion F-curves lerp per component between keys, glTF slerps: the source
+        # with its rotations resampled by slerp (16 per frame), evaluated at τ(h), must be
+        # ease-gltf's output at h, and the eased pose at h the source's at τ(h)
+        (run,) = summary["runs"]
+        (w,) = run["report"]["warps"]
+        t0 = _channel(eased.glb.Glb(str(tmp_path / "rig_000.glb")), info["driver"], "translation")[0][0]
+        tau = eased.core.Warp(arm.name, w["times"], w["source_times"], t0, summary["rate"],
+                              info["new_key_frames"])
+        slerped = _slerp_copy(src, arm)
+        gltf_like, own = 0.0, 0.0
+        for h, u in zip(tau.frames, tau.source):
+            if not (frames[0] <= h <= frames[-1]) or h != round(h):
+                continue
+            arm.animation_data.action = slerped
+            a = U.bone_heads(arm, u)
+            arm.animation_data.action = src
+            b = U.bone_heads(arm, u)
+            theirs = U.node_positions(imported, h)
+            gltf_like = max(gltf_like, max(max(abs(x - y) for x, y in zip(p, theirs[n])) for n, p in a.items()))
+            own = max(own, max(max(abs(x - y) for x, y in zip(p, ours[h][n])) for n, p in b.items()))
+        arm.animation_data.action = eased_action
+        bpy.data.actions.remove(slerped)
+        return summary, worst, len(frames), (gltf_like, own)
+    return summary, worst, len(frames)
+
+
+def _slerp_copy(action, arm):
+    """A copy of an action whose quaternion keys are resampled 16 times per frame by slerp
+    (Blender then interpolates them as glTF does, to ~θ³/16³)."""
+    from mathutils import Quaternion
+    cp = action.copy()
+    groups = {}
+    for fc in U.channelbag_fcurves(cp, arm):
+        if fc.data_path.endswith("rotation_quaternion"):
+            groups.setdefault(fc.data_path, [None] * 4)[fc.array_index] = fc
+    for g in groups.values():
+        if None in g:
+            continue
+        keys = sorted({kp.co[0] for fc in g for kp in fc.keyframe_points})
+        qs = [Quaternion([fc.evaluate(f) for fc in g]) for f in keys]
+        out = []
+        for (f0, q0), (f1, q1) in zip(zip(keys, qs), zip(keys[1:], qs[1:])):
+            if q0.dot(q1) < 0:
+                q1 = -q1                       # the shorter arc, as glTF's slerp
+            out += [(f0 + (f1 - f0) * j / 16, q0.slerp(q1, j / 16)) for j in range(16)]
+        out.append((keys[-1], qs[-1]))
+        for i, fc in enumerate(g):
+            pts = fc.keyframe_points
+            pts.clear()
+            pts.add(len(out))
+            pts.foreach_set("co", [x for f, q in out for x in (f, q[i])])
+            for kp in pts:
+                kp.interpolation = 'LINEAR'
+            fc.update()
+    return cp
+
+
+def _whole_frames(lo, hi):
+    return list(range(math.ceil(lo), math.floor(hi) + 1))
+
+
+@pytest.mark.parametrize("space", ["LOCAL", "WORLD"])
+def test_rig_built_in_bpy(eased, binary, tmp_path, space):
+    arm = U.make_rig()
+    U.select_only(arm)
+    settings = arm.ease_gltf
+    settings.space = space
+    if space == "WORLD":
+        settings.driver_bone = "Arm"      # a hand: moved by its parents only
+    assert eased.engine.driver_bone(arm) == (("Arm", True) if space == "WORLD" else ("Hips", False))
+    assert bpy.ops.ease_gltf.refresh_subsequences() == {'FINISHED'}
+    settings.use_per_subsequence = True
+    rows = settings.subsequences
+    if space == "LOCAL":
+        assert [r.start for r in rows] == [1, 13, 25]
+        rows[0].frames = 18              # the first bounce takes longer: every bone follows
+    for r, a in zip(rows, (0.3, -0.3, 0.25, 0.0)):
+        r.accel = a
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.0, _whole_frames)
+    info = summary["objects"]["Rig"]
+    (run,) = summary["runs"]
+    cmd = run["command"]
+    assert f"--driver={info['driver']}" in cmd and f"--space={space.lower()}" in cmd
+    if space == "LOCAL":
+        assert info["new_key_frames"] == [1, 19, 31, 43]
+        assert [s["category"] for s in info["subsequences"]] == ["ease-out", "ease-in", "ease-out"]
+    print(f"rig {space}: {n} frames, largest bone-head difference from ease-gltf's output {worst:.2e}")
+    assert worst <= HEAD_TOL
+
+
+@pytest.mark.parametrize("name,driver", [("CesiumMan", None), ("Fox", "b_Hip_01"),
+                                         ("RiggedFigure", None)])
+def test_imported_character(eased, binary, tmp_path, name, driver):
+    """A corpus character imported with Blender's importer, eased with the panel's defaults
+    (the automatic driver; keys on every frame: ease-gltf finds the key-frames)."""
+    arms = U.import_armatures(U.REPO / "tests" / "corpus" / f"{name}.glb")
+    arm = arms[0]
+    U.select_only(arm)
+    picked, _ = eased.engine.driver_bone(arm)
+    if driver:
+        assert picked == driver
+    summary, worst, n, (gltf_like, own) = _compare_with_cli(eased, binary, tmp_path, arm, 0.3,
+                                                            _whole_frames, between_keys=True)
+    info = summary["objects"][arm.name]
+    print(f"{name}: driver {info['driver']}, {len(info['subsequences'])} subsequences, {n} frames; "
+          f"largest bone-head difference: eased vs ease-gltf's output {worst:.2e}, the source "
+          f"slerped at τ vs that output {gltf_like:.2e}, eased vs the source at τ {own:.2e}")
+    assert info["subsequences"]
+    extent = max(abs(x) for f in range(int(info["new_key_frames"][0]), int(info["new_key_frames"][-1]) + 1)
+                 for p in U.bone_heads(arm, f).values() for x in p)
+    tol = HEAD_TOL + 2e-6 * extent        # float32 through the bone chains (Fox: ~45 units)
+    assert gltf_like <= tol and own <= tol, (gltf_like, own, tol)
+
+
+def test_panel_for_a_rig(eased):
+    """An armature: the driver bone (its automatic choice named) and the space are in the panel."""
+    arm = U.make_rig()
+    U.select_only(arm)
+    calls = []
+    eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+    props = [c[1] for c in calls if c[0] == "prop"]
+    assert "driver_bone" in props and "space" in props
+    assert ("label", "Automatic: Hips", 'INFO') in calls, calls
+    arm.ease_gltf.driver_bone = "Nope"
+    with pytest.raises(RuntimeError) as err:
+        run_apply()
+    assert "'Nope' is not a bone" in str(err.value)
