@@ -16,6 +16,7 @@ import bisect
 import json
 import math
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -218,6 +219,12 @@ class Warp:
         return out[-1]
 
 
+def export_offset(first_frame):
+    """Whole frames added to what is exported so that no key comes before frame 0 (glTF
+    times are >= 0); subtracted again when the result is read back."""
+    return float(max(0, math.ceil(-first_frame - 1e-9))) if first_frame < 0 else 0.0
+
+
 def moved_frames(tmap):
     """Where a channel is sampled when F moves the key-frames: every whole frame between the
     new key-frames, and the key-frames. Sampled, not keys moved: a channel's keys between two
@@ -235,12 +242,11 @@ def retimed_keys(keys, warp, tmap, evaluate):
     map (source frames -> the frames the warp's input has, its key-frames tmap.new_keys);
     evaluate(frame): the channel's value in the source action. Inside the key-frames one sample
     per warp frame, the input at τ(h) (written LINEAR, as ease-gltf writes its followers);
-    outside, the channel's own keys with slope 1 (before the first key-frame unchanged, after
-    the last moved with it). A CONSTANT-only channel keeps its keys, each moved to the first
+    outside, the channel's own keys with slope 1 (moved as the first / last key-frame is). A CONSTANT-only channel keeps its keys, each moved to the first
     frame that shows it. The index: the source key whose interpolation and handles to copy."""
     lo, hi = tmap.keys[0], tmap.keys[-1]
     shift = tmap.new_keys[-1] - hi
-    before = [(x, v, i) for i, (x, v, _) in enumerate(keys) if x < lo - KEY_MERGE]
+    before = [(x + tmap.new_keys[0] - lo, v, i) for i, (x, v, _) in enumerate(keys) if x < lo - KEY_MERGE]
     after = [(x + shift, v, i) for i, (x, v, _) in enumerate(keys) if x > hi + KEY_MERGE]
     if keys and all(interp == 'CONSTANT' for _x, _v, interp in keys):
         moved = [(warp.first_showing(tmap(x)), v, i) for i, (x, v, _) in enumerate(keys)
@@ -355,6 +361,47 @@ def driver_channel(report, driver, warp):
         if c.get("node_name") == driver and c.get("status") == "retimed":
             return c
     return {"subsequences": warp.get("subsequences") or []}
+
+
+_FLAG_WORDS = (("--accels", "the per-subsequence A values"), ("--accel", "the Acceleration"),
+               ("--keys", "the key frames"), ("--fps", "the frame rate"), ("--driver", "the driver bone"),
+               ("--space", "Measured In"), ("--nodes", "the objects"), ("--warp", "the channels that follow"))
+_LEAP = re.compile(r"τ covers ([0-9.]+) steps of the input in the output step at ([0-9.]+) s")
+_SHORT = re.compile(r"(\d+) of (\d+) subsequences have no frame between their key-frames")
+
+
+def blender_words(text, names=None, frame_of=None):
+    """A line of ease-gltf (an error or a warning) in the animator's words: no command-line
+    flags, no temporary file paths, object names for the exported nodes, frames for seconds.
+
+    names: {exported node name: what to call it}; frame_of(seconds) -> frame."""
+    text = str(text)
+    names = names or {}
+    m = _LEAP.search(text)
+    who = next((label for node, label in names.items() if node in text), None)
+    prefix = f"'{who}': " if who else ""
+    if m:
+        at = float(m.group(2))
+        where = f"near frame {frame_of(at):.0f}" if frame_of else f"at {at:.3f} s"
+        return (f"{prefix}the motion pauses or crawls {where}, inside a subsequence: the eased motion "
+                f"does not, so the channels that follow hurry through it ({float(m.group(1)):.1f}x); "
+                f"a location key there (a key pose) avoids it")
+    m = _SHORT.search(text)
+    if m:
+        return (f"{prefix}{m.group(1)} of {m.group(2)} subsequences have their keys one frame apart "
+                f"(as in a baked animation): easing cannot act there; keep only the key poses' "
+                f"location keys")
+    if text.startswith("error: "):
+        parts = text[len("error: "):].split(": ", 1)
+        if len(parts) == 2 and (os.sep in parts[0] or parts[0].endswith((".glb", ".gltf"))):
+            text = "ease-gltf: " + parts[1]      # the temporary file's path says nothing
+        else:
+            text = "ease-gltf: " + text[len("error: "):]
+    for node, label in names.items():
+        text = text.replace(node, label)
+    for flag, words in _FLAG_WORDS:
+        text = re.sub(re.escape(flag) + r"(?![a-z-])", words, text)
+    return text
 
 
 def reason_words(reason):

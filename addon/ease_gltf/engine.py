@@ -32,6 +32,7 @@ as ease-gltf wrote them (and as its report measured them). The axis change is th
 glTF (x, y, z) -> Blender (x, -z, y).
 """
 
+import hashlib
 import json
 import os
 import shutil
@@ -44,6 +45,7 @@ from .core import EaseError
 from .glb import Glb, GlbError
 
 SOURCE_KEY = "ease_gltf_source"      # ID property on an eased action: its source action (a pointer)
+DIGEST_KEY = "ease_gltf_keys"        # ID property on an eased action: a digest of its keys as made
 EASED_SUFFIX = ".eased"
 PROXY_PREFIX = "ease_gltf_proxy_"
 TMP_SCENE_NAME = "ease_gltf_tmp"
@@ -155,6 +157,41 @@ def source_action(obj):
     return src, ident, current
 
 
+def keys_digest(action, slot_id):
+    """A digest of an action's keys (frames, values, interpolation) in one slot."""
+    h = hashlib.sha1()
+    fcs = sorted(action_fcurves(action, slot_in(action, slot_id)), key=lambda fc: (fc.data_path, fc.array_index))
+    for fc in fcs:
+        co = [0.0] * (2 * len(fc.keyframe_points))
+        fc.keyframe_points.foreach_get("co", co)
+        h.update(repr((fc.data_path, fc.array_index, [round(x, 5) for x in co],
+                       [kp.interpolation for kp in fc.keyframe_points])).encode())
+    return h.hexdigest()
+
+
+def edited_eased_action(obj):
+    """The object's eased action when its keys were changed since Apply made it, else None."""
+    ad = obj.animation_data
+    current = ad.action if ad is not None else None
+    if linked_source(current) is None or DIGEST_KEY not in current:
+        return None
+    slot = object_slot(obj)
+    ident = slot.identifier if slot is not None else None
+    return current if keys_digest(current, ident) != current[DIGEST_KEY] else None
+
+
+def refuse_edited(objects, doing):
+    """Raises when an eased action of `objects` has edits `doing` would throw away."""
+    edited = [(o, edited_eased_action(o)) for o in objects]
+    edited = [(o, a) for o, a in edited if a is not None]
+    if edited:
+        o, a = edited[0]
+        more = f" (and {len(edited) - 1} more)" if len(edited) > 1 else ""
+        raise EaseError(f"'{o.name}': the eased action '{a.name}' was edited after easing{more}; "
+                        f"{doing} would replace it. Keep the edits: duplicate the action first; "
+                        f"discard them: confirm when asked (or Discard Edits in the operator's panel)")
+
+
 def bone_path(bone_name, prop):
     return f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
 
@@ -257,7 +294,22 @@ def object_keys(obj):
     keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
     if len(keys) < 2:
         raise EaseError(f"'{obj.name}': {what} has fewer than 2 location keys")
+    _refuse_mixed_constant(obj, fcs, what)
     return src, ident, fcs, keys
+
+
+def _refuse_mixed_constant(obj, fcs, what):
+    """A Constant (stepped) key among Linear or Bezier ones: the exporter would bake the curve
+    and easing would smooth the hold away, so it is refused (all-Constant keys are left as they
+    are, with a warning)."""
+    segments = [(kp.co[0], kp.interpolation) for fc in fcs for kp in list(fc.keyframe_points)[:-1]]
+    kinds = {interp == 'CONSTANT' for _f, interp in segments}
+    if kinds == {True, False}:
+        frame = min(f for f, interp in segments if interp == 'CONSTANT')
+        raise EaseError(f"'{obj.name}': {what} has a Constant (stepped) key at frame {frame:g} among "
+                        f"smooth ones; easing would smooth its hold away: set that key's "
+                        f"interpolation to Linear or Bezier (Key > Interpolation Mode), or key the "
+                        f"hold with two keys")
 
 
 def fill_rows(obj, accel):
@@ -296,6 +348,11 @@ class Job:
             self.accels = None
             self.new_keys = list(self.keys)
         self.tmap = core.TimeMap(self.keys, self.new_keys)
+        # glTF has no time before 0: what is exported is shifted by whole frames (and back)
+        exported = self.exported_fcurves()
+        first = min((kp.co[0] for fc in exported for kp in fc.keyframe_points), default=0.0)
+        self.offset = core.export_offset(min(first, self.keys[0]))
+        self.export_tmap = core.TimeMap(self.keys, [k + self.offset for k in self.new_keys])
         self.proxy = None
         self.proxy_action = None
         self.exported_times = None   # the key times the exporter wrote (seconds)
@@ -305,9 +362,15 @@ class Job:
         self.values = None
         self.warp = None             # core.Warp: τ of this object (None: nothing follows)
 
+    def exported_fcurves(self):
+        """The source F-curves the export carries (a proxy's: location, rotation, scale)."""
+        paths = ("location",) + FOLLOWER_PATHS
+        return [fc for fc in action_fcurves(self.src, slot_in(self.src, self.slot_id))
+                if fc.data_path in paths]
+
     def moved_warp(self):
         """F's time map as the samples ease-gltf's input gets (see core.moved_frames)."""
-        return core.Warp.identity(core.moved_frames(self.tmap))
+        return core.Warp.identity(core.moved_frames(self.export_tmap))
 
     def speed_key_frames(self, rate):
         """(source frames, eased frames) of the speed key-frames: the keys', or (a baked rig)
@@ -349,9 +412,19 @@ class RigJob(Job):
     def follows(self, fc):
         return True
 
+    def exported_fcurves(self):
+        return action_fcurves(self.src, slot_in(self.src, self.slot_id))
+
     @property
     def node(self):
         return self.driver
+
+
+def _shift_keys(fc, frames):
+    for kp in fc.keyframe_points:
+        kp.co[0] += frames
+        kp.handle_left[0] += frames
+        kp.handle_right[0] += frames
 
 
 def _copy_keys(src_fc, dst_fc, tmap):
@@ -395,7 +468,7 @@ def _make_proxy(job, index, scene):
     job.proxy_action = action
     proxy.animation_data.action = action
     for src_fc in job.fcurves:
-        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.tmap)
+        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.export_tmap)
     src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
     wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
                           else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())
@@ -403,15 +476,20 @@ def _make_proxy(job, index, scene):
     same = core.TimeMap(job.keys, job.keys)
     for src_fc in followers:
         dst = _new_fcurve(action, proxy, src_fc.data_path, src_fc.array_index)
-        _copy_keys(src_fc, dst, same)
         if job.new_keys != job.keys:
-            _retime_fcurve(dst, job.moved_warp(), job.tmap)
+            _copy_keys(src_fc, dst, same)
+            _retime_fcurve(dst, job.moved_warp(), job.export_tmap)
+        else:
+            _copy_keys(src_fc, dst, job.export_tmap)    # whole frames later when shifted
     if not any(fc.data_path == "scale" for fc in followers):
         # a follower, so that ease-gltf writes τ (a still scale: nothing else changes)
         fc = _new_fcurve(action, proxy, "scale", 0)
         fc.keyframe_points.add(2)
-        fc.keyframe_points[0].co = (job.new_keys[0], 1.0)
-        fc.keyframe_points[1].co = (job.new_keys[-1], 1.0)
+        for kp, x in zip(fc.keyframe_points, (job.new_keys[0], job.new_keys[-1])):
+            x += job.offset
+            kp.co, kp.handle_left, kp.handle_right = (x, 1.0), (x - 1.0, 1.0), (x + 1.0, 1.0)
+            kp.interpolation = 'LINEAR'
+        fc.update()
     return proxy
 
 
@@ -426,11 +504,14 @@ def _make_rig_proxy(job, scene):
     proxy.constraints.clear()
     ad = proxy.animation_data
     action = job.src
-    if job.new_keys != job.keys:
+    if job.new_keys != job.keys or job.offset:
         action = job.src.copy()
         job.proxy_action = action
         for fc in action_fcurves(action, slot_in(action, job.slot_id)):
-            _retime_fcurve(fc, job.moved_warp(), job.tmap)
+            if job.new_keys != job.keys:
+                _retime_fcurve(fc, job.moved_warp(), job.export_tmap)
+            else:
+                _shift_keys(fc, job.offset)
     _assign(proxy, action, job.slot_id)
     ad.use_nla = False
     return proxy
@@ -590,6 +671,7 @@ def _make_eased_action(job):
             and old.users == 0:
         bpy.data.actions.remove(old)
     new.name = src.name + EASED_SUFFIX
+    new[DIGEST_KEY] = keys_digest(new, job.slot_id)
     return new
 
 
@@ -630,10 +712,21 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
     else:
         cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
                                 first.key_seconds, first.accels, accel)
-    report = core.run_binary(cmd)
+    names = {j.node: j.obj.name for j in members}
+    if first.rig:
+        names = {first.proxy.name: first.obj.name}
+    try:
+        report = core.run_binary(cmd)
+    except EaseError as exc:
+        raise EaseError(core.blender_words(str(exc), names)) from None
     runs.append({"command": cmd, "objects": {j.node: j.obj.name for j in members}, "report": report})
+    t0 = None if first.exported_times is None else first.exported_times[0]
+
+    def frame_of(t):
+        return first.new_keys[0] + (t - t0) * rate
+
     for w in report.get("warnings") or []:
-        warnings.append(str(w))
+        warnings.append(core.blender_words(w, names, frame_of if t0 is not None else None))
     out_glb = None
     for job in members:
         _read_warp(job, report, rate)
@@ -669,12 +762,13 @@ def _exported_times(jobs, exported, what):
         job.exported_times = exported[job.node][0]
 
 
-def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None):
+def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, discard_edits=False):
     """Ease the location keys of `objects`; return the summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
     default: the object's own "use per-subsequence values" toggle. keep_dir: a folder the
-    temporary files are copied to (for tests and bug reports). Raises EaseError.
+    temporary files are copied to (for tests and bug reports). An eased action edited since
+    it was made is not replaced unless discard_edits. Raises EaseError.
     """
     if per_subsequence is None:
         def per_subsequence(o):
@@ -682,6 +776,8 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None):
     scene = context.scene
     fps = scene_fps(scene)
     warnings = []
+    if not discard_edits:
+        refuse_edited(objects, "easing again")
     jobs = _jobs(objects, per_subsequence, warnings)
     if not jobs:
         raise EaseError("no selected object has location keys to ease" +
@@ -757,6 +853,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None):
             "frames": len(job.frames),
             "subsequences": ch.get("subsequences", []),
             "followers": job.warp is not None,
+            "export_offset": job.offset,     # frames added for the export (no time before 0)
         }
         info["speed_key_frames"], info["new_speed_key_frames"] = job.speed_key_frames(rate)
         if job.rig:
@@ -768,11 +865,15 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None):
     return summary
 
 
-def restore(obj):
-    """Put the source action back on an object that has an eased one; returns the source or None."""
+def restore(obj, discard_edits=False):
+    """Put the source action back on an object that has an eased one; returns the source or None.
+
+    Raises EaseError when the eased action was edited (unless discard_edits)."""
     src, ident, current = source_action(obj)
     if src is None or current is None or src == current:
         return None
+    if not discard_edits:
+        refuse_edited([obj], "Restore Original")
     _assign(obj, src, ident)
     if current.users == 0:
         bpy.data.actions.remove(current)

@@ -1,6 +1,7 @@
 """Operators: Apply Easing, Refresh from Keys, Restore Original."""
 
 import bpy
+from bpy.props import BoolProperty
 
 from . import engine
 from .core import EaseError, measured_line
@@ -34,7 +35,8 @@ def _apply(op, context):
     objects = _eligible(context)
     if not objects:
         raise EaseError("select the objects whose location keys should be eased")
-    summary = engine.apply(context, objects, accel, engine.preferred_binary(context))
+    summary = engine.apply(context, objects, accel, engine.preferred_binary(context),
+                           discard_edits=op.discard_edits)
     if not summary["objects"]:
         raise EaseError("nothing was eased: " + "; ".join(summary["warnings"]))
     for w in summary["warnings"]:
@@ -51,12 +53,35 @@ def _refresh(op, context):
 
 
 def _restore(op, context):
-    restored = [o.name for o in context.selected_objects if engine.restore(o) is not None]
+    if not op.discard_edits:
+        engine.refuse_edited(context.selected_objects, "Restore Original")
+    restored = [o.name for o in context.selected_objects
+                if engine.restore(o, discard_edits=True) is not None]
     if not restored:
         op.report({'WARNING'}, "no selected object has an eased action")
         return {'CANCELLED'}
     op.report({'INFO'}, "Restored " + ", ".join(restored))
     return {'FINISHED'}
+
+
+DISCARD = dict(name="Discard Edits", default=False, options={'SKIP_SAVE'},
+               description="Replace an eased action even when its keys were edited after easing "
+               "(the edits are lost; Undo brings them back)")
+
+
+def _ask_if_edited(op, context, event, doing):
+    """Ask before an edited eased action is replaced; None when nothing was edited."""
+    edited = [o for o in context.selected_objects if engine.edited_eased_action(o) is not None]
+    if not edited or op.discard_edits:
+        return None
+    op.discard_edits = True
+    message = (f"The eased action of {', '.join(o.name for o in edited[:3])}"
+               f"{' ...' if len(edited) > 3 else ''} has keys edited after easing: {doing} replaces it")
+    try:
+        return context.window_manager.invoke_confirm(op, event, title="Discard Edits?", message=message,
+                                                     confirm_text="Discard Edits", icon='WARNING')
+    except TypeError:   # Blender before 4.1: no title or message
+        return context.window_manager.invoke_confirm(op, event)
 
 
 class EASE_GLTF_OT_apply(bpy.types.Operator):
@@ -67,6 +92,7 @@ original is kept)"""
     bl_options = {'REGISTER', 'UNDO'}
 
     accel: accel_property("Acceleration", None, ACCEL_DESCRIPTION)
+    discard_edits: BoolProperty(**DISCARD)
 
     @classmethod
     def poll(cls, context):
@@ -74,7 +100,8 @@ original is kept)"""
 
     def invoke(self, context, event):
         self.accel = context.scene.ease_gltf.accel
-        return self.execute(context)
+        asked = _ask_if_edited(self, context, event, "easing again")
+        return asked if asked is not None else self.execute(context)
 
     def execute(self, context):
         return _guarded(self, lambda: _apply(self, context))
@@ -99,6 +126,12 @@ class EASE_GLTF_OT_restore(bpy.types.Operator):
     bl_idname = "ease_gltf.restore"
     bl_label = "Restore Original"
     bl_options = {'REGISTER', 'UNDO'}
+
+    discard_edits: BoolProperty(**DISCARD)
+
+    def invoke(self, context, event):
+        asked = _ask_if_edited(self, context, event, "Restore Original")
+        return asked if asked is not None else self.execute(context)
 
     def execute(self, context):
         return _guarded(self, lambda: _restore(self, context))

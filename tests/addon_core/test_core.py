@@ -343,3 +343,15 @@ def test_programs_that_are_not_ease_gltf(tmp_path):
     for name, body, expected in bad:
         with pytest.raises(core.EaseError, match=expected):
             core.model_of(script(tmp_path, name, body))
+
+
+def test_export_offset_makes_every_frame_non_negative():
+    assert core.export_offset(5.0) == 0.0 and core.export_offset(0.0) == 0.0
+    assert core.export_offset(-10.0) == 10.0 and core.export_offset(-0.5) == 1.0
+
+
+def test_blender_words_drop_flags_and_paths():
+    assert core.blender_words("error: --accels: expected 3 values, got 2") == (
+        "ease-gltf: the per-subsequence A values: expected 3 values, got 2")
+    assert core.blender_words("error: /tmp/x/keys.glb: bad", {}) == "ease-gltf: bad"
+    assert core.blender_words("node ease_gltf_proxy_001 kept", {"ease_gltf_proxy_001": "Ball"}) == "node Ball kept"

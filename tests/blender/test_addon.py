@@ -414,6 +414,7 @@ def _fake_operator(accel=None):
 
     fake = type("Op", (), {})()
     fake.accel = accel if accel is not None else 0.0
+    fake.discard_edits = False
     fake.properties = Props()
     fake.report = lambda kind, msg: reports.append((set(kind), msg))
     return fake, reports
@@ -459,7 +460,7 @@ def test_bad_binary_paths(eased, tmp_path):
     prefs.binary_path = str(tmp_path)
     _assert_clean_error(obj, before, snap, "not found")
     prefs.binary_path = _script(tmp_path, "fails", 'echo "starting" >&2; echo "error: it broke" >&2; exit 1')
-    _assert_clean_error(obj, before, snap, "error: it broke")
+    _assert_clean_error(obj, before, snap, "ease-gltf: it broke")
     prefs.binary_path = _script(tmp_path, "garbage", 'echo "this is not json"; exit 0')
     _assert_clean_error(obj, before, snap, "no readable JSON report")
     prefs.binary_path = _script(tmp_path, "silent", 'exit 3')
@@ -490,8 +491,9 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
     line = eased.core.stderr_line(proc.stderr)
     assert line, proc.stderr
     reported = msg[len("Error: "):].strip()
-    assert reported.replace(str(dummy), "<in>") == line.replace(str(dummy), "<in>") or (
-        line.split(":")[0] == reported.split(":")[0] and "0.9" in reported), (reported, line)
+    assert reported == eased.core.blender_words(line), (reported, line)
+    assert reported.startswith("ease-gltf: the Acceleration: acceleration 0.9 is outside"), reported
+    assert "--" not in reported
     # and through execute(): CANCELLED with one ERROR report
     fake, reports = _fake_operator(accel=0.9)
     assert eased.operators.EASE_GLTF_OT_apply.execute(fake, bpy.context) == {'CANCELLED'}
@@ -790,8 +792,9 @@ def _compare_with_cli(eased, binary, tmp_path, arm, accel, frames_of, between_ke
     imported = U.import_glb(tmp_path / "rig_000_eased.glb", set(ours[frames[0]]))
     assert set(imported) == set(ours[frames[0]])
     worst = 0.0
+    offset = info["export_offset"]       # the file's frames: shifted when keys come before 0
     for f in frames:
-        theirs = U.node_positions(imported, f)
+        theirs = U.node_positions(imported, f + offset)
         for name, p in ours[f].items():
             worst = max(worst, max(abs(a - b) for a, b in zip(p, theirs[name])))
     if between_keys:
@@ -812,7 +815,7 @@ def _compare_with_cli(eased, binary, tmp_path, arm, accel, frames_of, between_ke
             a = U.bone_heads(arm, u)
             arm.animation_data.action = src
             b = U.bone_heads(arm, u)
-            theirs = U.node_positions(imported, h)
+            theirs = U.node_positions(imported, h + offset)
             gltf_like = max(gltf_like, max(max(abs(x - y) for x, y in zip(p, theirs[n])) for n, p in a.items()))
             own = max(own, max(max(abs(x - y) for x, y in zip(p, ours[h][n])) for n, p in b.items()))
         arm.animation_data.action = eased_action
@@ -922,3 +925,125 @@ def test_panel_for_a_rig(eased):
     with pytest.raises(RuntimeError) as err:
         run_apply()
     assert "'Nope' is not a bone" in str(err.value)
+
+
+# --- safe and in Blender's words -----------------------------------------------------------
+
+def test_frames_before_zero(eased):
+    """Keys before frame 0 are shifted for the export (glTF has no negative time) and back."""
+    keys = [(-10, (0.0, 0.0, 0.0)), (2, (2.0, 1.0, 0.0)), (14, (2.0, 3.0, 1.0))]
+    obj = U.make_object("Early", keys)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    before = data_names()
+    assert run_apply(accel=0.25) == {'FINISHED'}
+    check_eased(obj, src, snap, [-10, 2, 14], [-10, 2, 14], 24, last_report(), before)
+    cmd = last_report()["runs"][0]["command"]
+    assert "--keys=0.0,0.5,1.0" in cmd, cmd          # shifted by 10 frames for the file
+
+
+def test_rig_before_zero(eased, binary, tmp_path):
+    arm = U.make_rig()
+    for fc in U.channelbag_fcurves(arm.animation_data.action, arm):
+        for kp in fc.keyframe_points:
+            kp.co[0] -= 20
+            kp.handle_left[0] -= 20
+            kp.handle_right[0] -= 20
+    U.select_only(arm)
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.3, _whole_frames)
+    assert summary["objects"]["Rig"]["new_key_frames"] == [-19, -7, 5, 17]
+    assert summary["objects"]["Rig"]["export_offset"] == 19
+    assert worst <= HEAD_TOL
+
+
+def test_constant_key_among_linear_is_refused(eased):
+    obj = U.make_object("Hold", CASES[24])
+    for fc in U.location_fcurves(obj.animation_data.action, obj):
+        fc.keyframe_points[1].interpolation = 'CONSTANT'
+    U.select_only(obj)
+    snap = U.snapshot(obj.animation_data.action)
+    before = data_names()
+    msg = _assert_clean_error(obj, before, snap, "Constant (stepped) key at frame 13.5")
+    assert "--" not in msg and "STEP" not in msg
+
+
+def test_edits_on_the_eased_action_are_not_thrown_away(eased):
+    obj = U.make_object("Edited", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    assert run_apply(accel=0.25) == {'FINISHED'}
+    eased_action = obj.animation_data.action
+    # renaming either action keeps the link (an ID pointer, not a name)
+    src.name = "Walk"
+    eased_action.name = "Walk (my eased)"
+    assert run_apply(accel=-0.2) == {'FINISHED'}
+    eased_action = obj.animation_data.action
+    assert eased_action["ease_gltf_source"] == src and eased_action.name == "Walk.eased"
+    assert "Walk (my eased)" not in bpy.data.actions
+    # an animator keys a correction on the eased action
+    obj.location = (5, 5, 5)
+    obj.keyframe_insert("location", frame=20)
+    edited = U.snapshot(eased_action)
+    for op in (run_apply, lambda: bpy.ops.ease_gltf.restore('EXEC_DEFAULT')):
+        with pytest.raises(RuntimeError) as err:
+            op()
+        msg = str(err.value)
+        assert "'Walk.eased' was edited after easing" in msg and "--" not in msg, msg
+        assert obj.animation_data.action == eased_action and U.snapshot(eased_action) == edited
+    # confirmed (Discard Edits): Restore puts the renamed source back
+    assert bpy.ops.ease_gltf.restore('EXEC_DEFAULT', discard_edits=True) == {'FINISHED'}
+    assert obj.animation_data.action == src and "Walk.eased" not in bpy.data.actions
+
+
+def test_messages_speak_blender(eased):
+    """The tool's warnings and errors without command-line flags, temporary paths, proxies."""
+    words = eased.core.blender_words
+    leap = ("animation Animation / ease_gltf_proxy_000: τ covers 11.1 steps of the input in the "
+            "output step at 0.542 s: the trajectory pauses ... a speed key-frame there (--keys) avoids it")
+    line = words(leap, {"ease_gltf_proxy_000": "Ball"}, lambda t: 1 + t * 24)
+    assert line.startswith("'Ball': the motion pauses or crawls near frame 14") and "--" not in line
+    short = ("animation 0 sampler 0: 3 of 4 subsequences have no frame between their key-frames "
+             "(keys one frame apart, as in a baked animation): easing cannot act there; choose "
+             "speed key-frames with --keys T1,T2,...")
+    assert "--" not in words(short) and "3 of 4 subsequences" in words(short)
+    err = words("error: /tmp/ease_gltf_x/keys.glb: --driver: no node named 'Hips'")
+    assert err == "ease-gltf: the driver bone: no node named 'Hips'", err
+    # the engine passes the run's warnings through it (proxy -> object, seconds -> frames)
+    src = Path(eased.engine.__file__).read_text()
+    assert "core.blender_words(w, names, frame_of" in src
+
+
+def test_nothing_temporary_left_behind(eased):
+    import tempfile
+    tmp = Path(tempfile.gettempdir())
+    before_dirs = {p.name for p in tmp.glob("ease_gltf_*")}
+    obj = U.make_object("Clean", CASES[24])
+    arm = U.make_rig()
+    U.select_only(obj, arm)
+    before = data_names()
+    assert run_apply(accel=0.2) == {'FINISHED'}
+    after = data_names()
+    new = {k: v - before[k] for k, v in after.items() if v - before[k]}
+    assert new == {"actions": {"CleanAction.eased", arm.animation_data.action.name}}, new
+    assert {p.name for p in tmp.glob("ease_gltf_*")} == before_dirs
+    assert [s.name for s in bpy.data.scenes] == [bpy.context.scene.name]
+
+
+def test_rig_without_location_keys_says_what_to_do(eased):
+    arm = U.make_rig()
+    for fc in list(U.channelbag_fcurves(arm.animation_data.action, arm)):
+        if fc.data_path.endswith(".location"):
+            fc.id_data.layers[0].strips[0].channelbag(arm.animation_data.action_slot).fcurves.remove(fc)
+    U.select_only(arm)
+    snap = U.snapshot(arm.animation_data.action)
+    with pytest.raises(RuntimeError) as err:
+        run_apply(accel=0.2)
+    msg = str(err.value)
+    assert "no bone has location keys" in msg and "key the hips or root bone's location" in msg, msg
+    assert "--" not in msg and U.snapshot(arm.animation_data.action) == snap
+    # in world space a hand moved by its parents can drive the timing
+    arm.ease_gltf.space = 'WORLD'
+    arm.ease_gltf.driver_bone = "Arm"
+    assert run_apply(accel=0.2) == {'FINISHED'}
+    assert last_report()["objects"]["Rig"]["driver"] == "Arm"
