@@ -436,10 +436,32 @@ def measured_line(objects):
 # --------------------------------------------------------------------------------------------
 # The program
 
-def find_binary(pref_path, abspath=None):
-    """Path of the ease-gltf executable: the preference, else $EASE_GLTF_BIN, else PATH.
+def bundled_binary(folder=None):
+    """The program packed inside the extension (scripts/package-addon --bundle), or None.
 
-    abspath: how a preference path is made absolute (Blender's `//` blend-relative paths)."""
+    Made executable when the zip extraction lost its mode bits (Python's zipfile does)."""
+    folder = folder or os.path.dirname(os.path.abspath(__file__))
+    name = BINARY_NAME + (".exe" if os.name == "nt" else "")
+    path = os.path.join(folder, "bin", name)
+    if not os.path.isfile(path):
+        return None
+    if not os.access(path, os.X_OK):
+        try:
+            os.chmod(path, os.stat(path).st_mode | 0o755)
+        except OSError:
+            return None
+    return path
+
+
+def find_binary(pref_path, abspath=None, bundled=None):
+    """Path of the ease-gltf executable: the one bundled in the extension, else the preference,
+    else $EASE_GLTF_BIN, else PATH.
+
+    abspath: how a preference path is made absolute (Blender's `//` blend-relative paths);
+    bundled: the bundled program's path (default: bundled_binary())."""
+    bundled = bundled_binary() if bundled is None else bundled
+    if bundled:
+        return bundled
     path = (pref_path or "").strip()
     origin = "the add-on preferences"
     if not path:
@@ -449,8 +471,8 @@ def find_binary(pref_path, abspath=None):
         found = shutil.which(BINARY_NAME)
         if found:
             return found
-        raise EaseError(f"{BINARY_NAME} not found on PATH: set its path in Preferences > Add-ons > "
-                        f"Ease glTF")
+        raise EaseError(f"the {BINARY_NAME} program was not found: set its path in Preferences > "
+                        f"Add-ons > Ease glTF, or install the extension's build that includes it")
     path = os.path.expanduser(abspath(path) if abspath else path)
     if not os.path.isfile(path):
         found = shutil.which(path) if os.sep not in path else None

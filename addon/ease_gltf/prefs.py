@@ -22,7 +22,8 @@ class EASE_GLTF_AP_preferences(bpy.types.AddonPreferences):
 
     binary_path: StringProperty(
         name="ease-gltf Program", subtype='FILE_PATH', default=_default_binary(),
-        description="Path of the ease-gltf executable (empty: $EASE_GLTF_BIN, then PATH)",
+        description="Path of the ease-gltf executable, used when the extension has none bundled "
+        "(empty: $EASE_GLTF_BIN, then PATH)",
         update=_binary_changed)
 
     def draw(self, context):
@@ -40,7 +41,8 @@ def program_status(pref_path):
         version = core.binary_version(found)
     except core.EaseError as exc:
         return [(str(exc), 'ERROR')]
-    lines = [(f"Using {found} ({core.BINARY_NAME} {version})", 'CHECKMARK')]
+    packed = " bundled with the extension" if found == core.bundled_binary() else ""
+    lines = [(f"Using {found} ({core.BINARY_NAME} {version}{packed})", 'CHECKMARK')]
     try:
         model = core.model_of(found)
     except core.EaseError as exc:

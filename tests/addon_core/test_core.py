@@ -264,7 +264,7 @@ def test_run_binary_errors(tmp_path):
 def test_find_binary(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
     monkeypatch.delenv(core.BINARY_ENV, raising=False)
-    with pytest.raises(core.EaseError, match="not found on PATH"):
+    with pytest.raises(core.EaseError, match="program was not found: set its path"):
         core.find_binary("")
     exe = script(tmp_path, "ease-gltf", "exit 0")
     monkeypatch.setenv(core.BINARY_ENV, exe)
@@ -355,3 +355,18 @@ def test_blender_words_drop_flags_and_paths():
         "ease-gltf: the per-subsequence A values: expected 3 values, got 2")
     assert core.blender_words("error: /tmp/x/keys.glb: bad", {}) == "ease-gltf: bad"
     assert core.blender_words("node ease_gltf_proxy_001 kept", {"ease_gltf_proxy_001": "Ball"}) == "node Ball kept"
+
+
+def test_the_bundled_binary_comes_first_and_is_made_executable(tmp_path, monkeypatch):
+    folder = tmp_path / "ext"
+    (folder / "bin").mkdir(parents=True)
+    exe = folder / "bin" / "ease-gltf"
+    exe.write_text("#!/bin/sh\necho ease-gltf 0.1.0\n")
+    exe.chmod(0o644)                         # as Python's zipfile extracts it
+    found = core.bundled_binary(str(folder))
+    assert found == str(exe) and os.access(found, os.X_OK)
+    other = script(tmp_path, "pref-ease-gltf", "exit 0")
+    monkeypatch.setenv("EASE_GLTF_BIN", other)
+    assert core.find_binary(other, bundled=found) == found        # bundled, then the preference...
+    assert core.find_binary(other) == other
+    assert core.bundled_binary(str(tmp_path / "none")) is None
