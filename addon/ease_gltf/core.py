@@ -68,6 +68,12 @@ def merge_key_frames(frames):
     return out
 
 
+def keys_in(keys, span):
+    """The key frames within span (first, last), ends included (to KEY_MERGE)."""
+    lo, hi = span
+    return [k for k in keys if lo - KEY_MERGE <= k <= hi + KEY_MERGE]
+
+
 def row_gap(frames, old_gap):
     """Frames of a subsequence after the user's F: an unchanged F keeps a fractional gap."""
     if frames == round(old_gap):
@@ -577,6 +583,24 @@ class Model:
         return (f"Average normalized acceleration Δ: > {self.ease_out_above:g} ease-out (accelerating "
                 f"away from a key-frame), < {self.ease_in_below:g} ease-in (decelerating into one), "
                 f"otherwise even")
+
+
+CATEGORY_WORDS = {
+    # the paper's category: (what the animator sees, the speed, Blender's easing of the same)
+    "ease-out": ("slow out of the key", "accelerating", "Ease In"),
+    "ease-in": ("slow into the key", "decelerating", "Ease Out"),
+    "even": ("even spacing", "constant speed", "Linear"),
+    "still": ("still", "not moving", "Constant"),
+}
+
+
+def category_words(category):
+    """A category in both words: "slow out of the key (accelerating; Blender: Ease In)" — the
+    paper's ease-out accelerates away from a key, which Blender's easing calls Ease In."""
+    words = CATEGORY_WORDS.get(category)
+    if words is None:
+        return str(category)
+    return f"{words[0]} ({words[1]}; Blender: {words[2]})"
 
 
 def _is_number(x):

@@ -34,6 +34,7 @@ glTF (x, y, z) -> Blender (x, -z, y).
 
 import hashlib
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -262,10 +263,33 @@ def driver_bone(obj):
     return name, False
 
 
-def object_keys(obj):
+def scope_span(context, obj):
+    """The frames to ease, from the panel's Scope: None (the whole action), the scene's
+    (preview) frame range, or the span of the keys selected in the Graph Editor / Dope Sheet."""
+    settings = context.scene.ease_gltf
+    if settings.scope == 'RANGE':
+        scene = context.scene
+        if scene.use_preview_range:
+            return float(scene.frame_preview_start), float(scene.frame_preview_end)
+        return float(scene.frame_start), float(scene.frame_end)
+    if settings.scope == 'SELECTED':
+        ad = obj.animation_data
+        current = ad.action if ad is not None else None
+        slot = object_slot(obj)
+        frames = [kp.co[0] for fc in (action_fcurves(current, slot) if current else [])
+                  for kp in fc.keyframe_points if kp.select_control_point]
+        if len(frames) < 1:
+            raise EaseError(f"'{obj.name}': no keys are selected (select the keys to ease in the "
+                            f"Graph Editor or Dope Sheet, or set Scope to Whole Action)")
+        return min(frames), max(frames)
+    return None
+
+
+def object_keys(obj, span=None):
     """(source action, slot identifier, location F-curves, key frames); raises EaseError.
 
-    For a rig the location F-curves and key frames are the driver bone's."""
+    For a rig the location F-curves and key frames are the driver bone's. span: (first, last)
+    frame of the keys to ease (None: all)."""
     src, ident, _current = source_action(obj)
     if src is None:
         raise EaseError(f"'{obj.name}' has no animation to ease (no action)")
@@ -292,6 +316,12 @@ def object_keys(obj):
             raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys (only keyed "
                             f"location is eased; its other channels follow)")
     keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
+    if span is not None:
+        if is_rig(obj) and obj.ease_gltf.space == 'WORLD':
+            raise EaseError(f"'{obj.name}': a frame range or selected keys can be eased in the bone's "
+                            f"own space only (set Measured In, or Scope to Whole Action)")
+        keys = core.keys_in(keys, span)
+        what += f" between frames {span[0]:g} and {span[1]:g}"
     if len(keys) < 2:
         raise EaseError(f"'{obj.name}': {what} has fewer than 2 location keys")
     _refuse_mixed_constant(obj, fcs, what)
@@ -312,9 +342,9 @@ def _refuse_mixed_constant(obj, fcs, what):
                         f"hold with two keys")
 
 
-def fill_rows(obj, accel):
+def fill_rows(obj, accel, span=None):
     """Fill the object's per-subsequence list from its location keys (keeps A if the count matches)."""
-    _src, _ident, _fcs, keys = object_keys(obj)
+    _src, _ident, _fcs, keys = object_keys(obj, span)
     settings = obj.ease_gltf
     rows = core.subsequence_rows(keys, [r.accel for r in settings.subsequences], accel)
     settings.subsequences.clear()
@@ -336,9 +366,10 @@ class Job:
 
     rig = False
 
-    def __init__(self, obj, per_subsequence):
+    def __init__(self, obj, per_subsequence, span=None):
         self.obj = obj
-        self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj)
+        self.span = span
+        self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj, span)
         if per_subsequence:
             rows = obj.ease_gltf.subsequences
             core.check_rows(obj.name, [r.start for r in rows], self.keys)
@@ -398,9 +429,9 @@ class RigJob(Job):
 
     rig = True
 
-    def __init__(self, obj, per_subsequence):
+    def __init__(self, obj, per_subsequence, span=None):
         self.driver, self.driver_picked = driver_bone(obj)
-        super().__init__(obj, per_subsequence)
+        super().__init__(obj, per_subsequence, span)
         self.space = obj.ease_gltf.space
         # keys on every frame (a baked or imported animation): ease-gltf finds the key-frames
         self.baked = all(b - a <= 1 + core.KEY_MERGE for a, b in zip(self.keys, self.keys[1:]))
@@ -427,9 +458,13 @@ def _shift_keys(fc, frames):
         kp.handle_right[0] += frames
 
 
-def _copy_keys(src_fc, dst_fc, tmap):
-    dst_fc.keyframe_points.add(len(src_fc.keyframe_points))
-    for s, d in zip(src_fc.keyframe_points, dst_fc.keyframe_points):
+def _copy_keys(src_fc, dst_fc, tmap, span=None):
+    """Copy keys moved by tmap (span: only the keys between its key-frames)."""
+    points = list(src_fc.keyframe_points)
+    if span is not None:
+        points = [p for p in points if span[0] - core.KEY_MERGE <= p.co[0] <= span[1] + core.KEY_MERGE]
+    dst_fc.keyframe_points.add(len(points))
+    for s, d in zip(points, dst_fc.keyframe_points):
         x, y = s.co
         nx, left_x, right_x = tmap.key(x, s.handle_left[0], s.handle_right[0])
         d.interpolation = s.interpolation
@@ -468,7 +503,8 @@ def _make_proxy(job, index, scene):
     job.proxy_action = action
     proxy.animation_data.action = action
     for src_fc in job.fcurves:
-        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.export_tmap)
+        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.export_tmap,
+                   (job.keys[0], job.keys[-1]))
     src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
     wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
                           else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())
@@ -504,13 +540,19 @@ def _make_rig_proxy(job, scene):
     proxy.constraints.clear()
     ad = proxy.animation_data
     action = job.src
-    if job.new_keys != job.keys or job.offset:
+    if job.new_keys != job.keys or job.offset or job.span is not None:
         action = job.src.copy()
         job.proxy_action = action
-        for fc in action_fcurves(action, slot_in(action, job.slot_id)):
+        slot = slot_in(action, job.slot_id)
+        if job.span is not None:     # the driver's track: the keys in scope only
+            for fc in bone_location_fcurves(action, slot, job.driver):
+                for kp in reversed(list(fc.keyframe_points)):
+                    if not job.keys[0] - core.KEY_MERGE <= kp.co[0] <= job.keys[-1] + core.KEY_MERGE:
+                        fc.keyframe_points.remove(kp)
+        for fc in action_fcurves(action, slot):
             if job.new_keys != job.keys:
                 _retime_fcurve(fc, job.moved_warp(), job.export_tmap)
-            else:
+            elif job.offset:
                 _shift_keys(fc, job.offset)
     _assign(proxy, action, job.slot_id)
     ad.use_nla = False
@@ -605,18 +647,44 @@ _KEY_FIELDS = ("interpolation", "easing", "back", "amplitude", "period", "handle
 
 def _retime_fcurve(fc, warp, tmap):
     """Resample one channel of the eased action through τ (core.retimed_keys says where)."""
-    points = fc.keyframe_points
-    old = [dict(co=tuple(k.co), left=tuple(k.handle_left), right=tuple(k.handle_right),
-                **{f: getattr(k, f) for f in _KEY_FIELDS}) for k in points]
+    old = _old_points(fc)
     if len(old) < 2 or len({o["co"][1] for o in old}) == 1:
-        if old and old[-1]["co"][0] > tmap.keys[-1] + core.KEY_MERGE:
-            pass   # still: it shows the same value at every frame, moved or not
-        return
+        return   # still: it shows the same value at every frame, moved or not
     keys = [(o["co"][0], o["co"][1], o["interpolation"]) for o in old]
-    new = core.retimed_keys(keys, warp, tmap, fc.evaluate)
+    new, linear_after = _with_end_keys(core.retimed_keys(keys, warp, tmap, fc.evaluate), old, tmap)
+    _write_points(fc, new, old, linear_after)
+
+
+def _with_end_keys(new, old, tmap):
+    """(new, ends): when keys are kept outside the eased span (a scope), the channel's own keys
+    at the span's ends replace the first / last sample, so that the curve outside keeps its shape
+    (its handles, made FREE); the first one's interpolation becomes LINEAR (into the samples)."""
+    samples = [n for n, (_x, _v, i) in enumerate(new) if i is None]
+    linear_after = set()
+    if not samples:
+        return new, linear_after
+    ends = ((samples[0], tmap.keys[0], any(o["co"][0] < tmap.keys[0] - core.KEY_MERGE for o in old)),
+            (samples[-1], tmap.keys[-1], any(o["co"][0] > tmap.keys[-1] + core.KEY_MERGE for o in old)))
+    for n, frame, kept_outside in ends:
+        j = next((j for j, o in enumerate(old) if abs(o["co"][0] - frame) < core.KEY_MERGE), None)
+        if kept_outside and j is not None:
+            new[n] = (new[n][0], old[j]["co"][1], j)
+            linear_after.add(n)
+    return new, linear_after
+
+
+def _old_points(fc):
+    return [dict(co=tuple(k.co), left=tuple(k.handle_left), right=tuple(k.handle_right),
+                 **{f: getattr(k, f) for f in _KEY_FIELDS}) for k in fc.keyframe_points]
+
+
+def _write_points(fc, new, old, linear_after=()):
+    """Replace an F-curve's keys: [(frame, value, index of an old key to copy or None)]; a None
+    is a LINEAR sample with vector handles; linear_after: positions of end keys (_with_end_keys)."""
+    points = fc.keyframe_points
     points.clear()
     points.add(len(new))
-    for kp, (x, v, i) in zip(points, new):
+    for n, (kp, (x, v, i)) in enumerate(zip(points, new)):
         if i is None:
             kp.co = kp.handle_left = kp.handle_right = (x, v)
             kp.interpolation = 'LINEAR'
@@ -629,25 +697,28 @@ def _retime_fcurve(fc, warp, tmap):
         kp.co = (x, v)
         kp.handle_left = (o["left"][0] + dx, o["left"][1])
         kp.handle_right = (o["right"][0] + dx, o["right"][1])
+        if n in linear_after:
+            # an end key: its handles as they were (automatic ones would follow the samples)
+            kp.handle_left_type = kp.handle_right_type = 'FREE'
+            kp.handle_left = (o["left"][0] + dx, o["left"][1])
+            kp.handle_right = (o["right"][0] + dx, o["right"][1])
+            if new[n - 1][2] is not None if n > 0 else True:
+                kp.interpolation = 'LINEAR'     # the first end: into the samples
     fc.update()
 
 
-def _write_location(fc, frames, values):
+def _write_location(fc, frames, values, tmap):
+    """The eased samples between the key-frames; the keys outside them kept (slope 1)."""
     i = fc.array_index
-    co = []
-    for f, v in zip(frames, values):
-        co.extend((f, v[i]))
-    points = fc.keyframe_points
-    points.clear()
-    points.add(len(frames))
-    points.foreach_set("co", co)
-    points.foreach_set("handle_left", co)
-    points.foreach_set("handle_right", co)
-    for kp in points:
-        kp.interpolation = 'LINEAR'
-        kp.handle_left_type = 'VECTOR'
-        kp.handle_right_type = 'VECTOR'
-    fc.update()
+    old = _old_points(fc)
+    lo, hi = tmap.keys[0], tmap.keys[-1]
+    shift = tmap.new_keys[-1] - hi
+    before = [(o["co"][0], o["co"][1], j) for j, o in enumerate(old) if o["co"][0] < lo - core.KEY_MERGE]
+    after = [(o["co"][0] + shift, o["co"][1], j) for j, o in enumerate(old)
+             if o["co"][0] > hi + core.KEY_MERGE]
+    new, linear_after = _with_end_keys(
+        before + [(f, v[i], None) for f, v in zip(frames, values)] + after, old, tmap)
+    _write_points(fc, new, old, linear_after)
 
 
 def _make_eased_action(job):
@@ -662,7 +733,7 @@ def _make_eased_action(job):
     slot = slot_in(new, job.slot_id)
     if not job.rig:
         for fc in location_fcurves(new, slot):
-            _write_location(fc, job.frames, job.values)
+            _write_location(fc, job.frames, job.values, job.tmap)
     if job.warp is not None:
         for fc in action_fcurves(new, slot):
             if job.follows(fc):
@@ -678,11 +749,12 @@ def _make_eased_action(job):
 # --------------------------------------------------------------------------------------------
 # The whole Apply
 
-def _jobs(objects, per_subsequence, warnings):
+def _jobs(context, objects, per_subsequence, warnings):
     jobs = []
     for obj in objects:
         try:
-            jobs.append((RigJob if is_rig(obj) else Job)(obj, per_subsequence(obj)))
+            span = scope_span(context, obj)
+            jobs.append((RigJob if is_rig(obj) else Job)(obj, per_subsequence(obj), span))
         except EaseError as exc:
             if per_subsequence(obj):
                 raise
@@ -778,7 +850,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
     warnings = []
     if not discard_edits:
         refuse_edited(objects, "easing again")
-    jobs = _jobs(objects, per_subsequence, warnings)
+    jobs = _jobs(context, objects, per_subsequence, warnings)
     if not jobs:
         raise EaseError("no selected object has location keys to ease" +
                         (f" ({warnings[0]})" if len(warnings) == 1 else ""))
@@ -863,6 +935,53 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
                "runs": runs}
     (context.window_manager or bpy.context.window_manager).ease_gltf_last_report = json.dumps(summary)
     return summary
+
+
+def show_motion_paths(context, objects_frames):
+    """Blender's motion paths with frame numbers over the eased range: [(object, bone name or
+    None, (first, last frame))]. Returns what could not be shown (a line per object)."""
+    problems = []
+    view_layer = context.view_layer
+    for obj, bone, (lo, hi) in objects_frames:
+        viz = obj.pose.animation_visualization if bone else obj.animation_visualization
+        mp = viz.motion_path
+        mp.type = 'RANGE'
+        mp.range = 'MANUAL'
+        mp.frame_start, mp.frame_end = int(math.floor(lo)), int(math.ceil(hi))
+        mp.show_frame_numbers = True
+        mp.show_keyframe_highlight = True
+        try:
+            if bone:
+                _bone_path(context, obj, bone)
+            else:
+                with context.temp_override(active_object=obj, object=obj, selected_objects=[obj],
+                                           selected_editable_objects=[obj], view_layer=view_layer):
+                    bpy.ops.object.paths_calculate(display_type='RANGE', range='MANUAL')
+        except (RuntimeError, TypeError, AttributeError) as exc:
+            problems.append(f"'{obj.name}': no motion path ({str(exc).splitlines()[0]})")
+    return problems
+
+
+def _bone_path(context, obj, bone):
+    """The driver bone's path: Blender computes bone paths in Pose Mode for the selected bones,
+    so both are set for the call and put back after it."""
+    view_layer = context.view_layer
+    prev_active, prev_mode = view_layer.objects.active, obj.mode
+    view_layer.objects.active = obj
+    selected = {pb.name: pb.select for pb in obj.pose.bones}
+    try:
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.object.mode_set(mode='POSE')
+        for pb in obj.pose.bones:
+            pb.select = pb.name == bone
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.pose.paths_calculate(display_type='RANGE', range='MANUAL')
+    finally:
+        for pb in obj.pose.bones:
+            pb.select = selected[pb.name]
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.object.mode_set(mode=prev_mode)
+        view_layer.objects.active = prev_active
 
 
 def restore(obj, discard_edits=False):

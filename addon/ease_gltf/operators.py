@@ -39,6 +39,14 @@ def _apply(op, context):
                            discard_edits=op.discard_edits)
     if not summary["objects"]:
         raise EaseError("nothing was eased: " + "; ".join(summary["warnings"]))
+    if context.scene.ease_gltf.show_motion_paths:
+        paths = []
+        for o in objects:
+            info = summary["objects"].get(o.name)
+            if info:
+                span = (info["new_key_frames"][0], info["new_key_frames"][-1])
+                paths.append((o, info.get("driver"), span))
+        summary["warnings"].extend(engine.show_motion_paths(context, paths))
     for w in summary["warnings"]:
         op.report({'WARNING'}, w)
     op.report({'INFO'}, measured_line(summary["objects"]))
@@ -47,7 +55,7 @@ def _apply(op, context):
 
 def _refresh(op, context):
     obj = context.active_object
-    keys = engine.fill_rows(obj, context.scene.ease_gltf.accel)
+    keys = engine.fill_rows(obj, context.scene.ease_gltf.accel, engine.scope_span(context, obj))
     op.report({'INFO'}, f"{obj.name}: {len(keys) - 1} subsequences")
     return {'FINISHED'}
 

@@ -64,6 +64,18 @@ class EASE_GLTF_PG_object(bpy.types.PropertyGroup):
 
 class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):
     accel: accel_property("Acceleration", None)
+    scope: EnumProperty(
+        name="Scope", default='ACTION',
+        items=[('ACTION', "Whole Action", "Every location key of the action"),
+               ('SELECTED', "Selected Keys", "From the first to the last key selected in the Graph "
+                "Editor or Dope Sheet; keys outside are left as they are"),
+               ('RANGE', "Frame Range", "The scene's frame range (the preview range when it is on); "
+                "keys outside are left as they are")],
+        description="Which keys are eased")
+    show_motion_paths: BoolProperty(
+        name="Show Motion Paths", default=True,
+        description="After Apply, show the eased objects' (or driver bones') motion paths with "
+        "frame numbers: the spacing between the dots is the easing")
 
 
 classes = (EASE_GLTF_PG_subsequence, EASE_GLTF_PG_object, EASE_GLTF_PG_scene)

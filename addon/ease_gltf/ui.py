@@ -50,8 +50,11 @@ class EaseSidebarPanel:
         col = layout.column()
         col.prop(settings, "accel", slider=True)
         model, problem = engine.current_model(context)   # the categories are the program's
-        category = model.category(settings.accel) if model is not None else "category unknown"
+        category = (core.category_words(model.category(settings.accel)) if model is not None
+                    else "category unknown")
         col.label(text=f"{category} · {engine.scene_fps(scene):g} fps (scene)")
+        col.prop(settings, "scope")
+        col.prop(settings, "show_motion_paths")
         if problem:
             col.label(text=problem, icon='ERROR')
 
@@ -86,10 +89,14 @@ class EaseSidebarPanel:
         if info:
             res = layout.box()
             res.label(text="Last result (measured Δ)")
+            if info.get("driver"):
+                space = "world space" if info.get("space") == "world" else "its own space"
+                res.label(text=f"Driver: {info['driver']} ({space})", icon='BONE_DATA')
             for i, s in enumerate(info["subsequences"]):
                 m = s.get("measured_accel")
                 text = "-" if m is None else f"{m:+.3f}"
-                res.label(text=f"{i + 1}: {s.get('frames', 0):g} fr  Δ {text}  {s.get('category', '')}")
+                res.label(text=f"{i + 1}: {s.get('frames', 0):g} fr  Δ {text}  "
+                               f"{core.category_words(s.get('category', ''))}")
 
 
 class EASE_GLTF_PT_view3d(EaseSidebarPanel, bpy.types.Panel):

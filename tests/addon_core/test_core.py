@@ -370,3 +370,9 @@ def test_the_bundled_binary_comes_first_and_is_made_executable(tmp_path, monkeyp
     assert core.find_binary(other, bundled=found) == found        # bundled, then the preference...
     assert core.find_binary(other) == other
     assert core.bundled_binary(str(tmp_path / "none")) is None
+
+
+def test_category_words_say_both():
+    assert core.category_words("ease-out") == "slow out of the key (accelerating; Blender: Ease In)"
+    assert core.category_words("ease-in") == "slow into the key (decelerating; Blender: Ease Out)"
+    assert core.keys_in([1.0, 13.0, 25.0, 37.0], (13.0, 30.0)) == [13.0, 25.0]

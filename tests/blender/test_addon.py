@@ -235,7 +235,7 @@ def test_panel_draw_code(eased):
     ops = {c[1] for c in calls if c[0] == "operator"}
     assert {"ease_gltf.apply", "ease_gltf.refresh_subsequences"} <= ops
     props = {c[1] for c in calls if c[0] == "prop"}
-    assert {"accel", "use_per_subsequence"} <= props
+    assert {"accel", "use_per_subsequence", "scope", "show_motion_paths"} <= props
     assert ("template_list", "subsequences") in calls
     # the list rows
     item_calls = []
@@ -253,7 +253,8 @@ def test_panel_draw_code(eased):
     eased.ui.EASE_GLTF_PT_view3d.draw(fake, bpy.context)
     labels = [c[1] for c in calls if c[0] == "label"]
     assert "Eased: DrawnAction.eased" in labels, labels
-    assert sum("ease-out" in t and "Δ" in t for t in labels) == 2, labels
+    assert sum("slow out of the key (accelerating; Blender: Ease In)" in t and "Δ" in t
+               for t in labels) == 2, labels
     # the preferences
     calls.clear()
     prefs_fake = type("A", (), {"layout": RecordingLayout(calls),
@@ -564,11 +565,13 @@ def test_sliders_follow_the_programs_model(eased, binary, tmp_path):
         return [c[1:] for c in calls if c[0] == "label"][:2]
 
     scene.ease_gltf.accel = 0.25
-    assert category_label()[0][0].startswith("even · 24 fps")     # 0.25 < this model's 0.3
+    assert category_label()[0][0].startswith(
+        "even spacing (constant speed; Blender: Linear) · 24 fps")    # 0.25 < this model's 0.3
     U.addon_prefs().binary_path = binary
     lo, hi = U.binary_model()["accepted_range"]
     assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
-    assert category_label()[0][0].startswith("ease-out · 24 fps")
+    assert category_label()[0][0].startswith(
+        "slow out of the key (accelerating; Blender: Ease In) · 24 fps")
     # no program: the category is unknown and the panel says why; the range stays the last one
     U.addon_prefs().binary_path = str(tmp_path / "missing")
     first, second = category_label()
@@ -1047,3 +1050,96 @@ def test_rig_without_location_keys_says_what_to_do(eased):
     arm.ease_gltf.driver_bone = "Arm"
     assert run_apply(accel=0.2) == {'FINISHED'}
     assert last_report()["objects"]["Rig"]["driver"] == "Arm"
+
+
+# --- scope and seeing the spacing ----------------------------------------------------------
+
+SCOPE_KEYS = [(1, (0, 0, 0)), (13, (2, 0, 0)), (25, (2, 2, 0)), (37, (0, 2, 1)), (49, (0, 0, 0))]
+
+
+def _outside_unchanged(obj, src, frames):
+    eased_action = obj.animation_data.action
+    ours = [U.location_at(obj, f) for f in frames]
+    rot = []
+    for f in frames:
+        U.location_at(obj, f)
+        rot.append(tuple(obj.rotation_euler))
+    theirs = U.evaluate_action(obj, src, frames)
+    obj.animation_data.action = src
+    src_rot = []
+    for f in frames:
+        U.location_at(obj, f)
+        src_rot.append(tuple(obj.rotation_euler))
+    obj.animation_data.action = eased_action
+    for a, b in zip(ours + rot, theirs + src_rot):
+        assert a == pytest.approx(b, abs=1e-6)
+
+
+@pytest.mark.parametrize("scope", ["RANGE", "SELECTED"])
+def test_scope(eased, scope):
+    scene = bpy.context.scene
+    obj = U.make_object("Scoped", SCOPE_KEYS)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    scene.ease_gltf.scope = scope
+    if scope == "RANGE":
+        scene.use_preview_range = True
+        scene.frame_preview_start, scene.frame_preview_end = 13, 37
+    else:
+        for fc in U.channelbag_fcurves(src, obj):
+            for kp in fc.keyframe_points:
+                kp.select_control_point = kp.co[0] in (13, 37)
+    assert run_apply(accel=0.3) == {'FINISHED'}
+    summary = last_report()
+    info = summary["objects"]["Scoped"]
+    assert info["key_frames"] == [13, 25, 37]
+    assert [s["category"] for s in info["subsequences"]] == ["ease-out", "ease-out"]
+    assert U.snapshot(src) == snap
+    # outside the scope: location and rotation as they were
+    _outside_unchanged(obj, src, [1, 4.5, 7, 12, 38, 44, 49])
+    # inside: eased (spacing changed), key poses kept, Δ measured in Blender as reported
+    frames = list(range(13, 38))
+    positions = [U.location_at(obj, f) for f in frames]
+    measured = U.subsequence_measures(frames, positions, [13, 25, 37], 24)
+    for m, s in zip(measured, info["subsequences"]):
+        assert m == pytest.approx(s["measured_accel"], abs=DELTA_TOL)
+    assert U.location_at(obj, 25) == pytest.approx((2, 2, 0), abs=1e-6)
+
+
+def test_scope_on_a_rig(eased, binary, tmp_path):
+    scene = bpy.context.scene
+    arm = U.make_rig()
+    U.select_only(arm)
+    scene.ease_gltf.scope = 'RANGE'
+    scene.use_preview_range = True
+    scene.frame_preview_start, scene.frame_preview_end = 13, 37
+    src = arm.animation_data.action
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.3,
+                                          lambda lo, hi: list(range(13, 38)))
+    assert summary["objects"]["Rig"]["key_frames"] == [13, 25, 37]
+    assert worst <= HEAD_TOL
+    eased_action = arm.animation_data.action
+    outside = [1, 5, 9, 12]
+    ours = [U.bone_heads(arm, f) for f in outside]
+    arm.animation_data.action = src
+    theirs = [U.bone_heads(arm, f) for f in outside]
+    arm.animation_data.action = eased_action
+    for a, b in zip(ours, theirs):
+        for name in a:
+            assert a[name] == pytest.approx(b[name], abs=1e-6)
+
+
+def test_motion_paths_show_the_spacing(eased):
+    scene = bpy.context.scene
+    obj = U.make_object("Pathed", CASES[24])
+    arm = U.make_rig()
+    U.select_only(obj, arm)
+    assert scene.ease_gltf.show_motion_paths
+    assert run_apply(accel=0.3) == {'FINISHED'}
+    assert obj.motion_path is not None and len(obj.motion_path.points) == 45
+    assert obj.animation_visualization.motion_path.show_frame_numbers
+    hips = arm.pose.bones["Hips"]
+    assert hips.motion_path is not None and len(hips.motion_path.points) == 37
+    # the path's dots are the eased positions
+    assert tuple(obj.motion_path.points[10].co) == pytest.approx(U.location_at(obj, 11), abs=1e-5)
