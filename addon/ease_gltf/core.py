@@ -263,6 +263,78 @@ def retimed_keys(keys, warp, tmap, evaluate):
 
 
 # --------------------------------------------------------------------------------------------
+# Refinable output: Bezier keys at the key-frames (more only where needed)
+
+BEZIER_TOL = 1e-3            # relative to max(1, the channel's value range)
+
+
+def _bezier_basis(t):
+    u = 1.0 - t
+    return u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t
+
+
+def fit_segment(frames, values, i, j):
+    """The inner control values (c1, c2) of one Bezier segment from sample i to sample j, handles
+    at 1/3 and 2/3 of the frames (then the curve's value is a cubic in the frame): least squares
+    over the samples between; and the largest error there."""
+    a, b = frames[i], frames[j]
+    y0, y1 = values[i], values[j]
+    rows = []
+    for k in range(i + 1, j):
+        t = (frames[k] - a) / (b - a)
+        b0, b1, b2, b3 = _bezier_basis(t)
+        rows.append((b1, b2, values[k] - b0 * y0 - b3 * y1, k))
+    c1, c2 = y0 + (y1 - y0) / 3, y0 + 2 * (y1 - y0) / 3
+    if len(rows) >= 2:
+        s11 = sum(r[0] * r[0] for r in rows)
+        s12 = sum(r[0] * r[1] for r in rows)
+        s22 = sum(r[1] * r[1] for r in rows)
+        r1 = sum(r[0] * r[2] for r in rows)
+        r2 = sum(r[1] * r[2] for r in rows)
+        det = s11 * s22 - s12 * s12
+        if abs(det) > 1e-15:
+            c1, c2 = (r1 * s22 - r2 * s12) / det, (s11 * r2 - s12 * r1) / det
+    worst, at = 0.0, None
+    for b1, b2, rhs, k in rows:
+        err = abs(b1 * c1 + b2 * c2 - rhs)
+        if err > worst:
+            worst, at = err, k
+    return c1, c2, worst, at
+
+
+def bezier_keys(frames, values, keep, tol=None):
+    """Bezier keys that reproduce samples (frames, values) within tol: a key at every frame of
+    `keep` (the key-frames) and at the ends, more where a segment is off by more than tol (split
+    in halves). Returns [(frame, value, (left x, left y), (right x, right y))]."""
+    if tol is None:
+        tol = BEZIER_TOL * max(1.0, max(values) - min(values))
+    n = len(frames)
+    breaks = sorted({0, n - 1} | {k for k in range(n) if any(abs(frames[k] - f) < FRAME_SNAP for f in keep)})
+    segments = []
+    stack = list(zip(breaks, breaks[1:]))[::-1]
+    while stack:
+        i, j = stack.pop()
+        c1, c2, worst, at = fit_segment(frames, values, i, j)
+        if worst > tol and at is not None:
+            mid = (i + j) // 2          # halves: fewer keys than splitting at the worst sample
+            stack += [(mid, j), (i, mid)]
+            continue
+        segments.append((i, j, c1, c2))
+    segments.sort()
+    keys = []
+    for i, j, c1, c2 in segments:
+        a, b = frames[i], frames[j]
+        right = (a + (b - a) / 3, c1)
+        left_next = (b - (b - a) / 3, c2)
+        if keys:
+            keys[-1] = (keys[-1][0], keys[-1][1], keys[-1][2], right)
+        else:
+            keys.append((a, values[i], (a - (b - a) / 3, values[i]), right))
+        keys.append((b, values[j], left_next, (b + (b - a) / 3, values[j])))
+    return keys
+
+
+# --------------------------------------------------------------------------------------------
 # Frames <-> glTF seconds
 
 def export_rate(spans, fps, candidates):

@@ -392,6 +392,7 @@ class Job:
         self.frames = None
         self.values = None
         self.warp = None             # core.Warp: τ of this object (None: nothing follows)
+        self.rate = None             # frames per second of the exported file
 
     def exported_fcurves(self):
         """The source F-curves the export carries (a proxy's: location, rotation, scale)."""
@@ -645,14 +646,14 @@ _KEY_FIELDS = ("interpolation", "easing", "back", "amplitude", "period", "handle
                "handle_right_type")
 
 
-def _retime_fcurve(fc, warp, tmap):
+def _retime_fcurve(fc, warp, tmap, keep=None):
     """Resample one channel of the eased action through τ (core.retimed_keys says where)."""
     old = _old_points(fc)
     if len(old) < 2 or len({o["co"][1] for o in old}) == 1:
         return   # still: it shows the same value at every frame, moved or not
     keys = [(o["co"][0], o["co"][1], o["interpolation"]) for o in old]
     new, linear_after = _with_end_keys(core.retimed_keys(keys, warp, tmap, fc.evaluate), old, tmap)
-    _write_points(fc, new, old, linear_after)
+    _write_points(fc, new, old, linear_after, keep)
 
 
 def _with_end_keys(new, old, tmap):
@@ -678,13 +679,46 @@ def _old_points(fc):
                  **{f: getattr(k, f) for f in _KEY_FIELDS}) for k in fc.keyframe_points]
 
 
-def _write_points(fc, new, old, linear_after=()):
+def _as_bezier(new, keep):
+    """Runs of samples in `new` replaced by Bezier keys at the key-frames `keep` (more where
+    needed, core.bezier_keys); such a key's third field is ("BEZIER", left, right)."""
+    out, run = [], []
+
+    def flush():
+        if len(run) >= 2:
+            for x, v, left, right in core.bezier_keys([e[0] for e in run], [e[1] for e in run], keep):
+                out.append((x, v, ("BEZIER", left, right)))
+        else:
+            out.extend(run)
+        run.clear()
+
+    for e in new:
+        if e[2] is None:
+            run.append(e)
+        else:
+            flush()
+            out.append(e)
+    flush()
+    return out
+
+
+def _write_points(fc, new, old, linear_after=(), keep=None):
     """Replace an F-curve's keys: [(frame, value, index of an old key to copy or None)]; a None
-    is a LINEAR sample with vector handles; linear_after: positions of end keys (_with_end_keys)."""
+    is a LINEAR sample with vector handles; linear_after: positions of end keys (_with_end_keys);
+    keep: the key-frames, to write the samples as Bezier keys there (None: baked samples)."""
+    if keep is not None:
+        ends = {new[n][0] for n in linear_after}
+        new = _as_bezier(new, keep)
+        linear_after = {n for n, e in enumerate(new) if isinstance(e[2], int) and e[0] in ends}
     points = fc.keyframe_points
     points.clear()
     points.add(len(new))
     for n, (kp, (x, v, i)) in enumerate(zip(points, new)):
+        if isinstance(i, tuple):
+            kp.interpolation = 'BEZIER'
+            kp.handle_left_type = kp.handle_right_type = 'FREE'
+            kp.co, kp.handle_left, kp.handle_right = (x, v), i[1], i[2]
+            continue
         if i is None:
             kp.co = kp.handle_left = kp.handle_right = (x, v)
             kp.interpolation = 'LINEAR'
@@ -707,7 +741,7 @@ def _write_points(fc, new, old, linear_after=()):
     fc.update()
 
 
-def _write_location(fc, frames, values, tmap):
+def _write_location(fc, frames, values, tmap, keep=None):
     """The eased samples between the key-frames; the keys outside them kept (slope 1)."""
     i = fc.array_index
     old = _old_points(fc)
@@ -718,10 +752,10 @@ def _write_location(fc, frames, values, tmap):
              if o["co"][0] > hi + core.KEY_MERGE]
     new, linear_after = _with_end_keys(
         before + [(f, v[i], None) for f, v in zip(frames, values)] + after, old, tmap)
-    _write_points(fc, new, old, linear_after)
+    _write_points(fc, new, old, linear_after, keep)
 
 
-def _make_eased_action(job):
+def _make_eased_action(job, bezier=False):
     obj = job.obj
     old = obj.animation_data.action
     src = job.src
@@ -731,13 +765,14 @@ def _make_eased_action(job):
     new.use_fake_user = False
     _assign(obj, new, job.slot_id)
     slot = slot_in(new, job.slot_id)
+    keep = job.speed_key_frames(job.rate)[1] if bezier else None
     if not job.rig:
         for fc in location_fcurves(new, slot):
-            _write_location(fc, job.frames, job.values, job.tmap)
+            _write_location(fc, job.frames, job.values, job.tmap, keep)
     if job.warp is not None:
         for fc in action_fcurves(new, slot):
             if job.follows(fc):
-                _retime_fcurve(fc, job.warp, job.tmap)
+                _retime_fcurve(fc, job.warp, job.tmap, keep)
     if old is not None and old != src and old != new and linked_source(old) is not None \
             and old.users == 0:
         bpy.data.actions.remove(old)
@@ -801,6 +836,7 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
         warnings.append(core.blender_words(w, names, frame_of if t0 is not None else None))
     out_glb = None
     for job in members:
+        job.rate = rate
         _read_warp(job, report, rate)
         if job.rig:
             if job.warp is None:
@@ -834,13 +870,15 @@ def _exported_times(jobs, exported, what):
         job.exported_times = exported[job.node][0]
 
 
-def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, discard_edits=False):
+def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, discard_edits=False,
+          bezier=False):
     """Ease the location keys of `objects`; return the summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
     default: the object's own "use per-subsequence values" toggle. keep_dir: a folder the
     temporary files are copied to (for tests and bug reports). An eased action edited since
-    it was made is not replaced unless discard_edits. Raises EaseError.
+    it was made is not replaced unless discard_edits. bezier: Bezier keys at the key-frames
+    (within core.BEZIER_TOL) instead of one LINEAR key per frame. Raises EaseError.
     """
     if per_subsequence is None:
         def per_subsequence(o):
@@ -914,7 +952,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
     for job in jobs:
         if job.frames is None:
             continue
-        new = _make_eased_action(job)
+        new = _make_eased_action(job, bezier)
         ch = job.report_channel or {}
         info = {
             "source_action": job.src.name,
@@ -926,6 +964,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
             "subsequences": ch.get("subsequences", []),
             "followers": job.warp is not None,
             "export_offset": job.offset,     # frames added for the export (no time before 0)
+            "output": "bezier" if bezier else "baked",
         }
         info["speed_key_frames"], info["new_speed_key_frames"] = job.speed_key_frames(rate)
         if job.rig:

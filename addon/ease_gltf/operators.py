@@ -36,7 +36,8 @@ def _apply(op, context):
     if not objects:
         raise EaseError("select the objects whose location keys should be eased")
     summary = engine.apply(context, objects, accel, engine.preferred_binary(context),
-                           discard_edits=op.discard_edits)
+                           discard_edits=op.discard_edits,
+                           bezier=context.scene.ease_gltf.output == 'BEZIER')
     if not summary["objects"]:
         raise EaseError("nothing was eased: " + "; ".join(summary["warnings"]))
     if context.scene.ease_gltf.show_motion_paths:

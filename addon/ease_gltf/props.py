@@ -72,6 +72,13 @@ class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):
                ('RANGE', "Frame Range", "The scene's frame range (the preview range when it is on); "
                 "keys outside are left as they are")],
         description="Which keys are eased")
+    output: EnumProperty(
+        name="Keys", default='BAKED',
+        items=[('BAKED', "Every Frame", "One Linear key per frame (the eased spacing exactly)"),
+               ('BEZIER', "Bezier at Key-Frames", "Bezier keys at the key-frames, more only where "
+                "needed, reproducing every frame within 1e-3 of the channel's range (refine them "
+                "in the Graph Editor)")],
+        description="How the eased result is keyed")
     show_motion_paths: BoolProperty(
         name="Show Motion Paths", default=True,
         description="After Apply, show the eased objects' (or driver bones') motion paths with "

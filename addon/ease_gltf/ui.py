@@ -54,6 +54,7 @@ class EaseSidebarPanel:
                     else "category unknown")
         col.label(text=f"{category} · {engine.scene_fps(scene):g} fps (scene)")
         col.prop(settings, "scope")
+        col.prop(settings, "output")
         col.prop(settings, "show_motion_paths")
         if problem:
             col.label(text=problem, icon='ERROR')

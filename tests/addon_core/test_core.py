@@ -376,3 +376,25 @@ def test_category_words_say_both():
     assert core.category_words("ease-out") == "slow out of the key (accelerating; Blender: Ease In)"
     assert core.category_words("ease-in") == "slow into the key (decelerating; Blender: Ease Out)"
     assert core.keys_in([1.0, 13.0, 25.0, 37.0], (13.0, 30.0)) == [13.0, 25.0]
+
+
+def test_bezier_keys_reproduce_the_samples_within_the_tolerance():
+    import math
+    frames = [float(f) for f in range(1, 50)]
+    # a cubic in the frame between key-frames 1, 25, 49: exact with keys at the key-frames only
+    values = [((f - 1) / 24) ** 3 if f <= 25 else 1 + (f - 25) / 24 for f in frames]
+    keys = core.bezier_keys(frames, values, [1.0, 25.0, 49.0])
+    assert [k[0] for k in keys] == [1.0, 25.0, 49.0]
+
+    def evaluate(keys, h):
+        for (a, ya, _l, r), (b, yb, l2, _r) in zip(keys, keys[1:]):
+            if a <= h <= b:
+                t = (h - a) / (b - a)
+                b0, b1, b2, b3 = core._bezier_basis(t)
+                return b0 * ya + b1 * r[1] + b2 * l2[1] + b3 * yb
+    assert max(abs(evaluate(keys, f) - v) for f, v in zip(frames, values)) < 1e-12
+    # not a cubic: more keys, each within the tolerance
+    values = [math.sin(f / 4) for f in frames]
+    keys = core.bezier_keys(frames, values, [1.0, 49.0], tol=1e-4)
+    assert 2 < len(keys) < 20
+    assert max(abs(evaluate(keys, f) - v) for f, v in zip(frames, values)) <= 1e-4

@@ -235,7 +235,7 @@ def test_panel_draw_code(eased):
     ops = {c[1] for c in calls if c[0] == "operator"}
     assert {"ease_gltf.apply", "ease_gltf.refresh_subsequences"} <= ops
     props = {c[1] for c in calls if c[0] == "prop"}
-    assert {"accel", "use_per_subsequence", "scope", "show_motion_paths"} <= props
+    assert {"accel", "use_per_subsequence", "scope", "output", "show_motion_paths"} <= props
     assert ("template_list", "subsequences") in calls
     # the list rows
     item_calls = []
@@ -1143,3 +1143,54 @@ def test_motion_paths_show_the_spacing(eased):
     assert hips.motion_path is not None and len(hips.motion_path.points) == 37
     # the path's dots are the eased positions
     assert tuple(obj.motion_path.points[10].co) == pytest.approx(U.location_at(obj, 11), abs=1e-5)
+
+
+# --- refinable output ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("kind", ["object", "rig"])
+def test_bezier_output_reproduces_the_baked_result(eased, kind):
+    """Keys: Bezier at Key-Frames: a few keys per channel (the key-frames, more where needed),
+    every frame within 1e-3 of the channel's range of the baked result, and the measured Δ."""
+    scene = bpy.context.scene
+    obj = _squash_ball("BEZIER") if kind == "object" else U.make_rig()
+    U.select_only(obj)
+    scene.ease_gltf.accel = 0.3
+
+    def per_frame():
+        out = []
+        for f in range(1, 38):
+            U.location_at(obj, f)
+            if kind == "object":
+                out.append(tuple(obj.location) + tuple(obj.scale) + tuple(obj.rotation_euler))
+            else:
+                out.append(tuple(x for p in U.bone_heads(obj, f).values() for x in p))
+        return out
+
+    assert run_apply() == {'FINISHED'}
+    baked = per_frame()
+    baked_counts = {(fc.data_path, fc.array_index): len(fc.keyframe_points)
+                    for fc in U.channelbag_fcurves(obj.animation_data.action, obj)}
+    scene.ease_gltf.output = 'BEZIER'
+    assert run_apply() == {'FINISHED'}
+    info = last_report()["objects"][obj.name]
+    assert info["output"] == "bezier"
+    fcs = U.channelbag_fcurves(obj.animation_data.action, obj)
+    moving = [fc for fc in fcs if baked_counts[(fc.data_path, fc.array_index)] > 5]
+    assert moving
+    for fc in moving:
+        frames = [kp.co[0] for kp in fc.keyframe_points]
+        assert {1.0, 13.0, 25.0, 37.0} <= set(frames), frames
+        assert len(frames) <= 12 and all(kp.interpolation == 'BEZIER' for kp in fc.keyframe_points[:-1])
+    now = per_frame()
+    extent = max(1.0, max(max(abs(x) for x in row) for row in baked))
+    worst = max(abs(a - b) for r0, r1 in zip(baked, now) for a, b in zip(r0, r1))
+    print(f"{kind}: {sum(len(fc.keyframe_points) for fc in moving)} Bezier keys on {len(moving)} channels "
+          f"(baked: {sum(baked_counts[(fc.data_path, fc.array_index)] for fc in moving)}), "
+          f"largest difference {worst:.2e}")
+    assert worst <= 1e-3 * extent * 3     # channels' tolerances compose through the bone chain
+    if kind == "object":
+        frames = list(range(1, 38))
+        positions = [U.location_at(obj, f) for f in frames]
+        measured = U.subsequence_measures(frames, positions, [1, 13, 25, 37], 24)
+        for m, s in zip(measured, info["subsequences"]):
+            assert m == pytest.approx(s["measured_accel"], abs=5e-3), (measured, info["subsequences"])
