@@ -976,6 +976,60 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
     return summary
 
 
+class Preview:
+    """A live preview of Δ (the modal Ease Interactively): show(Δ) eases the objects again at
+    once; commit() keeps the last result, cancel() puts back the actions they had before and
+    removes every action the preview made. The actions assigned at the start are protected
+    (fake user) meanwhile, so replacing an earlier eased action does not delete it."""
+
+    def __init__(self, context, objects):
+        refuse_edited(objects, "easing interactively")
+        self.context = context
+        self.objects = [o for o in objects if o.animation_data is not None and o.animation_data.action]
+        self.binary = preferred_binary(context)
+        self.before = {}
+        for o in self.objects:
+            slot = object_slot(o)
+            act = o.animation_data.action
+            self.before[o.name] = (o, act, slot.identifier if slot is not None else None, act.use_fake_user)
+            act.use_fake_user = True
+        self.last = None
+        self.summary = None
+        self.error = None
+
+    def show(self, accel):
+        """Ease with Δ = accel; returns the summary, or None (the error is kept in .error)."""
+        try:
+            self.summary = apply(self.context, self.objects, accel, self.binary)
+        except EaseError as exc:
+            self.error = str(exc)
+            return None
+        self.error = None
+        self.last = accel
+        return self.summary
+
+    def _release(self):
+        for _o, act, _slot, fake in self.before.values():
+            act.use_fake_user = fake
+
+    def commit(self):
+        """Keep the last result; an earlier eased action it replaced is removed, as Apply does."""
+        self._release()
+        for o, act, _slot, _fake in self.before.values():
+            if act != o.animation_data.action and linked_source(act) is not None and act.users == 0:
+                bpy.data.actions.remove(act)
+
+    def cancel(self):
+        """The actions from before the preview, and no action it made."""
+        made = {o.animation_data.action for o, *_ in self.before.values()}
+        for o, act, slot, _fake in self.before.values():
+            _assign(o, act, slot)
+        self._release()
+        for act in made:
+            if act is not None and linked_source(act) is not None and act.users == 0:
+                bpy.data.actions.remove(act)
+
+
 def show_motion_paths(context, objects_frames):
     """Blender's motion paths with frame numbers over the eased range: [(object, bone name or
     None, (first, last frame))]. Returns what could not be shown (a line per object)."""

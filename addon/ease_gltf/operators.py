@@ -1,9 +1,9 @@
-"""Operators: Apply Easing, Refresh from Keys, Restore Original."""
+"""Operators: Apply Easing, Refresh from Keys, Restore Original, Ease Interactively (live preview)."""
 
 import bpy
 from bpy.props import BoolProperty
 
-from . import engine
+from . import core, engine
 from .core import EaseError, measured_line
 from .props import accel_property
 
@@ -146,7 +146,71 @@ class EASE_GLTF_OT_restore(bpy.types.Operator):
         return _guarded(self, lambda: _restore(self, context))
 
 
-classes = (EASE_GLTF_OT_apply, EASE_GLTF_OT_refresh, EASE_GLTF_OT_restore)
+DRAG_PIXELS = 600.0    # a drag across this many pixels spans the whole Δ range
+
+
+class EASE_GLTF_OT_interactive(bpy.types.Operator):
+    """Drag left and right to change Δ and see the eased motion at once (as a tween machine): click or Enter applies, right-click or Esc puts back what was there"""
+    bl_idname = "ease_gltf.interactive"
+    bl_label = "Ease Interactively"
+    bl_options = {'REGISTER', 'UNDO', 'BLOCKING'}
+
+    def invoke(self, context, event):
+        objects = _eligible(context)
+        if not objects:
+            self.report({'ERROR'}, "select the objects whose location keys should be eased")
+            return {'CANCELLED'}
+        try:
+            self._preview = engine.Preview(context, objects)
+        except EaseError as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        model, _problem = engine.current_model(context)
+        self._model = model
+        self._range = model.accepted_range if model is not None else (-1.0, 1.0)
+        self._x0 = event.mouse_x
+        self._a0 = context.scene.ease_gltf.accel
+        self._show(context, self._a0)
+        context.window_manager.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def _show(self, context, accel):
+        summary = self._preview.show(accel)
+        words = core.category_words(self._model.category(accel)) if self._model is not None else ""
+        if summary is None:
+            text = f"Δ {accel:+.3f}: {self._preview.error}"
+        else:
+            text = f"Δ {accel:+.3f} {words} · {measured_line(summary['objects'])}"
+        if context.area is not None:
+            context.area.header_text_set(text + "  |  click / Enter: apply · right-click / Esc: cancel")
+
+    def _end(self, context):
+        if context.area is not None:
+            context.area.header_text_set(None)
+
+    def modal(self, context, event):
+        if event.type == 'MOUSEMOVE':
+            lo, hi = self._range
+            accel = self._a0 + (event.mouse_x - self._x0) * (hi - lo) / DRAG_PIXELS
+            accel = round(min(hi, max(lo, accel)), 3)
+            if accel != self._preview.last:
+                self._show(context, accel)
+        elif event.type in {'LEFTMOUSE', 'RET', 'NUMPAD_ENTER'} and event.value == 'PRESS':
+            self._end(context)
+            if self._preview.last is None:
+                self._preview.cancel()
+                return {'CANCELLED'}
+            self._preview.commit()
+            context.scene.ease_gltf.accel = self._preview.last
+            return {'FINISHED'}
+        elif event.type in {'RIGHTMOUSE', 'ESC'} and event.value == 'PRESS':
+            self._end(context)
+            self._preview.cancel()
+            return {'CANCELLED'}
+        return {'RUNNING_MODAL'}
+
+
+classes = (EASE_GLTF_OT_apply, EASE_GLTF_OT_refresh, EASE_GLTF_OT_restore, EASE_GLTF_OT_interactive)
 
 register, unregister = bpy.utils.register_classes_factory(classes)
 

@@ -84,6 +84,7 @@ class EaseSidebarPanel:
         row = layout.row(align=True)
         row.scale_y = 1.4
         row.operator("ease_gltf.apply", icon='IPO_EASE_IN_OUT')
+        layout.operator("ease_gltf.interactive", icon='MOUSE_MOVE')
         layout.operator("ease_gltf.restore", icon='LOOP_BACK')
 
         info = _last_result(context, obj)

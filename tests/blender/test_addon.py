@@ -1194,3 +1194,61 @@ def test_bezier_output_reproduces_the_baked_result(eased, kind):
         measured = U.subsequence_measures(frames, positions, [1, 13, 25, 37], 24)
         for m, s in zip(measured, info["subsequences"]):
             assert m == pytest.approx(s["measured_accel"], abs=5e-3), (measured, info["subsequences"])
+
+
+# --- live preview --------------------------------------------------------------------------
+
+def _modal_driver(eased, objects):
+    """The Ease Interactively operator's modal() driven with fake events (a modal handler needs a
+    window): returns (send(event type, x, value), the fake operator)."""
+    from types import SimpleNamespace
+    op_cls = eased.operators.EASE_GLTF_OT_interactive
+    model, _ = eased.engine.current_model()
+    op = SimpleNamespace(_preview=eased.engine.Preview(bpy.context, objects), _model=model,
+                         _range=model.accepted_range, _x0=100, _a0=bpy.context.scene.ease_gltf.accel)
+    op._show = lambda c, a: op_cls._show(op, c, a)
+    op._end = lambda c: op_cls._end(op, c)
+
+    def send(kind, x=100, value='NOTHING'):
+        return op_cls.modal(op, bpy.context, SimpleNamespace(type=kind, value=value, mouse_x=x))
+    return send, op
+
+
+def test_interactive_drag_previews_and_cancel_puts_back(eased):
+    obj = U.make_object("Dragged", CASES[24])
+    U.select_only(obj)
+    assert run_apply(accel=0.1) == {'FINISHED'}          # an earlier eased action
+    earlier = obj.animation_data.action
+    earlier_keys = U.snapshot(earlier)
+    before = data_names()
+    bpy.context.scene.ease_gltf.accel = 0.2
+    send, op = _modal_driver(eased, [obj])
+    lo, hi = U.binary_model()["accepted_range"]
+    a0 = op._a0                                          # the slider's float32 0.2
+    for x, expected in ((160, a0 + 60 * (hi - lo) / 600), (40, a0 - 60 * (hi - lo) / 600)):
+        assert send('MOUSEMOVE', x) == {'RUNNING_MODAL'}
+        assert op._preview.last == pytest.approx(round(expected, 3))
+        subs = last_report()["objects"]["Dragged"]["subsequences"]
+        assert all(s["accel"] == pytest.approx(round(expected, 3)) for s in subs)
+        assert obj.animation_data.action != earlier
+    assert send('ESC', value='PRESS') == {'CANCELLED'}
+    assert obj.animation_data.action == earlier and U.snapshot(earlier) == earlier_keys
+    assert data_names() == before
+    assert bpy.context.scene.ease_gltf.accel == pytest.approx(0.2)
+
+
+def test_interactive_drag_applies_on_click(eased):
+    obj = U.make_object("Clicked", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    bpy.context.scene.ease_gltf.accel = 0.0
+    send, op = _modal_driver(eased, [obj])
+    send('MOUSEMOVE', 200)
+    send('MOUSEMOVE', 244)
+    assert send('LEFTMOUSE', 244, 'PRESS') == {'FINISHED'}
+    accel = op._preview.last
+    assert accel > 0.1 and bpy.context.scene.ease_gltf.accel == pytest.approx(accel)
+    act = obj.animation_data.action
+    assert act["ease_gltf_source"] == src and act.name == src.name + ".eased"
+    assert [a.name for a in bpy.data.actions] == sorted([src.name, act.name])
+    assert hasattr(bpy.ops.ease_gltf, "interactive")
