@@ -422,10 +422,12 @@ def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel,
 
 def pick_driver(candidates):
     """The driver bone when none is picked: among [(name, depth, travel)] of the bones with
-    location keys, the top-most one (fewest parents: the root or hips) that moves, the one that
-    travels furthest among equals; None when no bone moves."""
-    moving = [c for c in candidates if c[2] > 0]
-    if not moving:
+    location keys, the top-most one (fewest parents: the root or hips) that moves (travels more
+    than 1e-4 of the furthest: imported keys carry float noise), the one that travels furthest
+    among equals; None when no bone moves."""
+    largest = max((c[2] for c in candidates), default=0.0)
+    moving = [c for c in candidates if c[2] > 1e-4 * largest]   # float noise in imported keys: still
+    if not moving or largest <= 0:
         return None
     return min(moving, key=lambda c: (c[1], -c[2]))[0]
 

@@ -28,7 +28,12 @@ def _draw_rig(box, obj, osettings):
     if not osettings.driver_bone.strip():
         try:
             name, _picked = engine.driver_bone(obj)
-            box.label(text=f"Automatic: {name}", icon='INFO')
+            depth = len(obj.data.bones[name].parent_recursive)
+            if any(d < depth for _n, d, _t in engine.driver_candidates(obj)):
+                box.label(text=f"Automatic: {name} (the bones above it do not move: pick the "
+                               f"driver)", icon='INFO')
+            else:
+                box.label(text=f"Automatic: {name}", icon='INFO')
         except core.EaseError as exc:
             box.label(text=str(exc), icon='ERROR')
     box.prop(osettings, "space")

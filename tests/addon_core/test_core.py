@@ -161,6 +161,8 @@ def test_pick_driver_takes_the_top_most_moving_bone():
     assert core.pick_driver([("hand", 4, 2.0), ("hips", 1, 0.5), ("root", 0, 0.0)]) == "hips"
     assert core.pick_driver([("a", 1, 0.5), ("b", 1, 0.9)]) == "b"
     assert core.pick_driver([("root", 0, 0.0)]) is None and core.pick_driver([]) is None
+    # CesiumMan's legs: location keys with float noise (5.8e-7) do not count as moving
+    assert core.pick_driver([("leg", 1, 5.8e-7), ("torso", 2, 0.086)]) == "torso"
 
 
 # --- frames <-> seconds ---------------------------------------------------------------------

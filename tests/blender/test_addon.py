@@ -1252,3 +1252,13 @@ def test_interactive_drag_applies_on_click(eased):
     assert act["ease_gltf_source"] == src and act.name == src.name + ".eased"
     assert [a.name for a in bpy.data.actions] == sorted([src.name, act.name])
     assert hasattr(bpy.ops.ease_gltf, "interactive")
+
+
+def test_panel_says_when_the_automatic_driver_is_not_the_root(eased):
+    """RiggedFigure walks in place: its torso's location keys stand still, an arm's move."""
+    (arm,) = U.import_armatures(U.REPO / "tests" / "corpus" / "RiggedFigure.glb")
+    U.select_only(arm)
+    calls = []
+    eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+    auto = [c[1] for c in calls if c[0] == "label" and c[1].startswith("Automatic: ")]
+    assert auto == ["Automatic: arm_joint_L_1 (the bones above it do not move: pick the driver)"], auto
