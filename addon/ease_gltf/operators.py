@@ -3,7 +3,7 @@
 import bpy
 from bpy.props import BoolProperty
 
-from . import core, engine
+from . import core, engine, props
 from .core import EaseError, measured_line
 from .props import accel_property
 
@@ -201,7 +201,12 @@ class EASE_GLTF_OT_interactive(bpy.types.Operator):
                 self._preview.cancel()
                 return {'CANCELLED'}
             self._preview.commit()
-            context.scene.ease_gltf.accel = self._preview.last
+            live = props._live
+            live["busy"] = True          # the slider takes the Δ: no second easing by Live Preview
+            try:
+                context.scene.ease_gltf.accel = self._preview.last
+            finally:
+                live["busy"] = False
             return {'FINISHED'}
         elif event.type in {'RIGHTMOUSE', 'ESC'} and event.value == 'PRESS':
             self._end(context)

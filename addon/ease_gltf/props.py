@@ -14,18 +14,44 @@ NO_MODEL_DESCRIPTION = ("Average normalized acceleration Δ (its range and categ
                         "ease-gltf program: set its path in the add-on's preferences)")
 
 
-def accel_property(name, model, description=None, **limits):
+def accel_property(name, model, description=None, update=None, **limits):
     """The FloatProperty of a Δ: limited to what the model's --accel accepts.
 
     limits: the property's range keywords for (lo, hi), by default min/max (hard limits);
-    description: the tooltip, by default what Δ means with the model's thresholds."""
+    description: the tooltip, by default what Δ means with the model's thresholds;
+    update: the property's update callback."""
+    extra = {"update": update} if update is not None else {}
     if model is None:
         return FloatProperty(name=name, default=0.2, step=1, precision=3, soft_min=-1.0, soft_max=1.0,
-                             description=description or NO_MODEL_DESCRIPTION)
+                             description=description or NO_MODEL_DESCRIPTION, **extra)
     lo, hi = model.accepted_range
     keys = limits or {"min": "min", "max": "max"}
     return FloatProperty(name=name, default=0.2, step=1, precision=3,
-                         description=description or model.describe(), **{keys["min"]: lo, keys["max"]: hi})
+                         description=description or model.describe(), **{keys["min"]: lo, keys["max"]: hi},
+                         **extra)
+
+
+_live = {"busy": False}
+
+
+def _live_update(self, context):
+    """Live Preview: the slider eases the selected objects again as it moves (errors go to the
+    panel, not to a traceback)."""
+    if not self.live_preview or _live["busy"] or context is None or context.scene is None:
+        return
+    from . import engine
+    _live["busy"] = True
+    wm = context.window_manager
+    try:
+        objects = [o for o in context.selected_objects
+                   if o.animation_data is not None and o.animation_data.action is not None]
+        if objects:
+            engine.apply(context, objects, self.accel, engine.preferred_binary(context))
+        wm.ease_gltf_live_message = ""
+    except engine.EaseError as exc:
+        wm.ease_gltf_live_message = str(exc)
+    finally:
+        _live["busy"] = False
 
 
 class EASE_GLTF_PG_subsequence(bpy.types.PropertyGroup):
@@ -63,7 +89,11 @@ class EASE_GLTF_PG_object(bpy.types.PropertyGroup):
 
 
 class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):
-    accel: accel_property("Acceleration", None)
+    accel: accel_property("Acceleration", None, update=_live_update)
+    live_preview: BoolProperty(
+        name="Live Preview", default=False,
+        description="Ease the selected objects again each time the Acceleration slider moves "
+        "(Ctrl+Z undoes a change; an edited eased action is not replaced)")
     scope: EnumProperty(
         name="Scope", default='ACTION',
         items=[('ACTION', "Whole Action", "Every location key of the action"),
@@ -96,7 +126,7 @@ def use_model(model):
     if _in_use[0] == what:
         return
     EASE_GLTF_PG_subsequence.accel = accel_property("A", model)
-    EASE_GLTF_PG_scene.accel = accel_property("Acceleration", model)
+    EASE_GLTF_PG_scene.accel = accel_property("Acceleration", model, update=_live_update)
     _in_use[0] = what
 
 
@@ -105,6 +135,8 @@ def register():
         bpy.utils.register_class(cls)
     bpy.types.Scene.ease_gltf = PointerProperty(type=EASE_GLTF_PG_scene)
     bpy.types.Object.ease_gltf = PointerProperty(type=EASE_GLTF_PG_object)
+    bpy.types.WindowManager.ease_gltf_live_message = StringProperty(
+        name="Live Preview Message", default="", description="Why the last live preview eased nothing")
     bpy.types.WindowManager.ease_gltf_last_report = StringProperty(
         name="Last Ease Report", description="JSON summary of the last Apply Easing "
         "(with ease-gltf's reports)", default="")
@@ -113,6 +145,7 @@ def register():
 def unregister():
     _in_use[0] = None
     del bpy.types.WindowManager.ease_gltf_last_report
+    del bpy.types.WindowManager.ease_gltf_live_message
     del bpy.types.Object.ease_gltf
     del bpy.types.Scene.ease_gltf
     for cls in reversed(classes):

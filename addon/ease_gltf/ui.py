@@ -53,7 +53,12 @@ class EaseSidebarPanel:
         scene = context.scene
         settings = scene.ease_gltf
         col = layout.column()
-        col.prop(settings, "accel", slider=True)
+        row = col.row(align=True)
+        row.prop(settings, "accel", slider=True)
+        row.prop(settings, "live_preview", text="", icon='PLAY')
+        live_message = getattr(context.window_manager, "ease_gltf_live_message", "")
+        if settings.live_preview and live_message:
+            col.label(text=live_message, icon='ERROR')
         model, problem = engine.current_model(context)   # the categories are the program's
         category = (core.category_words(model.category(settings.accel)) if model is not None
                     else "category unknown")

@@ -1262,3 +1262,27 @@ def test_panel_says_when_the_automatic_driver_is_not_the_root(eased):
     eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
     auto = [c[1] for c in calls if c[0] == "label" and c[1].startswith("Automatic: ")]
     assert auto == ["Automatic: arm_joint_L_1 (the bones above it do not move: pick the driver)"], auto
+
+
+def test_live_preview_slider(eased):
+    scene = bpy.context.scene
+    obj = U.make_object("Live", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    scene.ease_gltf.accel = 0.3                    # off: nothing happens
+    assert obj.animation_data.action == src
+    scene.ease_gltf.live_preview = True
+    for a in (0.3, -0.25):
+        scene.ease_gltf.accel = a
+        subs = last_report()["objects"]["Live"]["subsequences"]
+        assert all(s["accel"] == pytest.approx(a) for s in subs)
+        assert obj.animation_data.action["ease_gltf_source"] == src
+    assert [a.name for a in bpy.data.actions] == [src.name, src.name + ".eased"]
+    # an edit on the eased action: the slider does not replace it, the panel says why
+    obj.location = (5, 5, 5)
+    obj.keyframe_insert("location", frame=20)
+    edited = U.snapshot(obj.animation_data.action)
+    scene.ease_gltf.accel = 0.1
+    assert U.snapshot(obj.animation_data.action) == edited
+    assert "was edited after easing" in bpy.context.window_manager.ease_gltf_live_message
+    scene.ease_gltf.live_preview = False
