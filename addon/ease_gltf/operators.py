@@ -16,6 +16,22 @@ def _eligible(context):
             if o.animation_data is not None and o.animation_data.action is not None]
 
 
+def _rigs_of(objects):
+    """The animated armatures that deform or parent the given (unanimated) objects."""
+    rigs = []
+    for o in objects:
+        found = [m.object for m in getattr(o, "modifiers", []) if m.type == 'ARMATURE' and m.object]
+        parent = o.parent
+        while parent is not None:
+            if parent.type == 'ARMATURE':
+                found.append(parent)
+            parent = parent.parent
+        for r in found:
+            if r.animation_data is not None and r.animation_data.action is not None and r not in rigs:
+                rigs.append(r)
+    return rigs
+
+
 def _guarded(op, action):
     """action() -> {'FINISHED'} or {'CANCELLED'}; an error becomes one ERROR report line, and
     never a traceback: EaseError as it is, anything else as an unexpected error."""
@@ -34,6 +50,10 @@ def _apply(op, context):
              else context.scene.ease_gltf.accel)
     objects = _eligible(context)
     if not objects:
+        rigs = _rigs_of(context.selected_objects)
+        if rigs:
+            raise EaseError(f"the keys of this character are on its armature: select "
+                            f"'{rigs[0].name}' (Object Mode) and Apply again")
         raise EaseError("select the objects whose location keys should be eased")
     summary = engine.apply(context, objects, accel, engine.preferred_binary(context),
                            discard_edits=op.discard_edits,

@@ -1286,3 +1286,16 @@ def test_live_preview_slider(eased):
     assert U.snapshot(obj.animation_data.action) == edited
     assert "was edited after easing" in bpy.context.window_manager.ease_gltf_live_message
     scene.ease_gltf.live_preview = False
+
+
+def test_selecting_the_characters_mesh_points_to_its_armature(eased):
+    arm = U.make_rig()
+    mesh = U.make_object("Body", [(1, (0, 0, 0)), (2, (0, 0, 0))], rotation_keys=False)
+    mesh.animation_data_clear()
+    mesh.parent = arm
+    mod = mesh.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    U.select_only(mesh)
+    with pytest.raises(RuntimeError) as err:
+        run_apply(accel=0.2)
+    assert "select 'Rig'" in str(err.value), str(err.value)
