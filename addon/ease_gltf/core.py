@@ -12,8 +12,11 @@ Nothing here imports bpy (tests/addon_core checks it): engine.py reads the keys 
 writes the result back, this module decides everything in between.
 """
 
+import bisect
 import json
+import math
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -65,6 +68,12 @@ def merge_key_frames(frames):
     return out
 
 
+def keys_in(keys, span):
+    """The key frames within span (first, last), ends included (to KEY_MERGE)."""
+    lo, hi = span
+    return [k for k in keys if lo - KEY_MERGE <= k <= hi + KEY_MERGE]
+
+
 def row_gap(frames, old_gap):
     """Frames of a subsequence after the user's F: an unchanged F keeps a fractional gap."""
     if frames == round(old_gap):
@@ -114,21 +123,215 @@ class TimeMap:
         return len(self.keys) - 2
 
     def __call__(self, x):
+        if x < self.keys[0]:
+            return x + self.new_keys[0] - self.keys[0]     # slope 1 outside, as τ
+        if x > self.keys[-1]:
+            return x + self.new_keys[-1] - self.keys[-1]
         i = self.segment(x)
         return self.new_keys[i] + (x - self.keys[i]) * self.scales[i]
 
     def key(self, x, left_x, right_x):
         """(frame, left handle frame, right handle frame) of a key moved by the map: a key on a
-        key-frame scales each handle with its own side's segment."""
+        key-frame scales each handle with its own side's segment (outside the key-frames: 1)."""
         keys, scales = self.keys, self.scales
         at_key = min(range(len(keys)), key=lambda k: abs(keys[k] - x))
         if abs(keys[at_key] - x) < KEY_MERGE:
-            left = scales[max(at_key - 1, 0)]
-            right = scales[min(at_key, len(scales) - 1)]
+            left = scales[at_key - 1] if at_key > 0 else 1.0
+            right = scales[at_key] if at_key < len(scales) else 1.0
+        elif x < keys[0] or x > keys[-1]:
+            left = right = 1.0
         else:
             left = right = scales[self.segment(x)]
         nx = self(x)
         return nx, nx + (left_x - x) * left, nx + (right_x - x) * right
+
+
+    def inverse(self, x):
+        """new frame -> frame of the source keys (the map is increasing: F >= 1)."""
+        if x < self.new_keys[0] or x > self.new_keys[-1]:
+            return x - (self.new_keys[0] if x < self.new_keys[0] else self.new_keys[-1]) + (
+                self.keys[0] if x < self.new_keys[0] else self.keys[-1])
+        for i in range(len(self.new_keys) - 1):
+            if x < self.new_keys[i + 1] - KEY_MERGE or i == len(self.new_keys) - 2:
+                return self.keys[i] + (x - self.new_keys[i]) / self.scales[i]
+        return x
+
+
+# --------------------------------------------------------------------------------------------
+# The time warp τ: every other channel follows the eased trajectory (docs/CLI.md, "Time warp")
+
+def snap_frame(f, new_keys):
+    """A frame within FRAME_SNAP of a key frame or of a whole frame snaps to it."""
+    near_key = min(new_keys, key=lambda k: abs(k - f))
+    if abs(near_key - f) < FRAME_SNAP:
+        return near_key
+    if abs(round(f) - f) < FRAME_SNAP:
+        return float(round(f))
+    return f
+
+
+class Warp:
+    """τ in frames: an output frame h -> the frame of the input whose pose is shown at h.
+
+    From a report's warp (seconds of the exported file, first key at t0, `rate` frames per
+    second); both frame lists snap to the key frames and whole frames; τ is linear between its
+    samples and of slope 1 outside them, as ease-gltf resamples its followers."""
+
+    def __init__(self, name, times, source_times, t0, rate, new_keys):
+        if len(times) != len(source_times) or len(times) < 2:
+            raise EaseError(f"'{name}': the time warp has {len(times)} times, "
+                            f"{len(source_times)} source times")
+        out, src = [], []
+        for t, s in zip(times, source_times):
+            h = snap_frame(new_keys[0] + (t - t0) * rate, new_keys)
+            u = snap_frame(new_keys[0] + (s - t0) * rate, new_keys)
+            if out and h - out[-1] < KEY_MERGE:
+                if h in new_keys:
+                    out[-1], src[-1] = h, u
+                continue
+            out.append(h)
+            src.append(u)
+        if any(b < a - KEY_MERGE for a, b in zip(src, src[1:])):
+            raise EaseError(f"'{name}': the time warp goes backwards")
+        self.frames, self.source = out, src
+
+    @classmethod
+    def identity(cls, frames):
+        """τ(h) = h sampled at `frames` (with retimed_keys: a channel resampled at them)."""
+        w = cls.__new__(cls)
+        w.frames, w.source = list(frames), list(frames)
+        return w
+
+    def __call__(self, h):
+        out, src = self.frames, self.source
+        if h <= out[0]:
+            return src[0] + (h - out[0])
+        if h >= out[-1]:
+            return src[-1] + (h - out[-1])
+        i = bisect.bisect_right(out, h) - 1
+        return src[i] + (h - out[i]) * (src[i + 1] - src[i]) / (out[i + 1] - out[i])
+
+    def first_showing(self, u):
+        """The first output frame whose pose is the input's at frame u or later (where a CONSTANT
+        key moves: it shows exactly when the input shows it at τ(h))."""
+        out, src = self.frames, self.source
+        if u <= src[0] + KEY_MERGE:
+            return out[0] + (u - src[0]) if u < src[0] - KEY_MERGE else out[0]
+        if u > src[-1] + KEY_MERGE:
+            return out[-1] + (u - src[-1])
+        for h, s in zip(out, src):
+            if s >= u - KEY_MERGE:
+                return h
+        return out[-1]
+
+
+def export_offset(first_frame):
+    """Whole frames added to what is exported so that no key comes before frame 0 (glTF
+    times are >= 0); subtracted again when the result is read back."""
+    return float(max(0, math.ceil(-first_frame - 1e-9))) if first_frame < 0 else 0.0
+
+
+def moved_frames(tmap):
+    """Where a channel is sampled when F moves the key-frames: every whole frame between the
+    new key-frames, and the key-frames. Sampled, not keys moved: a channel's keys between two
+    key-frames whose F differ would move the key poses (its value at a key-frame) otherwise;
+    ease-gltf and Blender then both read the same LINEAR samples."""
+    lo, hi = tmap.new_keys[0], tmap.new_keys[-1]
+    frames = set(tmap.new_keys) | set(range(math.ceil(lo), math.floor(hi) + 1))
+    return sorted(float(f) for f in frames)
+
+
+def retimed_keys(keys, warp, tmap, evaluate):
+    """The keys of a channel that follows τ: [(frame, value, source key index or None)].
+
+    keys: [(frame, value, interpolation)] of the channel in the source action; tmap: the F time
+    map (source frames -> the frames the warp's input has, its key-frames tmap.new_keys);
+    evaluate(frame): the channel's value in the source action. Inside the key-frames one sample
+    per warp frame, the input at τ(h) (written LINEAR, as ease-gltf writes its followers);
+    outside, the channel's own keys with slope 1 (moved as the first / last key-frame is). A CONSTANT-only channel keeps its keys, each moved to the first
+    frame that shows it. The index: the source key whose interpolation and handles to copy."""
+    lo, hi = tmap.keys[0], tmap.keys[-1]
+    shift = tmap.new_keys[-1] - hi
+    before = [(x + tmap.new_keys[0] - lo, v, i) for i, (x, v, _) in enumerate(keys) if x < lo - KEY_MERGE]
+    after = [(x + shift, v, i) for i, (x, v, _) in enumerate(keys) if x > hi + KEY_MERGE]
+    if keys and all(interp == 'CONSTANT' for _x, _v, interp in keys):
+        moved = [(warp.first_showing(tmap(x)), v, i) for i, (x, v, _) in enumerate(keys)
+                 if lo - KEY_MERGE <= x <= hi + KEY_MERGE]
+        return before + moved + after
+    samples = [(h, evaluate(tmap.inverse(u)), None) for h, u in zip(warp.frames, warp.source)]
+    return before + samples + after
+
+
+# --------------------------------------------------------------------------------------------
+# Refinable output: Bezier keys at the key-frames (more only where needed)
+
+BEZIER_TOL = 1e-3            # relative to max(1, the channel's value range)
+
+
+def _bezier_basis(t):
+    u = 1.0 - t
+    return u * u * u, 3 * u * u * t, 3 * u * t * t, t * t * t
+
+
+def fit_segment(frames, values, i, j):
+    """The inner control values (c1, c2) of one Bezier segment from sample i to sample j, handles
+    at 1/3 and 2/3 of the frames (then the curve's value is a cubic in the frame): least squares
+    over the samples between; and the largest error there."""
+    a, b = frames[i], frames[j]
+    y0, y1 = values[i], values[j]
+    rows = []
+    for k in range(i + 1, j):
+        t = (frames[k] - a) / (b - a)
+        b0, b1, b2, b3 = _bezier_basis(t)
+        rows.append((b1, b2, values[k] - b0 * y0 - b3 * y1, k))
+    c1, c2 = y0 + (y1 - y0) / 3, y0 + 2 * (y1 - y0) / 3
+    if len(rows) >= 2:
+        s11 = sum(r[0] * r[0] for r in rows)
+        s12 = sum(r[0] * r[1] for r in rows)
+        s22 = sum(r[1] * r[1] for r in rows)
+        r1 = sum(r[0] * r[2] for r in rows)
+        r2 = sum(r[1] * r[2] for r in rows)
+        det = s11 * s22 - s12 * s12
+        if abs(det) > 1e-15:
+            c1, c2 = (r1 * s22 - r2 * s12) / det, (s11 * r2 - s12 * r1) / det
+    worst, at = 0.0, None
+    for b1, b2, rhs, k in rows:
+        err = abs(b1 * c1 + b2 * c2 - rhs)
+        if err > worst:
+            worst, at = err, k
+    return c1, c2, worst, at
+
+
+def bezier_keys(frames, values, keep, tol=None):
+    """Bezier keys that reproduce samples (frames, values) within tol: a key at every frame of
+    `keep` (the key-frames) and at the ends, more where a segment is off by more than tol (split
+    in halves). Returns [(frame, value, (left x, left y), (right x, right y))]."""
+    if tol is None:
+        tol = BEZIER_TOL * max(1.0, max(values) - min(values))
+    n = len(frames)
+    breaks = sorted({0, n - 1} | {k for k in range(n) if any(abs(frames[k] - f) < FRAME_SNAP for f in keep)})
+    segments = []
+    stack = list(zip(breaks, breaks[1:]))[::-1]
+    while stack:
+        i, j = stack.pop()
+        c1, c2, worst, at = fit_segment(frames, values, i, j)
+        if worst > tol and at is not None:
+            mid = (i + j) // 2          # halves: fewer keys than splitting at the worst sample
+            stack += [(mid, j), (i, mid)]
+            continue
+        segments.append((i, j, c1, c2))
+    segments.sort()
+    keys = []
+    for i, j, c1, c2 in segments:
+        a, b = frames[i], frames[j]
+        right = (a + (b - a) / 3, c1)
+        left_next = (b - (b - a) / 3, c2)
+        if keys:
+            keys[-1] = (keys[-1][0], keys[-1][1], keys[-1][2], right)
+        else:
+            keys.append((a, values[i], (a - (b - a) / 3, values[i]), right))
+        keys.append((b, values[j], left_next, (b + (b - a) / 3, values[j])))
+    return keys
 
 
 # --------------------------------------------------------------------------------------------
@@ -195,18 +398,98 @@ def run_key(seconds, accels):
     return ("accel", tuple(seconds)) if accels is None else ("accels", tuple(seconds), tuple(accels))
 
 
-def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel):
+def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel, driver=None,
+                 space=None):
     """The ease-gltf command of one run ("--flag=value": values that start with "-" must not
-    read as flags)."""
-    cmd = [binary, in_path, "-o", out_path, "--json", "-q",
-           "--fps=" + fmt_float(rate),
-           "--nodes=" + ",".join(nodes),
-           "--keys=" + ",".join(fmt_float(t) for t in seconds)]
+    read as flags). nodes: the eased nodes (None with a driver: every channel follows it);
+    seconds: the key-frame times, or "auto" (ease-gltf finds them in a baked animation)."""
+    cmd = [binary, in_path, "-o", out_path, "--json", "-q", "--fps=" + fmt_float(rate)]
+    if driver is not None:
+        cmd.append("--driver=" + driver)
+        cmd.append("--space=" + (space or "local"))
+    else:
+        cmd.append("--nodes=" + ",".join(nodes))
+    if seconds == "auto":
+        cmd.append("--keys=auto")
+    else:
+        cmd.append("--keys=" + ",".join(fmt_float(t) for t in seconds))
     if accels is not None:
         cmd.append("--accels=" + ",".join(fmt_f32(a) for a in accels))
     else:
         cmd.append("--accel=" + fmt_f32(accel))
     return cmd
+
+
+def pick_driver(candidates):
+    """The driver bone when none is picked: among [(name, depth, travel)] of the bones with
+    location keys, the top-most one (fewest parents: the root or hips) that moves (travels more
+    than 1e-4 of the furthest: imported keys carry float noise), the one that travels furthest
+    among equals; None when no bone moves."""
+    largest = max((c[2] for c in candidates), default=0.0)
+    moving = [c for c in candidates if c[2] > 1e-4 * largest]   # float noise in imported keys: still
+    if not moving or largest <= 0:
+        return None
+    return min(moving, key=lambda c: (c[1], -c[2]))[0]
+
+
+def driver_channel(report, driver, warp):
+    """The subsequences to show for a driver: its translation channel's (local space) or the
+    world trajectory's, as {"subsequences": [...]}."""
+    if warp.get("space") == "world":
+        return {"subsequences": warp.get("subsequences") or []}
+    for c in report.get("channels", []):
+        if c.get("node_name") == driver and c.get("status") == "retimed":
+            return c
+    return {"subsequences": warp.get("subsequences") or []}
+
+
+_FLAG_WORDS = (("--accels", "the per-subsequence A values"), ("--accel", "the Acceleration"),
+               ("--keys", "the key frames"), ("--fps", "the frame rate"), ("--driver", "the driver bone"),
+               ("--space", "Measured In"), ("--nodes", "the objects"), ("--warp", "the channels that follow"))
+_LEAP = re.compile(r"τ covers ([0-9.]+) steps of the input in the output step at ([0-9.]+) s")
+_SHORT = re.compile(r"(\d+) of (\d+) subsequences have no frame between their key-frames")
+
+
+def blender_words(text, names=None, frame_of=None):
+    """A line of ease-gltf (an error or a warning) in the animator's words: no command-line
+    flags, no temporary file paths, object names for the exported nodes, frames for seconds.
+
+    names: {exported node name: what to call it}; frame_of(seconds) -> frame."""
+    text = str(text)
+    names = names or {}
+    m = _LEAP.search(text)
+    who = next((label for node, label in names.items() if node in text), None)
+    prefix = f"'{who}': " if who else ""
+    if m:
+        at = float(m.group(2))
+        where = f"near frame {frame_of(at):.0f}" if frame_of else f"at {at:.3f} s"
+        return (f"{prefix}the motion pauses or crawls {where}, inside a subsequence: the eased motion "
+                f"does not, so the channels that follow hurry through it ({float(m.group(1)):.1f}x); "
+                f"a location key there (a key pose) avoids it")
+    m = _SHORT.search(text)
+    if m:
+        return (f"{prefix}{m.group(1)} of {m.group(2)} subsequences have their keys one frame apart "
+                f"(as in a baked animation): easing cannot act there; keep only the key poses' "
+                f"location keys")
+    if text.startswith("error: "):
+        parts = text[len("error: "):].split(": ", 1)
+        if len(parts) == 2 and (os.sep in parts[0] or parts[0].endswith((".glb", ".gltf"))):
+            text = "ease-gltf: " + parts[1]      # the temporary file's path says nothing
+        else:
+            text = "ease-gltf: " + text[len("error: "):]
+    for node, label in names.items():
+        text = text.replace(node, label)
+    for flag, words in _FLAG_WORDS:
+        text = re.sub(re.escape(flag) + r"(?![a-z-])", words, text)
+    return text
+
+
+def reason_words(reason):
+    """A report's reason for keeping a channel, in Blender's words."""
+    text = str(reason or "")
+    if text.startswith("STEP"):
+        return "its location keys are Constant (stepped): set them to Linear or Bezier to ease them"
+    return text
 
 
 def retimed_channel(report, node_name, label):
@@ -233,10 +516,32 @@ def measured_line(objects):
 # --------------------------------------------------------------------------------------------
 # The program
 
-def find_binary(pref_path, abspath=None):
-    """Path of the ease-gltf executable: the preference, else $EASE_GLTF_BIN, else PATH.
+def bundled_binary(folder=None):
+    """The program packed inside the extension (scripts/package-addon --bundle), or None.
 
-    abspath: how a preference path is made absolute (Blender's `//` blend-relative paths)."""
+    Made executable when the zip extraction lost its mode bits (Python's zipfile does)."""
+    folder = folder or os.path.dirname(os.path.abspath(__file__))
+    name = BINARY_NAME + (".exe" if os.name == "nt" else "")
+    path = os.path.join(folder, "bin", name)
+    if not os.path.isfile(path):
+        return None
+    if not os.access(path, os.X_OK):
+        try:
+            os.chmod(path, os.stat(path).st_mode | 0o755)
+        except OSError:
+            return None
+    return path
+
+
+def find_binary(pref_path, abspath=None, bundled=None):
+    """Path of the ease-gltf executable: the one bundled in the extension, else the preference,
+    else $EASE_GLTF_BIN, else PATH.
+
+    abspath: how a preference path is made absolute (Blender's `//` blend-relative paths);
+    bundled: the bundled program's path (default: bundled_binary())."""
+    bundled = bundled_binary() if bundled is None else bundled
+    if bundled:
+        return bundled
     path = (pref_path or "").strip()
     origin = "the add-on preferences"
     if not path:
@@ -246,8 +551,8 @@ def find_binary(pref_path, abspath=None):
         found = shutil.which(BINARY_NAME)
         if found:
             return found
-        raise EaseError(f"{BINARY_NAME} not found on PATH: set its path in Preferences > Add-ons > "
-                        f"Ease glTF")
+        raise EaseError(f"the {BINARY_NAME} program was not found: set its path in Preferences > "
+                        f"Add-ons > Ease glTF, or install the extension's build that includes it")
     path = os.path.expanduser(abspath(path) if abspath else path)
     if not os.path.isfile(path):
         found = shutil.which(path) if os.sep not in path else None
@@ -352,6 +657,24 @@ class Model:
         return (f"Average normalized acceleration Δ: > {self.ease_out_above:g} ease-out (accelerating "
                 f"away from a key-frame), < {self.ease_in_below:g} ease-in (decelerating into one), "
                 f"otherwise even")
+
+
+CATEGORY_WORDS = {
+    # the paper's category: (what the animator sees, the speed, Blender's easing of the same)
+    "ease-out": ("slow out of the key", "accelerating", "Ease In"),
+    "ease-in": ("slow into the key", "decelerating", "Ease Out"),
+    "even": ("even spacing", "constant speed", "Linear"),
+    "still": ("still", "not moving", "Constant"),
+}
+
+
+def category_words(category):
+    """A category in both words: "slow out of the key (accelerating; Blender: Ease In)" — the
+    paper's ease-out accelerates away from a key, which Blender's easing calls Ease In."""
+    words = CATEGORY_WORDS.get(category)
+    if words is None:
+        return str(category)
+    return f"{words[0]} ({words[1]}; Blender: {words[2]})"
 
 
 def _is_number(x):

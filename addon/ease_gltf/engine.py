@@ -2,8 +2,18 @@
 
     selected objects -> location keys (of the source action) -> one proxy empty per object
     -> temporary .glb (Blender's glTF exporter) -> ease-gltf (one run per distinct setting)
-    -> the eased translation channels read back from ease-gltf's .glb
-    -> a new action "<source>.eased" on each original object (location eased, the rest copied)
+    -> the eased translation channels read back from ease-gltf's .glb, and the time warp τ
+    -> a new action "<source>.eased" on each original object: location eased, every other
+       channel of the action (rotation, scale, custom properties...) resampled through τ
+
+    selected armatures with bone keys -> the driver bone's location keys (picked in the panel,
+    else the top-most bone that moves) -> a copy of the armature in the temporary scene -> its
+    own .glb and ease-gltf run with --driver (and --space) -> τ from the report -> every channel
+    of the action (all bones, the armature object's own) resampled through τ
+
+Resampling through τ in Blender rather than reading ease-gltf's resampled channels back: the
+values are the F-curves' own (Euler angles stay Euler angles, spins past 180° stay spins,
+properties glTF has no channel for follow too), at exactly the times ease-gltf samples them.
 
 What happens between reading and writing (frames F, the time map, frames <-> seconds, the
 command, the report, the baked samples as keys) is decided in core.py, which has no bpy.
@@ -22,7 +32,9 @@ as ease-gltf wrote them (and as its report measured them). The axis change is th
 glTF (x, y, z) -> Blender (x, -z, y).
 """
 
+import hashlib
 import json
+import math
 import os
 import shutil
 import tempfile
@@ -33,7 +45,8 @@ from . import core
 from .core import EaseError
 from .glb import Glb, GlbError
 
-SOURCE_KEY = "ease_gltf_source"      # custom property on an eased action: name of its source
+SOURCE_KEY = "ease_gltf_source"      # ID property on an eased action: its source action (a pointer)
+DIGEST_KEY = "ease_gltf_keys"        # ID property on an eased action: a digest of its keys as made
 EASED_SUFFIX = ".eased"
 PROXY_PREFIX = "ease_gltf_proxy_"
 TMP_SCENE_NAME = "ease_gltf_tmp"
@@ -120,11 +133,20 @@ def location_fcurves(action, slot):
     return sorted(fcs, key=lambda fc: fc.array_index)
 
 
+def linked_source(action):
+    """The source action an eased action was made from (an ID pointer; None if not eased)."""
+    if action is None:
+        return None
+    src = action.get(SOURCE_KEY)
+    return src if isinstance(src, bpy.types.Action) else None
+
+
 def source_action(obj):
     """(source action, slot identifier, current action) of an object, or (None, None, None).
 
     When the current action is an eased one made by this add-on and its source still exists,
     the source is what gets eased again (so that sliders can be changed and Apply pressed again).
+    The link is an ID pointer on the eased action: renaming either action keeps it.
     """
     ad = obj.animation_data
     if ad is None or ad.action is None:
@@ -132,30 +154,197 @@ def source_action(obj):
     current = ad.action
     slot = object_slot(obj)
     ident = slot.identifier if slot is not None else None
-    src = current
-    src_name = current.get(SOURCE_KEY)
-    if src_name and src_name in bpy.data.actions:
-        src = bpy.data.actions[src_name]
+    src = linked_source(current) or current
     return src, ident, current
 
 
-def object_keys(obj):
-    """(source action, slot identifier, location F-curves, key frames); raises EaseError."""
+def keys_digest(action, slot_id):
+    """A digest of an action's keys (frames, values, interpolation) in one slot."""
+    h = hashlib.sha1()
+    fcs = sorted(action_fcurves(action, slot_in(action, slot_id)), key=lambda fc: (fc.data_path, fc.array_index))
+    for fc in fcs:
+        co = [0.0] * (2 * len(fc.keyframe_points))
+        fc.keyframe_points.foreach_get("co", co)
+        h.update(repr((fc.data_path, fc.array_index, [round(x, 5) for x in co],
+                       [kp.interpolation for kp in fc.keyframe_points])).encode())
+    return h.hexdigest()
+
+
+def edited_eased_action(obj):
+    """The object's eased action when its keys were changed since Apply made it, else None."""
+    ad = obj.animation_data
+    current = ad.action if ad is not None else None
+    if linked_source(current) is None or DIGEST_KEY not in current:
+        return None
+    slot = object_slot(obj)
+    ident = slot.identifier if slot is not None else None
+    return current if keys_digest(current, ident) != current[DIGEST_KEY] else None
+
+
+def refuse_edited(objects, doing):
+    """Raises when an eased action of `objects` has edits `doing` would throw away."""
+    edited = [(o, edited_eased_action(o)) for o in objects]
+    edited = [(o, a) for o, a in edited if a is not None]
+    if edited:
+        o, a = edited[0]
+        more = f" (and {len(edited) - 1} more)" if len(edited) > 1 else ""
+        raise EaseError(f"'{o.name}': the eased action '{a.name}' was edited after easing{more}; "
+                        f"{doing} would replace it. Keep the edits: duplicate the action first; "
+                        f"discard them: confirm when asked (or Discard Edits in the operator's panel)")
+
+
+def bone_path(bone_name, prop):
+    return f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
+
+
+def bone_location_fcurves(action, slot, bone_name):
+    path = bone_path(bone_name, "location")
+    fcs = [fc for fc in action_fcurves(action, slot) if fc.data_path == path]
+    return sorted(fcs, key=lambda fc: fc.array_index)
+
+
+def is_rig(obj):
+    """An armature whose action keys its bones (eased as a character, through a driver bone)."""
+    if obj.type != 'ARMATURE':
+        return False
+    src, ident, _current = source_action(obj)
+    return src is not None and any(fc.data_path.startswith("pose.bones[")
+                                   for fc in action_fcurves(src, slot_in(src, ident)))
+
+
+def chain(obj, bone_name):
+    """The names of a bone and its parents (the driver's world position depends on them)."""
+    bone = obj.data.bones[bone_name]
+    return [bone.name] + [b.name for b in bone.parent_recursive]
+
+
+def chain_fcurves(obj, action, slot, bone_name):
+    """The F-curves that move a bone in the world: its own, its parents', the armature's
+    transform (their key frames are the world-space key-frames, as ease-gltf picks them)."""
+    prefixes = tuple(bone_path(n, "") for n in chain(obj, bone_name))
+    own = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
+    return [fc for fc in action_fcurves(action, slot)
+            if fc.data_path.startswith(prefixes) or fc.data_path in own]
+
+
+def _travel(fcs):
+    """How far a location keys' values range (a bone that does not move has 0)."""
+    vals = [[kp.co[1] for kp in fc.keyframe_points] for fc in fcs]
+    return sum(max(v) - min(v) for v in vals if v)
+
+
+def driver_candidates(obj):
+    """[(bone name, depth, travel)] of the bones with location keys (source action)."""
     src, ident, _current = source_action(obj)
     if src is None:
-        raise EaseError(f"'{obj.name}' has no action")
-    fcs = location_fcurves(src, slot_in(src, ident))
-    if not fcs:
-        raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys")
+        return []
+    slot = slot_in(src, ident)
+    out = []
+    for bone in obj.data.bones:
+        fcs = bone_location_fcurves(src, slot, bone.name)
+        keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
+        if len(keys) >= 2:
+            out.append((bone.name, len(bone.parent_recursive), _travel(fcs)))
+    return out
+
+
+def driver_bone(obj):
+    """(the driver bone's name, picked in the panel or not); raises EaseError."""
+    picked = obj.ease_gltf.driver_bone.strip()
+    if picked:
+        if picked not in obj.data.bones:
+            raise EaseError(f"'{obj.name}': the driver bone '{picked}' is not a bone of the armature "
+                            f"(pick one in the Ease panel)")
+        return picked, True
+    name = core.pick_driver(driver_candidates(obj))
+    if name is None:
+        raise EaseError(f"'{obj.name}': no bone has location keys to drive the timing: key the hips "
+                        f"or root bone's location (or pick a driver bone in the Ease panel)")
+    return name, False
+
+
+def scope_span(context, obj):
+    """The frames to ease, from the panel's Scope: None (the whole action), the scene's
+    (preview) frame range, or the span of the keys selected in the Graph Editor / Dope Sheet."""
+    settings = context.scene.ease_gltf
+    if settings.scope == 'RANGE':
+        scene = context.scene
+        if scene.use_preview_range:
+            return float(scene.frame_preview_start), float(scene.frame_preview_end)
+        return float(scene.frame_start), float(scene.frame_end)
+    if settings.scope == 'SELECTED':
+        ad = obj.animation_data
+        current = ad.action if ad is not None else None
+        slot = object_slot(obj)
+        frames = [kp.co[0] for fc in (action_fcurves(current, slot) if current else [])
+                  for kp in fc.keyframe_points if kp.select_control_point]
+        if len(frames) < 1:
+            raise EaseError(f"'{obj.name}': no keys are selected (select the keys to ease in the "
+                            f"Graph Editor or Dope Sheet, or set Scope to Whole Action)")
+        return min(frames), max(frames)
+    return None
+
+
+def object_keys(obj, span=None):
+    """(source action, slot identifier, location F-curves, key frames); raises EaseError.
+
+    For a rig the location F-curves and key frames are the driver bone's. span: (first, last)
+    frame of the keys to ease (None: all)."""
+    src, ident, _current = source_action(obj)
+    if src is None:
+        raise EaseError(f"'{obj.name}' has no animation to ease (no action)")
+    if is_rig(obj):
+        bone, _picked = driver_bone(obj)
+        slot = slot_in(src, ident)
+        if obj.ease_gltf.space == 'WORLD':
+            fcs = chain_fcurves(obj, src, slot, bone)
+            what = f"the driver bone '{bone}' and its parents"
+            if not fcs:
+                raise EaseError(f"'{obj.name}': nothing moves {what}: pick another driver bone "
+                                f"in the Ease panel")
+        else:
+            fcs = bone_location_fcurves(src, slot, bone)
+            what = f"the driver bone '{bone}'"
+            if not fcs:
+                raise EaseError(f"'{obj.name}': {what} has no location keys: key its location, "
+                                f"pick another driver bone in the Ease panel, or measure in World "
+                                f"Space (a hand or foot moved by its parents)")
+    else:
+        fcs = location_fcurves(src, slot_in(src, ident))
+        what = f"action '{src.name}'"
+        if not fcs:
+            raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys (only keyed "
+                            f"location is eased; its other channels follow)")
     keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
+    if span is not None:
+        if is_rig(obj) and obj.ease_gltf.space == 'WORLD':
+            raise EaseError(f"'{obj.name}': a frame range or selected keys can be eased in the bone's "
+                            f"own space only (set Measured In, or Scope to Whole Action)")
+        keys = core.keys_in(keys, span)
+        what += f" between frames {span[0]:g} and {span[1]:g}"
     if len(keys) < 2:
-        raise EaseError(f"'{obj.name}': action '{src.name}' has fewer than 2 location keys")
+        raise EaseError(f"'{obj.name}': {what} has fewer than 2 location keys")
+    _refuse_mixed_constant(obj, fcs, what)
     return src, ident, fcs, keys
 
 
-def fill_rows(obj, accel):
+def _refuse_mixed_constant(obj, fcs, what):
+    """A Constant (stepped) key among Linear or Bezier ones: the exporter would bake the curve
+    and easing would smooth the hold away, so it is refused (all-Constant keys are left as they
+    are, with a warning)."""
+    segments = [(kp.co[0], kp.interpolation) for fc in fcs for kp in list(fc.keyframe_points)[:-1]]
+    kinds = {interp == 'CONSTANT' for _f, interp in segments}
+    if kinds == {True, False}:
+        frame = min(f for f, interp in segments if interp == 'CONSTANT')
+        raise EaseError(f"'{obj.name}': {what} has a Constant (stepped) key at frame {frame:g} among "
+                        f"smooth ones; easing would smooth its hold away: set that key's "
+                        f"interpolation to Linear or Bezier (Key > Interpolation Mode), or key the "
+                        f"hold with two keys")
+
+
+def fill_rows(obj, accel, span=None):
     """Fill the object's per-subsequence list from its location keys (keeps A if the count matches)."""
-    _src, _ident, _fcs, keys = object_keys(obj)
+    _src, _ident, _fcs, keys = object_keys(obj, span)
     settings = obj.ease_gltf
     rows = core.subsequence_rows(keys, [r.accel for r in settings.subsequences], accel)
     settings.subsequences.clear()
@@ -173,11 +362,14 @@ def fill_rows(obj, accel):
 # Proxies and export
 
 class Job:
-    """One original object being eased."""
+    """One original object being eased (its location; its other channels follow τ)."""
 
-    def __init__(self, obj, per_subsequence):
+    rig = False
+
+    def __init__(self, obj, per_subsequence, span=None):
         self.obj = obj
-        self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj)
+        self.span = span
+        self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj, span)
         if per_subsequence:
             rows = obj.ease_gltf.subsequences
             core.check_rows(obj.name, [r.start for r in rows], self.keys)
@@ -186,6 +378,12 @@ class Job:
         else:
             self.accels = None
             self.new_keys = list(self.keys)
+        self.tmap = core.TimeMap(self.keys, self.new_keys)
+        # glTF has no time before 0: what is exported is shifted by whole frames (and back)
+        exported = self.exported_fcurves()
+        first = min((kp.co[0] for fc in exported for kp in fc.keyframe_points), default=0.0)
+        self.offset = core.export_offset(min(first, self.keys[0]))
+        self.export_tmap = core.TimeMap(self.keys, [k + self.offset for k in self.new_keys])
         self.proxy = None
         self.proxy_action = None
         self.exported_times = None   # the key times the exporter wrote (seconds)
@@ -193,11 +391,81 @@ class Job:
         self.report_channel = None
         self.frames = None
         self.values = None
+        self.warp = None             # core.Warp: τ of this object (None: nothing follows)
+        self.rate = None             # frames per second of the exported file
+
+    def exported_fcurves(self):
+        """The source F-curves the export carries (a proxy's: location, rotation, scale)."""
+        paths = ("location",) + FOLLOWER_PATHS
+        return [fc for fc in action_fcurves(self.src, slot_in(self.src, self.slot_id))
+                if fc.data_path in paths]
+
+    def moved_warp(self):
+        """F's time map as the samples ease-gltf's input gets (see core.moved_frames)."""
+        return core.Warp.identity(core.moved_frames(self.export_tmap))
+
+    def speed_key_frames(self, rate):
+        """(source frames, eased frames) of the speed key-frames: the keys', or (a baked rig)
+        the ones ease-gltf found, from its report's subsequences."""
+        subs = (self.report_channel or {}).get("subsequences") or []
+        if not getattr(self, "baked", False) or not subs:
+            return list(self.keys), list(self.new_keys)
+        t0 = self.exported_times[0]
+        frames = [core.snap_frame(self.new_keys[0] + (t - t0) * rate, self.new_keys)
+                  for t in [subs[0]["start"]] + [s["end"] for s in subs]]
+        return frames, frames
+
+    def follows(self, fc):
+        """Whether a channel of the eased action is resampled through τ (location is eased)."""
+        return fc.data_path != "location"
+
+    @property
+    def node(self):
+        """The exported node whose translation is eased."""
+        return self.proxy.name
 
 
-def _copy_keys(src_fc, dst_fc, tmap):
-    dst_fc.keyframe_points.add(len(src_fc.keyframe_points))
-    for s, d in zip(src_fc.keyframe_points, dst_fc.keyframe_points):
+class RigJob(Job):
+    """One armature eased as a character: the driver bone's τ retimes every channel."""
+
+    rig = True
+
+    def __init__(self, obj, per_subsequence, span=None):
+        self.driver, self.driver_picked = driver_bone(obj)
+        super().__init__(obj, per_subsequence, span)
+        self.space = obj.ease_gltf.space
+        # keys on every frame (a baked or imported animation): ease-gltf finds the key-frames
+        self.baked = all(b - a <= 1 + core.KEY_MERGE for a, b in zip(self.keys, self.keys[1:]))
+        if self.baked and self.accels is not None:
+            raise EaseError(f"'{obj.name}': the driver bone '{self.driver}' is keyed on every frame "
+                            f"(a baked animation): its key-frames are found when easing, so "
+                            f"per-subsequence values cannot be set; turn them off")
+
+    def follows(self, fc):
+        return True
+
+    def exported_fcurves(self):
+        return action_fcurves(self.src, slot_in(self.src, self.slot_id))
+
+    @property
+    def node(self):
+        return self.driver
+
+
+def _shift_keys(fc, frames):
+    for kp in fc.keyframe_points:
+        kp.co[0] += frames
+        kp.handle_left[0] += frames
+        kp.handle_right[0] += frames
+
+
+def _copy_keys(src_fc, dst_fc, tmap, span=None):
+    """Copy keys moved by tmap (span: only the keys between its key-frames)."""
+    points = list(src_fc.keyframe_points)
+    if span is not None:
+        points = [p for p in points if span[0] - core.KEY_MERGE <= p.co[0] <= span[1] + core.KEY_MERGE]
+    dst_fc.keyframe_points.add(len(points))
+    for s, d in zip(points, dst_fc.keyframe_points):
         x, y = s.co
         nx, left_x, right_x = tmap.key(x, s.handle_left[0], s.handle_right[0])
         d.interpolation = s.interpolation
@@ -212,31 +480,90 @@ def _copy_keys(src_fc, dst_fc, tmap):
         d.handle_right = (right_x, s.handle_right[1])
 
 
+FOLLOWER_PATHS = ("rotation_euler", "rotation_quaternion", "scale")  # what the object proxy carries
+
+
+def _new_fcurve(action, owner, path, index):
+    if hasattr(action, "fcurve_ensure_for_datablock"):
+        return action.fcurve_ensure_for_datablock(owner, path, index=index)
+    return action.fcurves.new(path, index=index)
+
+
 def _make_proxy(job, index, scene):
+    """A parentless empty with copies of the object's location, rotation and scale F-curves
+    (F applied): ease-gltf eases its translation, and its other channels make it write τ."""
     name = f"{PROXY_PREFIX}{index:03d}"
     while name in bpy.data.objects:
         name += "_"
     proxy = bpy.data.objects.new(name, None)
     scene.collection.objects.link(proxy)
     job.proxy = proxy
+    proxy.rotation_mode = job.obj.rotation_mode if job.obj.rotation_mode != 'AXIS_ANGLE' else 'XYZ'
     proxy.animation_data_create()
     action = bpy.data.actions.new(name)
     job.proxy_action = action
     proxy.animation_data.action = action
-    tmap = core.TimeMap(job.keys, job.new_keys)
     for src_fc in job.fcurves:
-        if hasattr(action, "fcurve_ensure_for_datablock"):
-            dst = action.fcurve_ensure_for_datablock(proxy, "location", index=src_fc.array_index)
+        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.export_tmap,
+                   (job.keys[0], job.keys[-1]))
+    src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
+    wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
+                          else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())
+    followers = [fc for fc in src_fcs if fc.data_path in wanted and len(fc.keyframe_points) > 0]
+    same = core.TimeMap(job.keys, job.keys)
+    for src_fc in followers:
+        dst = _new_fcurve(action, proxy, src_fc.data_path, src_fc.array_index)
+        if job.new_keys != job.keys:
+            _copy_keys(src_fc, dst, same)
+            _retime_fcurve(dst, job.moved_warp(), job.export_tmap)
         else:
-            dst = action.fcurves.new("location", index=src_fc.array_index)
-        _copy_keys(src_fc, dst, tmap)
+            _copy_keys(src_fc, dst, job.export_tmap)    # whole frames later when shifted
+    if not any(fc.data_path == "scale" for fc in followers):
+        # a follower, so that ease-gltf writes τ (a still scale: nothing else changes)
+        fc = _new_fcurve(action, proxy, "scale", 0)
+        fc.keyframe_points.add(2)
+        for kp, x in zip(fc.keyframe_points, (job.new_keys[0], job.new_keys[-1])):
+            x += job.offset
+            kp.co, kp.handle_left, kp.handle_right = (x, 1.0), (x - 1.0, 1.0), (x + 1.0, 1.0)
+            kp.interpolation = 'LINEAR'
+        fc.update()
+    return proxy
+
+
+def _make_rig_proxy(job, scene):
+    """A parentless copy of the armature (same bones, the same world placement) with the
+    source action, its keys moved by F when F changes."""
+    proxy = job.obj.copy()
+    scene.collection.objects.link(proxy)
+    job.proxy = proxy
+    proxy.parent = None
+    proxy.matrix_world = job.obj.matrix_world.copy()
+    proxy.constraints.clear()
+    ad = proxy.animation_data
+    action = job.src
+    if job.new_keys != job.keys or job.offset or job.span is not None:
+        action = job.src.copy()
+        job.proxy_action = action
+        slot = slot_in(action, job.slot_id)
+        if job.span is not None:     # the driver's track: the keys in scope only
+            for fc in bone_location_fcurves(action, slot, job.driver):
+                for kp in reversed(list(fc.keyframe_points)):
+                    if not job.keys[0] - core.KEY_MERGE <= kp.co[0] <= job.keys[-1] + core.KEY_MERGE:
+                        fc.keyframe_points.remove(kp)
+        for fc in action_fcurves(action, slot):
+            if job.new_keys != job.keys:
+                _retime_fcurve(fc, job.moved_warp(), job.export_tmap)
+            elif job.offset:
+                _shift_keys(fc, job.offset)
+    _assign(proxy, action, job.slot_id)
+    ad.use_nla = False
     return proxy
 
 
 def _export(context, scene, proxies, path):
     view_layer = scene.view_layers[0]
-    for p in proxies:
-        p.select_set(True, view_layer=view_layer)
+    for o in scene.objects:
+        o.select_set(o in proxies, view_layer=view_layer)
     kwargs = dict(
         filepath=path, export_format='GLB', check_existing=False, will_save_settings=False,
         use_selection=True, use_active_scene=True,
@@ -252,7 +579,7 @@ def _export(context, scene, proxies, path):
     with context.temp_override(scene=scene, view_layer=view_layer):
         result = bpy.ops.export_scene.gltf(**kwargs)
     if 'FINISHED' not in result or not os.path.isfile(path):
-        raise EaseError("the glTF export of the location keys failed")
+        raise EaseError("the glTF export of the keys failed")
 
 
 def _exported_channels(glb):
@@ -262,6 +589,17 @@ def _exported_channels(glb):
         _n, _p, _interp, times, values = glb.channel_sampler(ai, ci)
         out[glb.node_name(node)] = (times, values)
     return out
+
+
+def _chain_times(glb, names):
+    """The sorted key times of every channel of the named nodes (world space: the driver's
+    chain; the armature node is named after the proxy)."""
+    times = set()
+    for ai, anim in enumerate(glb.json.get("animations", [])):
+        for ci, ch in enumerate(anim.get("channels", [])):
+            if glb.node_name(ch.get("target", {}).get("node")) in names:
+                times.update(glb.channel_sampler(ai, ci)[3])
+    return sorted(times)
 
 
 def _export_rate(jobs, scene, tmp_scene):
@@ -284,6 +622,18 @@ def _read_result(job, out_glb, channel, rate):
                                              job.new_keys)
 
 
+def _read_warp(job, report, rate):
+    """τ of the job from the report (the node's own warp, or the driver's)."""
+    mode = "driver" if job.rig else "node"
+    for w in report.get("warps") or []:
+        if w.get("mode") == mode and w.get("node_name") == job.node:
+            job.warp = core.Warp(job.obj.name, w.get("times") or [], w.get("source_times") or [],
+                                 job.exported_times[0], rate, job.new_keys)
+            job.warp_report = w
+            return
+    job.warp = None
+
+
 def _assign(obj, action, slot_id):
     ad = obj.animation_data
     ad.action = action
@@ -292,47 +642,243 @@ def _assign(obj, action, slot_id):
         ad.action_slot = slot
 
 
-def _make_eased_action(job):
+_KEY_FIELDS = ("interpolation", "easing", "back", "amplitude", "period", "handle_left_type",
+               "handle_right_type")
+
+
+def _retime_fcurve(fc, warp, tmap, keep=None):
+    """Resample one channel of the eased action through τ (core.retimed_keys says where)."""
+    old = _old_points(fc)
+    if len(old) < 2 or len({o["co"][1] for o in old}) == 1:
+        return   # still: it shows the same value at every frame, moved or not
+    keys = [(o["co"][0], o["co"][1], o["interpolation"]) for o in old]
+    new, linear_after = _with_end_keys(core.retimed_keys(keys, warp, tmap, fc.evaluate), old, tmap)
+    _write_points(fc, new, old, linear_after, keep)
+
+
+def _with_end_keys(new, old, tmap):
+    """(new, ends): when keys are kept outside the eased span (a scope), the channel's own keys
+    at the span's ends replace the first / last sample, so that the curve outside keeps its shape
+    (its handles, made FREE); the first one's interpolation becomes LINEAR (into the samples)."""
+    samples = [n for n, (_x, _v, i) in enumerate(new) if i is None]
+    linear_after = set()
+    if not samples:
+        return new, linear_after
+    ends = ((samples[0], tmap.keys[0], any(o["co"][0] < tmap.keys[0] - core.KEY_MERGE for o in old)),
+            (samples[-1], tmap.keys[-1], any(o["co"][0] > tmap.keys[-1] + core.KEY_MERGE for o in old)))
+    for n, frame, kept_outside in ends:
+        j = next((j for j, o in enumerate(old) if abs(o["co"][0] - frame) < core.KEY_MERGE), None)
+        if kept_outside and j is not None:
+            new[n] = (new[n][0], old[j]["co"][1], j)
+            linear_after.add(n)
+    return new, linear_after
+
+
+def _old_points(fc):
+    return [dict(co=tuple(k.co), left=tuple(k.handle_left), right=tuple(k.handle_right),
+                 **{f: getattr(k, f) for f in _KEY_FIELDS}) for k in fc.keyframe_points]
+
+
+def _as_bezier(new, keep):
+    """Runs of samples in `new` replaced by Bezier keys at the key-frames `keep` (more where
+    needed, core.bezier_keys); such a key's third field is ("BEZIER", left, right)."""
+    out, run = [], []
+
+    def flush():
+        if len(run) >= 2:
+            for x, v, left, right in core.bezier_keys([e[0] for e in run], [e[1] for e in run], keep):
+                out.append((x, v, ("BEZIER", left, right)))
+        else:
+            out.extend(run)
+        run.clear()
+
+    for e in new:
+        if e[2] is None:
+            run.append(e)
+        else:
+            flush()
+            out.append(e)
+    flush()
+    return out
+
+
+def _write_points(fc, new, old, linear_after=(), keep=None):
+    """Replace an F-curve's keys: [(frame, value, index of an old key to copy or None)]; a None
+    is a LINEAR sample with vector handles; linear_after: positions of end keys (_with_end_keys);
+    keep: the key-frames, to write the samples as Bezier keys there (None: baked samples)."""
+    if keep is not None:
+        ends = {new[n][0] for n in linear_after}
+        new = _as_bezier(new, keep)
+        linear_after = {n for n, e in enumerate(new) if isinstance(e[2], int) and e[0] in ends}
+    points = fc.keyframe_points
+    points.clear()
+    points.add(len(new))
+    for n, (kp, (x, v, i)) in enumerate(zip(points, new)):
+        if isinstance(i, tuple):
+            kp.interpolation = 'BEZIER'
+            kp.handle_left_type = kp.handle_right_type = 'FREE'
+            kp.co, kp.handle_left, kp.handle_right = (x, v), i[1], i[2]
+            continue
+        if i is None:
+            kp.co = kp.handle_left = kp.handle_right = (x, v)
+            kp.interpolation = 'LINEAR'
+            kp.handle_left_type = kp.handle_right_type = 'VECTOR'
+            continue
+        o = old[i]
+        dx = x - o["co"][0]
+        for f in _KEY_FIELDS:
+            setattr(kp, f, o[f])
+        kp.co = (x, v)
+        kp.handle_left = (o["left"][0] + dx, o["left"][1])
+        kp.handle_right = (o["right"][0] + dx, o["right"][1])
+        if n in linear_after:
+            # an end key: its handles as they were (automatic ones would follow the samples)
+            kp.handle_left_type = kp.handle_right_type = 'FREE'
+            kp.handle_left = (o["left"][0] + dx, o["left"][1])
+            kp.handle_right = (o["right"][0] + dx, o["right"][1])
+            if new[n - 1][2] is not None if n > 0 else True:
+                kp.interpolation = 'LINEAR'     # the first end: into the samples
+    fc.update()
+
+
+def _write_location(fc, frames, values, tmap, keep=None):
+    """The eased samples between the key-frames; the keys outside them kept (slope 1)."""
+    i = fc.array_index
+    old = _old_points(fc)
+    lo, hi = tmap.keys[0], tmap.keys[-1]
+    shift = tmap.new_keys[-1] - hi
+    before = [(o["co"][0], o["co"][1], j) for j, o in enumerate(old) if o["co"][0] < lo - core.KEY_MERGE]
+    after = [(o["co"][0] + shift, o["co"][1], j) for j, o in enumerate(old)
+             if o["co"][0] > hi + core.KEY_MERGE]
+    new, linear_after = _with_end_keys(
+        before + [(f, v[i], None) for f, v in zip(frames, values)] + after, old, tmap)
+    _write_points(fc, new, old, linear_after, keep)
+
+
+def _make_eased_action(job, bezier=False):
     obj = job.obj
     old = obj.animation_data.action
     src = job.src
     src.use_fake_user = True
     new = src.copy()
-    new[SOURCE_KEY] = src.name
+    new[SOURCE_KEY] = src
     new.use_fake_user = False
     _assign(obj, new, job.slot_id)
-    fcs = location_fcurves(new, slot_in(new, job.slot_id))
-    n = len(job.frames)
-    for fc in fcs:
-        i = fc.array_index
-        co = []
-        for f, v in zip(job.frames, job.values):
-            co.extend((f, v[i]))
-        points = fc.keyframe_points
-        points.clear()
-        points.add(n)
-        points.foreach_set("co", co)
-        points.foreach_set("handle_left", co)
-        points.foreach_set("handle_right", co)
-        for kp in points:
-            kp.interpolation = 'LINEAR'
-            kp.handle_left_type = 'VECTOR'
-            kp.handle_right_type = 'VECTOR'
-        fc.update()
-    if old is not None and old != src and old != new and old.get(SOURCE_KEY) and old.users == 0:
+    slot = slot_in(new, job.slot_id)
+    keep = job.speed_key_frames(job.rate)[1] if bezier else None
+    if not job.rig:
+        for fc in location_fcurves(new, slot):
+            _write_location(fc, job.frames, job.values, job.tmap, keep)
+    if job.warp is not None:
+        for fc in action_fcurves(new, slot):
+            if job.follows(fc):
+                _retime_fcurve(fc, job.warp, job.tmap, keep)
+    if old is not None and old != src and old != new and linked_source(old) is not None \
+            and old.users == 0:
         bpy.data.actions.remove(old)
     new.name = src.name + EASED_SUFFIX
+    new[DIGEST_KEY] = keys_digest(new, job.slot_id)
     return new
 
 
 # --------------------------------------------------------------------------------------------
 # The whole Apply
 
-def apply(context, objects, accel, binary, per_subsequence=None):
+def _jobs(context, objects, per_subsequence, warnings):
+    jobs = []
+    for obj in objects:
+        try:
+            span = scope_span(context, obj)
+            jobs.append((RigJob if is_rig(obj) else Job)(obj, per_subsequence(obj), span))
+        except EaseError as exc:
+            if per_subsequence(obj):
+                raise
+            warnings.append(str(exc))
+    return jobs
+
+
+def _tmp_scene(scene):
+    tmp_scene = bpy.data.scenes.new(TMP_SCENE_NAME)
+    tmp_scene.render.fps = scene.render.fps
+    # Blender's glTF exporter (5.0) writes frame / (fps * fps_base) seconds, where the
+    # scene's real rate is fps / fps_base: with 1 / fps_base here its seconds are real ones
+    # (for fps_base 1, the usual case, nothing changes). _export_rate checks what it wrote.
+    tmp_scene.render.fps_base = 1.0 / scene.render.fps_base
+    tmp_scene.frame_start = scene.frame_start
+    tmp_scene.frame_end = scene.frame_end
+    return tmp_scene
+
+
+def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
+    """One ease-gltf run for jobs that share key times and Δs (a rig: alone, with --driver)."""
+    first = members[0]
+    if first.rig:
+        keys = "auto" if first.baked else first.key_seconds
+        cmd = core.ease_command(binary, in_path, out_path, rate, None, keys, first.accels, accel,
+                                driver=first.driver, space=first.space.lower())
+    else:
+        cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
+                                first.key_seconds, first.accels, accel)
+    names = {j.node: j.obj.name for j in members}
+    if first.rig:
+        names = {first.proxy.name: first.obj.name}
+    try:
+        report = core.run_binary(cmd)
+    except EaseError as exc:
+        raise EaseError(core.blender_words(str(exc), names)) from None
+    runs.append({"command": cmd, "objects": {j.node: j.obj.name for j in members}, "report": report})
+    t0 = None if first.exported_times is None else first.exported_times[0]
+
+    def frame_of(t):
+        return first.new_keys[0] + (t - t0) * rate
+
+    for w in report.get("warnings") or []:
+        warnings.append(core.blender_words(w, names, frame_of if t0 is not None else None))
+    out_glb = None
+    for job in members:
+        job.rate = rate
+        _read_warp(job, report, rate)
+        if job.rig:
+            if job.warp is None:
+                warnings.append(f"'{job.obj.name}' left as it is: the driver bone '{job.driver}' "
+                                f"does not move in {job.space.lower()} space")
+                continue
+            channel = core.driver_channel(report, job.driver, job.warp_report)
+            job.report_channel = channel
+            job.frames = job.warp.frames
+            continue
+        channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
+        if channel is None:
+            warnings.append(f"'{job.obj.name}' left as it is: {core.reason_words(reason)}")
+            continue
+        if out_glb is None:
+            try:
+                out_glb = Glb(out_path)
+            except GlbError as exc:
+                raise EaseError(f"cannot read ease-gltf's output: {exc}") from None
+        job.report_channel = channel
+        _read_result(job, out_glb, channel, rate)
+        if job.warp is None:
+            warnings.append(f"'{job.obj.name}': its other channels were not retimed (no time warp "
+                            f"reported)")
+
+
+def _exported_times(jobs, exported, what):
+    for job in jobs:
+        if job.node not in exported:
+            raise EaseError(f"'{job.obj.name}': the export wrote no location channel for {what(job)}")
+        job.exported_times = exported[job.node][0]
+
+
+def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, discard_edits=False,
+          bezier=False):
     """Ease the location keys of `objects`; return the summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
-    default: the object's own "use per-subsequence values" toggle. Raises EaseError.
+    default: the object's own "use per-subsequence values" toggle. keep_dir: a folder the
+    temporary files are copied to (for tests and bug reports). An eased action edited since
+    it was made is not replaced unless discard_edits. bezier: Bezier keys at the key-frames
+    (within core.BEZIER_TOL) instead of one LINEAR key per frame. Raises EaseError.
     """
     if per_subsequence is None:
         def per_subsequence(o):
@@ -340,14 +886,9 @@ def apply(context, objects, accel, binary, per_subsequence=None):
     scene = context.scene
     fps = scene_fps(scene)
     warnings = []
-    jobs = []
-    for obj in objects:
-        try:
-            jobs.append(Job(obj, per_subsequence(obj)))
-        except EaseError as exc:
-            if per_subsequence(obj):
-                raise
-            warnings.append(str(exc))
+    if not discard_edits:
+        refuse_edited(objects, "easing again")
+    jobs = _jobs(context, objects, per_subsequence, warnings)
     if not jobs:
         raise EaseError("no selected object has location keys to ease" +
                         (f" ({warnings[0]})" if len(warnings) == 1 else ""))
@@ -355,53 +896,46 @@ def apply(context, objects, accel, binary, per_subsequence=None):
     tmp_scene = None
     tmpdir = tempfile.mkdtemp(prefix="ease_gltf_")
     runs = []
+    rate = fps
     try:
-        tmp_scene = bpy.data.scenes.new(TMP_SCENE_NAME)
-        tmp_scene.render.fps = scene.render.fps
-        # Blender's glTF exporter (5.0) writes frame / (fps * fps_base) seconds, where the
-        # scene's real rate is fps / fps_base: with 1 / fps_base here its seconds are real ones
-        # (for fps_base 1, the usual case, nothing changes). _export_rate checks what it wrote.
-        tmp_scene.render.fps_base = 1.0 / scene.render.fps_base
-        tmp_scene.frame_start = scene.frame_start
-        tmp_scene.frame_end = scene.frame_end
-        proxies = [_make_proxy(job, i, tmp_scene) for i, job in enumerate(jobs)]
-        in_path = os.path.join(tmpdir, "keys.glb")
-        _export(context, tmp_scene, proxies, in_path)
-
-        exported = _exported_channels(Glb(in_path))
-        for job in jobs:
-            if job.proxy.name not in exported:
-                raise EaseError(f"'{job.obj.name}': the export wrote no translation channel")
-            job.exported_times = exported[job.proxy.name][0]
-        rate = _export_rate(jobs, scene, tmp_scene)
-        groups = {}   # one run per distinct (key times, accelerations)
-        for job in jobs:
+        tmp_scene = _tmp_scene(scene)
+        plain = [j for j in jobs if not j.rig]
+        rigs = [j for j in jobs if j.rig]
+        if plain:
+            proxies = [_make_proxy(job, i, tmp_scene) for i, job in enumerate(plain)]
+            in_path = os.path.join(tmpdir, "keys.glb")
+            _export(context, tmp_scene, proxies, in_path)
+            _exported_times(plain, _exported_channels(Glb(in_path)), lambda j: "its location")
+            rate = _export_rate(plain, scene, tmp_scene)
+            groups = {}   # one run per distinct (key times, accelerations)
+            for job in plain:
+                job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
+                groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
+            for gi, members in enumerate(groups.values()):
+                _run_group(members, binary, in_path, os.path.join(tmpdir, f"eased_{gi:03d}.glb"),
+                           rate, accel, runs, warnings)
+        for ri, job in enumerate(rigs):
+            proxy = _make_rig_proxy(job, tmp_scene)
+            in_path = os.path.join(tmpdir, f"rig_{ri:03d}.glb")
+            _export(context, tmp_scene, [proxy], in_path)
+            glb = Glb(in_path)
+            if job.space == 'WORLD':
+                times = _chain_times(glb, set(chain(job.obj, job.driver)) | {proxy.name})
+                if len(times) < 2:
+                    raise EaseError(f"'{job.obj.name}': the export wrote no keys that move the "
+                                    f"driver bone '{job.driver}'")
+                job.exported_times = times
+            else:
+                _exported_times([job], _exported_channels(glb),
+                                lambda j: f"the driver bone '{j.driver}'")
+            rate = _export_rate([job], scene, tmp_scene)
             job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
-            groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
-
-        for gi, members in enumerate(groups.values()):
-            out_path = os.path.join(tmpdir, f"eased_{gi:03d}.glb")
-            first = members[0]
-            cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
-                                    first.key_seconds, first.accels, accel)
-            report = core.run_binary(cmd)
-            runs.append({"command": cmd, "objects": {j.proxy.name: j.obj.name for j in members},
-                         "report": report})
-            for w in report.get("warnings") or []:
-                warnings.append(str(w))
-            out_glb = None
-            for job in members:
-                channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
-                if channel is None:
-                    warnings.append(f"'{job.obj.name}' left as it is: {reason}")
-                    continue
-                if out_glb is None:
-                    try:
-                        out_glb = Glb(out_path)
-                    except GlbError as exc:
-                        raise EaseError(f"cannot read ease-gltf's output: {exc}") from None
-                job.report_channel = channel
-                _read_result(job, out_glb, channel, rate)
+            _run_group([job], binary, in_path, os.path.join(tmpdir, f"rig_{ri:03d}_eased.glb"),
+                       rate, accel, runs, warnings)
+        if keep_dir:
+            os.makedirs(keep_dir, exist_ok=True)
+            for name in os.listdir(tmpdir):
+                shutil.copy(os.path.join(tmpdir, name), keep_dir)
     except GlbError as exc:
         raise EaseError(str(exc)) from None
     finally:
@@ -418,9 +952,9 @@ def apply(context, objects, accel, binary, per_subsequence=None):
     for job in jobs:
         if job.frames is None:
             continue
-        new = _make_eased_action(job)
-        ch = job.report_channel
-        done[job.obj.name] = {
+        new = _make_eased_action(job, bezier)
+        ch = job.report_channel or {}
+        info = {
             "source_action": job.src.name,
             "eased_action": new.name,
             "key_frames": list(job.keys),
@@ -428,20 +962,131 @@ def apply(context, objects, accel, binary, per_subsequence=None):
             "accels": job.accels if job.accels is not None else [accel] * (len(job.keys) - 1),
             "frames": len(job.frames),
             "subsequences": ch.get("subsequences", []),
+            "followers": job.warp is not None,
+            "export_offset": job.offset,     # frames added for the export (no time before 0)
+            "output": "bezier" if bezier else "baked",
         }
+        info["speed_key_frames"], info["new_speed_key_frames"] = job.speed_key_frames(rate)
+        if job.rig:
+            info.update(driver=job.driver, space=job.space.lower(), baked=job.baked)
+        done[job.obj.name] = info
     summary = {"fps": fps, "rate": rate, "accel": accel, "objects": done, "warnings": warnings,
                "runs": runs}
     (context.window_manager or bpy.context.window_manager).ease_gltf_last_report = json.dumps(summary)
     return summary
 
 
-def restore(obj):
-    """Put the source action back on an object that has an eased one; returns the source or None."""
+class Preview:
+    """A live preview of Δ (the modal Ease Interactively): show(Δ) eases the objects again at
+    once; commit() keeps the last result, cancel() puts back the actions they had before and
+    removes every action the preview made. The actions assigned at the start are protected
+    (fake user) meanwhile, so replacing an earlier eased action does not delete it."""
+
+    def __init__(self, context, objects):
+        refuse_edited(objects, "easing interactively")
+        self.context = context
+        self.objects = [o for o in objects if o.animation_data is not None and o.animation_data.action]
+        self.binary = preferred_binary(context)
+        self.before = {}
+        for o in self.objects:
+            slot = object_slot(o)
+            act = o.animation_data.action
+            self.before[o.name] = (o, act, slot.identifier if slot is not None else None, act.use_fake_user)
+            act.use_fake_user = True
+        self.last = None
+        self.summary = None
+        self.error = None
+
+    def show(self, accel):
+        """Ease with Δ = accel; returns the summary, or None (the error is kept in .error)."""
+        try:
+            self.summary = apply(self.context, self.objects, accel, self.binary)
+        except EaseError as exc:
+            self.error = str(exc)
+            return None
+        self.error = None
+        self.last = accel
+        return self.summary
+
+    def _release(self):
+        for _o, act, _slot, fake in self.before.values():
+            act.use_fake_user = fake
+
+    def commit(self):
+        """Keep the last result; an earlier eased action it replaced is removed, as Apply does."""
+        self._release()
+        for o, act, _slot, _fake in self.before.values():
+            if act != o.animation_data.action and linked_source(act) is not None and act.users == 0:
+                bpy.data.actions.remove(act)
+
+    def cancel(self):
+        """The actions from before the preview, and no action it made."""
+        made = {o.animation_data.action for o, *_ in self.before.values()}
+        for o, act, slot, _fake in self.before.values():
+            _assign(o, act, slot)
+        self._release()
+        for act in made:
+            if act is not None and linked_source(act) is not None and act.users == 0:
+                bpy.data.actions.remove(act)
+
+
+def show_motion_paths(context, objects_frames):
+    """Blender's motion paths with frame numbers over the eased range: [(object, bone name or
+    None, (first, last frame))]. Returns what could not be shown (a line per object)."""
+    problems = []
+    view_layer = context.view_layer
+    for obj, bone, (lo, hi) in objects_frames:
+        viz = obj.pose.animation_visualization if bone else obj.animation_visualization
+        mp = viz.motion_path
+        mp.type = 'RANGE'
+        mp.range = 'MANUAL'
+        mp.frame_start, mp.frame_end = int(math.floor(lo)), int(math.ceil(hi))
+        mp.show_frame_numbers = True
+        mp.show_keyframe_highlight = True
+        try:
+            if bone:
+                _bone_path(context, obj, bone)
+            else:
+                with context.temp_override(active_object=obj, object=obj, selected_objects=[obj],
+                                           selected_editable_objects=[obj], view_layer=view_layer):
+                    bpy.ops.object.paths_calculate(display_type='RANGE', range='MANUAL')
+        except (RuntimeError, TypeError, AttributeError) as exc:
+            problems.append(f"'{obj.name}': no motion path ({str(exc).splitlines()[0]})")
+    return problems
+
+
+def _bone_path(context, obj, bone):
+    """The driver bone's path: Blender computes bone paths in Pose Mode for the selected bones,
+    so both are set for the call and put back after it."""
+    view_layer = context.view_layer
+    prev_active, prev_mode = view_layer.objects.active, obj.mode
+    view_layer.objects.active = obj
+    selected = {pb.name: pb.select for pb in obj.pose.bones}
+    try:
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.object.mode_set(mode='POSE')
+        for pb in obj.pose.bones:
+            pb.select = pb.name == bone
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.pose.paths_calculate(display_type='RANGE', range='MANUAL')
+    finally:
+        for pb in obj.pose.bones:
+            pb.select = selected[pb.name]
+        with context.temp_override(active_object=obj, object=obj):
+            bpy.ops.object.mode_set(mode=prev_mode)
+        view_layer.objects.active = prev_active
+
+
+def restore(obj, discard_edits=False):
+    """Put the source action back on an object that has an eased one; returns the source or None.
+
+    Raises EaseError when the eased action was edited (unless discard_edits)."""
     src, ident, current = source_action(obj)
     if src is None or current is None or src == current:
         return None
+    if not discard_edits:
+        refuse_edited([obj], "Restore Original")
     _assign(obj, src, ident)
     if current.users == 0:
         bpy.data.actions.remove(current)
     return src
-

@@ -112,7 +112,57 @@ def test_time_map_moves_keys_and_scales_handles_per_side():
     assert tm.key(10.0, 8.0, 12.0) == (20.0, 16.0, 21.0)
     # between key-frames both handles scale with their segment
     assert tm.key(5.0, 4.0, 6.0) == (10.0, 8.0, 12.0)
-    assert tm.key(0.0, -1.0, 1.0) == (0.0, -2.0, 2.0)
+    assert tm.key(0.0, -1.0, 1.0) == (0.0, -1.0, 2.0)
+    # outside the key-frames: slope 1 (the first key-frame stays, later keys move with the last)
+    assert tm(-3.0) == -3.0 and tm(22.0) == 27.0 and tm.key(22.0, 21.0, 23.0) == (27.0, 26.0, 28.0)
+
+
+def test_time_map_inverse():
+    tm = core.TimeMap([0.0, 10.0, 20.0], [0.0, 20.0, 25.0])
+    for x in (-4.0, 0.0, 3.0, 10.0, 17.5, 20.0, 30.0):
+        assert tm.inverse(tm(x)) == pytest.approx(x)
+
+
+def test_warp_in_frames_snaps_and_extends_with_slope_one():
+    # seconds of a 24 fps export whose first key is at frame 1 (t0 = 1/24); keys at 1 and 3
+    t0 = 1 / 24
+    times = [t0, t0 + 1 / 24 + 1e-7, t0 + 2 / 24]
+    source = [t0, t0 + 0.5 / 24, t0 + 2 / 24]
+    w = core.Warp("o", times, source, t0, 24.0, [1.0, 3.0])
+    assert w.frames == [1.0, 2.0, 3.0]              # 2.0000024 snapped to the whole frame
+    assert w.source == pytest.approx([1.0, 1.5, 3.0])
+    assert w(1.5) == pytest.approx(1.25) and w(2.5) == pytest.approx(2.25)
+    assert w(0.0) == pytest.approx(0.0) and w(5.0) == pytest.approx(5.0)   # slope 1 outside
+    assert w.first_showing(1.4) == 2.0 and w.first_showing(1.5) == 2.0 and w.first_showing(1.6) == 3.0
+    with pytest.raises(core.EaseError):
+        core.Warp("o", [0.0, 1.0], [1.0, 0.0], 0.0, 24.0, [0.0, 24.0])   # backwards
+    with pytest.raises(core.EaseError):
+        core.Warp("o", [0.0], [0.0], 0.0, 24.0, [0.0, 24.0])
+
+
+def test_retimed_keys_sample_inside_and_keep_outside():
+    w = core.Warp("o", [0.0, 1 / 24, 2 / 24], [0.0, 0.5 / 24, 2 / 24], 0.0, 24.0, [0.0, 2.0])
+    tm = core.TimeMap([0.0, 2.0], [0.0, 2.0])
+    keys = [(-5.0, 7.0, 'BEZIER'), (0.0, 0.0, 'LINEAR'), (2.0, 4.0, 'LINEAR'), (9.0, 1.0, 'LINEAR')]
+    out = core.retimed_keys(keys, w, tm, lambda f: 2.0 * f)
+    assert out == [(-5.0, 7.0, 0), (0.0, 0.0, None), (1.0, 1.0, None), (2.0, 4.0, None), (9.0, 1.0, 3)]
+    # F changed: keys after the last key-frame move with it; samples evaluate the source frames
+    tm2 = core.TimeMap([0.0, 1.0], [0.0, 2.0])
+    out = core.retimed_keys([(0.0, 0.0, 'LINEAR'), (1.0, 4.0, 'LINEAR'), (3.0, 0.0, 'LINEAR')], w, tm2,
+                            lambda f: f)
+    assert out[-1] == (4.0, 0.0, 2) and out[1] == (1.0, 0.25, None)
+    # CONSTANT-only: each key moves to the first frame that shows it
+    out = core.retimed_keys([(0.0, 0.0, 'CONSTANT'), (1.0, 1.0, 'CONSTANT'), (2.0, 2.0, 'CONSTANT')], w, tm,
+                            lambda f: 0.0)
+    assert out == [(0.0, 0.0, 0), (2.0, 1.0, 1), (2.0, 2.0, 2)]
+
+
+def test_pick_driver_takes_the_top_most_moving_bone():
+    assert core.pick_driver([("hand", 4, 2.0), ("hips", 1, 0.5), ("root", 0, 0.0)]) == "hips"
+    assert core.pick_driver([("a", 1, 0.5), ("b", 1, 0.9)]) == "b"
+    assert core.pick_driver([("root", 0, 0.0)]) is None and core.pick_driver([]) is None
+    # CesiumMan's legs: location keys with float noise (5.8e-7) do not count as moving
+    assert core.pick_driver([("leg", 1, 5.8e-7), ("torso", 2, 0.086)]) == "torso"
 
 
 # --- frames <-> seconds ---------------------------------------------------------------------
@@ -165,6 +215,8 @@ def test_ease_command():
                    "--keys=0.0,0.5", "--accel=-0.3"]
     cmd = core.ease_command("bin", "in", "out", 24.0, ["p0"], [0.0, 0.5, 1.0], [0.3, -0.3], 0.2)
     assert cmd[-1] == "--accels=0.3,-0.3" and not any(a.startswith("--accel=") for a in cmd)
+    cmd = core.ease_command("bin", "in", "out", 24.0, None, "auto", None, 0.2, driver="-Hips", space="world")
+    assert cmd[6:] == ["--fps=24.0", "--driver=-Hips", "--space=world", "--keys=auto", "--accel=0.2"]
 
 
 def test_run_key_groups_equal_settings():
@@ -214,7 +266,7 @@ def test_run_binary_errors(tmp_path):
 def test_find_binary(tmp_path, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path / "nothing-here"))
     monkeypatch.delenv(core.BINARY_ENV, raising=False)
-    with pytest.raises(core.EaseError, match="not found on PATH"):
+    with pytest.raises(core.EaseError, match="program was not found: set its path"):
         core.find_binary("")
     exe = script(tmp_path, "ease-gltf", "exit 0")
     monkeypatch.setenv(core.BINARY_ENV, exe)
@@ -293,3 +345,58 @@ def test_programs_that_are_not_ease_gltf(tmp_path):
     for name, body, expected in bad:
         with pytest.raises(core.EaseError, match=expected):
             core.model_of(script(tmp_path, name, body))
+
+
+def test_export_offset_makes_every_frame_non_negative():
+    assert core.export_offset(5.0) == 0.0 and core.export_offset(0.0) == 0.0
+    assert core.export_offset(-10.0) == 10.0 and core.export_offset(-0.5) == 1.0
+
+
+def test_blender_words_drop_flags_and_paths():
+    assert core.blender_words("error: --accels: expected 3 values, got 2") == (
+        "ease-gltf: the per-subsequence A values: expected 3 values, got 2")
+    assert core.blender_words("error: /tmp/x/keys.glb: bad", {}) == "ease-gltf: bad"
+    assert core.blender_words("node ease_gltf_proxy_001 kept", {"ease_gltf_proxy_001": "Ball"}) == "node Ball kept"
+
+
+def test_the_bundled_binary_comes_first_and_is_made_executable(tmp_path, monkeypatch):
+    folder = tmp_path / "ext"
+    (folder / "bin").mkdir(parents=True)
+    exe = folder / "bin" / "ease-gltf"
+    exe.write_text("#!/bin/sh\necho ease-gltf 0.1.0\n")
+    exe.chmod(0o644)                         # as Python's zipfile extracts it
+    found = core.bundled_binary(str(folder))
+    assert found == str(exe) and os.access(found, os.X_OK)
+    other = script(tmp_path, "pref-ease-gltf", "exit 0")
+    monkeypatch.setenv("EASE_GLTF_BIN", other)
+    assert core.find_binary(other, bundled=found) == found        # bundled, then the preference...
+    assert core.find_binary(other) == other
+    assert core.bundled_binary(str(tmp_path / "none")) is None
+
+
+def test_category_words_say_both():
+    assert core.category_words("ease-out") == "slow out of the key (accelerating; Blender: Ease In)"
+    assert core.category_words("ease-in") == "slow into the key (decelerating; Blender: Ease Out)"
+    assert core.keys_in([1.0, 13.0, 25.0, 37.0], (13.0, 30.0)) == [13.0, 25.0]
+
+
+def test_bezier_keys_reproduce_the_samples_within_the_tolerance():
+    import math
+    frames = [float(f) for f in range(1, 50)]
+    # a cubic in the frame between key-frames 1, 25, 49: exact with keys at the key-frames only
+    values = [((f - 1) / 24) ** 3 if f <= 25 else 1 + (f - 25) / 24 for f in frames]
+    keys = core.bezier_keys(frames, values, [1.0, 25.0, 49.0])
+    assert [k[0] for k in keys] == [1.0, 25.0, 49.0]
+
+    def evaluate(keys, h):
+        for (a, ya, _l, r), (b, yb, l2, _r) in zip(keys, keys[1:]):
+            if a <= h <= b:
+                t = (h - a) / (b - a)
+                b0, b1, b2, b3 = core._bezier_basis(t)
+                return b0 * ya + b1 * r[1] + b2 * l2[1] + b3 * yb
+    assert max(abs(evaluate(keys, f) - v) for f, v in zip(frames, values)) < 1e-12
+    # not a cubic: more keys, each within the tolerance
+    values = [math.sin(f / 4) for f in frames]
+    keys = core.bezier_keys(frames, values, [1.0, 49.0], tol=1e-4)
+    assert 2 < len(keys) < 20
+    assert max(abs(evaluate(keys, f) - v) for f, v in zip(frames, values)) <= 1e-4

@@ -90,13 +90,19 @@ def check_eased(obj, src_action, src_snapshot, src_keys, new_keys, fps, summary,
     act = obj.animation_data.action
     assert act is not None and act != src_action
     assert act.name == src_action.name + ".eased"
-    assert act["ease_gltf_source"] == src_action.name
+    assert act["ease_gltf_source"] == src_action
     # the original action: kept (fake user) and untouched
     assert src_action.name in bpy.data.actions
     assert src_action.use_fake_user
     assert U.snapshot(src_action) == src_snapshot
-    # other channels copied unchanged
-    assert non_location(U.snapshot(act)) == non_location(src_snapshot)
+    # other channels follow τ: at each key-frame they show the source's key pose
+    src_fcs = {(fc.data_path, fc.array_index): fc for fc in U.channelbag_fcurves(src_action, obj)}
+    for fc in U.channelbag_fcurves(act, obj):
+        if fc.data_path != "location":
+            old = src_fcs[(fc.data_path, fc.array_index)]
+            for k_old, k_new in zip(src_keys, new_keys):
+                assert fc.evaluate(k_new) == pytest.approx(old.evaluate(k_old), abs=1e-5)
+    assert {c[:3] for c in non_location(U.snapshot(act))} == {c[:3] for c in non_location(src_snapshot)}
     # location keys: LINEAR, from the first to the last key-frame, every whole frame inside
     frames = U.key_frames(act, obj)
     assert frames[0] == pytest.approx(new_keys[0], abs=1e-3)
@@ -200,6 +206,12 @@ class RecordingLayout:
         assert name in data.bl_rna.properties, (data, name)
         self.calls.append(("prop", name))
 
+    def prop_search(self, data, name, search_data, search_prop, **k):
+        self._icon(k)
+        assert name in data.bl_rna.properties, (data, name)
+        assert search_prop in search_data.bl_rna.properties, (search_data, search_prop)
+        self.calls.append(("prop", name))
+
     def operator(self, idname, **k):
         self._icon(k)
         mod, op = idname.split(".")
@@ -223,7 +235,7 @@ def test_panel_draw_code(eased):
     ops = {c[1] for c in calls if c[0] == "operator"}
     assert {"ease_gltf.apply", "ease_gltf.refresh_subsequences"} <= ops
     props = {c[1] for c in calls if c[0] == "prop"}
-    assert {"accel", "use_per_subsequence"} <= props
+    assert {"accel", "use_per_subsequence", "scope", "output", "show_motion_paths"} <= props
     assert ("template_list", "subsequences") in calls
     # the list rows
     item_calls = []
@@ -241,7 +253,8 @@ def test_panel_draw_code(eased):
     eased.ui.EASE_GLTF_PT_view3d.draw(fake, bpy.context)
     labels = [c[1] for c in calls if c[0] == "label"]
     assert "Eased: DrawnAction.eased" in labels, labels
-    assert sum("ease-out" in t and "Δ" in t for t in labels) == 2, labels
+    assert sum("slow out of the key (accelerating; Blender: Ease In)" in t and "Δ" in t
+               for t in labels) == 2, labels
     # the preferences
     calls.clear()
     prefs_fake = type("A", (), {"layout": RecordingLayout(calls),
@@ -402,6 +415,7 @@ def _fake_operator(accel=None):
 
     fake = type("Op", (), {})()
     fake.accel = accel if accel is not None else 0.0
+    fake.discard_edits = False
     fake.properties = Props()
     fake.report = lambda kind, msg: reports.append((set(kind), msg))
     return fake, reports
@@ -447,7 +461,7 @@ def test_bad_binary_paths(eased, tmp_path):
     prefs.binary_path = str(tmp_path)
     _assert_clean_error(obj, before, snap, "not found")
     prefs.binary_path = _script(tmp_path, "fails", 'echo "starting" >&2; echo "error: it broke" >&2; exit 1')
-    _assert_clean_error(obj, before, snap, "error: it broke")
+    _assert_clean_error(obj, before, snap, "ease-gltf: it broke")
     prefs.binary_path = _script(tmp_path, "garbage", 'echo "this is not json"; exit 0')
     _assert_clean_error(obj, before, snap, "no readable JSON report")
     prefs.binary_path = _script(tmp_path, "silent", 'exit 3')
@@ -478,8 +492,9 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
     line = eased.core.stderr_line(proc.stderr)
     assert line, proc.stderr
     reported = msg[len("Error: "):].strip()
-    assert reported.replace(str(dummy), "<in>") == line.replace(str(dummy), "<in>") or (
-        line.split(":")[0] == reported.split(":")[0] and "0.9" in reported), (reported, line)
+    assert reported == eased.core.blender_words(line), (reported, line)
+    assert reported.startswith("ease-gltf: the Acceleration: acceleration 0.9 is outside"), reported
+    assert "--" not in reported
     # and through execute(): CANCELLED with one ERROR report
     fake, reports = _fake_operator(accel=0.9)
     assert eased.operators.EASE_GLTF_OT_apply.execute(fake, bpy.context) == {'CANCELLED'}
@@ -550,11 +565,13 @@ def test_sliders_follow_the_programs_model(eased, binary, tmp_path):
         return [c[1:] for c in calls if c[0] == "label"][:2]
 
     scene.ease_gltf.accel = 0.25
-    assert category_label()[0][0].startswith("even · 24 fps")     # 0.25 < this model's 0.3
+    assert category_label()[0][0].startswith(
+        "even spacing (constant speed; Blender: Linear) · 24 fps")    # 0.25 < this model's 0.3
     U.addon_prefs().binary_path = binary
     lo, hi = U.binary_model()["accepted_range"]
     assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
-    assert category_label()[0][0].startswith("ease-out · 24 fps")
+    assert category_label()[0][0].startswith(
+        "slow out of the key (accelerating; Blender: Ease In) · 24 fps")
     # no program: the category is unknown and the panel says why; the range stays the last one
     U.addon_prefs().binary_path = str(tmp_path / "missing")
     first, second = category_label()
@@ -653,3 +670,632 @@ def test_constant_keys_are_left_alone(eased):
     assert "nothing was eased" in msg and "Steps" in msg and "Traceback" not in msg, msg
     assert U.snapshot(obj.animation_data.action) == snap
     assert data_names() == before
+
+
+# --- the object's other channels follow its time warp (as the CLI's --warp node) ------------
+
+def _channel(glb, node_name, path):
+    """(times, values) of one channel of a node in a .glb ease-gltf wrote."""
+    for ai, anim in enumerate(glb.json.get("animations", [])):
+        for ci, ch in enumerate(anim["channels"]):
+            t = ch["target"]
+            if t.get("path") == path and glb.node_name(t.get("node")) == node_name:
+                _n, _p, _i, times, values = glb.channel_sampler(ai, ci)
+                return times, values
+    raise AssertionError(f"no {path} channel for {node_name}")
+
+
+def _squash_ball(interpolation):
+    """A ball bouncing with squash on contact and a spin about Z (keys at 1/13/25/37)."""
+    obj = U.make_object("Ball", [(1, (0, 0, 3)), (13, (1, 0, 0)), (25, (2, 0, 3)), (37, (3, 0, 0))],
+                        interpolation, rotation_keys=False)
+    for f, sz, spin in ((1, 1.0, 0.0), (13, 0.6, 1.2), (25, 1.0, 2.6), (37, 0.6, 3.9)):
+        obj.scale = (1 / sz ** 0.5, 1 / sz ** 0.5, sz)
+        obj.keyframe_insert("scale", frame=f)
+        obj.rotation_euler = (0.0, 0.0, spin)
+        obj.keyframe_insert("rotation_euler", frame=f)
+    for fc in U.channelbag_fcurves(obj.animation_data.action, obj):
+        for kp in fc.keyframe_points:
+            kp.interpolation = interpolation
+    return obj
+
+
+@pytest.mark.parametrize("interpolation,tol", [("LINEAR", 2e-6), ("BEZIER", 2e-3)])
+def test_scale_and_rotation_follow_the_warp(eased, binary, tmp_path, interpolation, tol):
+    """Changed F: squash and spin land on the moved key-frames; at every frame Blender's scale and
+    rotation equal what ease-gltf wrote for the same options (LINEAR: to float32; BEZIER: the
+    exporter's CUBICSPLINE and Blender's Bezier differ between keys, within `tol`)."""
+    Glb = eased.glb.Glb
+    from mathutils import Quaternion
+    obj = _squash_ball(interpolation)
+    U.select_only(obj)
+    assert bpy.ops.ease_gltf.refresh_subsequences() == {'FINISHED'}
+    settings = obj.ease_gltf
+    settings.use_per_subsequence = True
+    rows = settings.subsequences
+    rows[0].frames, rows[0].accel = 18, 0.3
+    rows[1].accel, rows[2].accel = -0.3, 0.3
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    summary = eased.engine.apply(bpy.context, [obj], 0.0, binary, keep_dir=str(tmp_path))
+    info = summary["objects"]["Ball"]
+    assert info["new_key_frames"] == [1, 19, 31, 43] and info["followers"]
+    assert U.snapshot(src) == snap
+    # the squash is on the contact frames 19 and 43, not 13 / 37
+    for f, z, sz in ((19, 0.0, 0.6), (31, 3.0, 1.0), (43, 0.0, 0.6)):
+        assert U.location_at(obj, f)[2] == pytest.approx(z, abs=1e-6)
+        assert obj.scale[2] == pytest.approx(sz, abs=1e-6), f
+    assert U.location_at(obj, 13)[2] > 0.5 and obj.scale[2] > 0.6 + 1e-3
+    # the CLI's output for the same run: scale and rotation at every output time
+    (run,) = summary["runs"]
+    proxy = next(iter(run["objects"]))
+    out = Glb(str(tmp_path / "eased_000.glb"))
+    t0 = _channel(Glb(str(tmp_path / "keys.glb")), proxy, "translation")[0][0]
+    st, sv = _channel(out, proxy, "scale")
+    rt, rv = _channel(out, proxy, "rotation")
+    assert st == rt and len(st) == 43
+    worst = [0.0, 0.0]
+    for t, s, q in zip(st, sv, rv):
+        frame = 1 + (t - t0) * summary["rate"]
+        U.location_at(obj, frame)
+        blender_s = tuple(obj.scale)
+        cli_s = (s[0], s[2], s[1])                       # glTF Y-up -> Blender Z-up
+        worst[0] = max(worst[0], max(abs(a - b) for a, b in zip(blender_s, cli_s)))
+        cli_q = Quaternion((q[3], q[0], -q[2], q[1]))
+        angle = obj.rotation_euler.to_quaternion().rotation_difference(cli_q).angle
+        worst[1] = max(worst[1], min(angle, 2 * math.pi - angle))   # q and -q: one rotation
+    print(f"{interpolation}: largest |scale - CLI| {worst[0]:.2e}, rotation {worst[1]:.2e} rad")
+    assert worst[0] <= tol, worst
+    if interpolation == "LINEAR":
+        assert worst[1] <= tol, worst
+    # Euler Bezier keys: the exporter's CUBICSPLINE quaternions are not Blender's Euler curve
+    # (2.7 rad apart here), so the rotation is checked against the source's Euler at τ(h)
+    (warp,) = run["report"]["warps"]
+    tau = eased.core.Warp("Ball", warp["times"], warp["source_times"], t0, summary["rate"],
+                          info["new_key_frames"])
+    tmap = eased.core.TimeMap(info["key_frames"], info["new_key_frames"])
+    src_rot = [fc for fc in U.channelbag_fcurves(src, obj) if fc.data_path == "rotation_euler"]
+    for h, u in zip(tau.frames, tau.source):
+        U.location_at(obj, h)
+        assert obj.rotation_euler[2] == pytest.approx(src_rot[2].evaluate(tmap.inverse(u)), abs=1e-6)
+
+
+# --- characters: a driver bone's time warp retimes every bone ------------------------------
+
+HEAD_TOL = 2e-5      # world head positions: Blender's eased pose vs ease-gltf's output imported
+
+
+def _compare_with_cli(eased, binary, tmp_path, arm, accel, frames_of, between_keys=False):
+    """Apply on a rig; then Blender's pose at every whole frame of the eased range equals
+    ease-gltf's output for the same run imported with Blender's glTF importer. Returns
+    (summary, largest head error, frames compared[, the source's own Blender-vs-glTF difference
+    between whole frames])."""
+    src = arm.animation_data.action
+    snap = U.snapshot(src)
+    before = data_names()
+    summary = eased.engine.apply(bpy.context, [arm], accel, binary, keep_dir=str(tmp_path))
+    info = summary["objects"][arm.name]
+    assert U.snapshot(src) == snap
+    assert arm.animation_data.action["ease_gltf_source"] == src
+    after = data_names()
+    assert {k: v - before[k] for k, v in after.items() if v - before[k]} == {
+        "actions": {src.name + ".eased"}}
+    lo, hi = info["new_key_frames"][0], info["new_key_frames"][-1]
+    frames = frames_of(lo, hi)
+    ours = {f: U.bone_heads(arm, f) for f in frames}
+    # key poses: at each key-frame the eased pose is the source's pose at the old key-frame
+    eased_action = arm.animation_data.action
+    for k_old, k_new in zip(info["speed_key_frames"], info["new_speed_key_frames"]):
+        arm.animation_data.action = src
+        old_pose = U.bone_heads(arm, k_old)
+        arm.animation_data.action = eased_action
+        new_pose = U.bone_heads(arm, k_new)
+        for name, p in old_pose.items():
+            assert new_pose[name] == pytest.approx(p, abs=HEAD_TOL), (name, k_old, k_new)
+    imported = U.import_glb(tmp_path / "rig_000_eased.glb", set(ours[frames[0]]))
+    assert set(imported) == set(ours[frames[0]])
+    worst = 0.0
+    offset = info["export_offset"]       # the file's frames: shifted when keys come before 0
+    for f in frames:
+        theirs = U.node_positions(imported, f + offset)
+        for name, p in ours[f].items():
+            worst = max(worst, max(abs(a - b) for a, b in zip(p, theirs[name])))
+    if between_keys:
+        # Blender's quaternion F-curves lerp per component between keys, glTF slerps: the source
+        # with its rotations resampled by slerp (16 per frame), evaluated at τ(h), must be
+        # ease-gltf's output at h, and the eased pose at h the source's at τ(h)
+        (run,) = summary["runs"]
+        (w,) = run["report"]["warps"]
+        t0 = _channel(eased.glb.Glb(str(tmp_path / "rig_000.glb")), info["driver"], "translation")[0][0]
+        tau = eased.core.Warp(arm.name, w["times"], w["source_times"], t0, summary["rate"],
+                              info["new_key_frames"])
+        slerped = _slerp_copy(src, arm)
+        gltf_like, own = 0.0, 0.0
+        for h, u in zip(tau.frames, tau.source):
+            if not (frames[0] <= h <= frames[-1]) or h != round(h):
+                continue
+            arm.animation_data.action = slerped
+            a = U.bone_heads(arm, u)
+            arm.animation_data.action = src
+            b = U.bone_heads(arm, u)
+            theirs = U.node_positions(imported, h + offset)
+            gltf_like = max(gltf_like, max(max(abs(x - y) for x, y in zip(p, theirs[n])) for n, p in a.items()))
+            own = max(own, max(max(abs(x - y) for x, y in zip(p, ours[h][n])) for n, p in b.items()))
+        arm.animation_data.action = eased_action
+        bpy.data.actions.remove(slerped)
+        return summary, worst, len(frames), (gltf_like, own)
+    return summary, worst, len(frames)
+
+
+def _slerp_copy(action, arm):
+    """A copy of an action whose quaternion keys are resampled 16 times per frame by slerp
+    (Blender then interpolates them as glTF does, to ~θ³/16³)."""
+    from mathutils import Quaternion
+    cp = action.copy()
+    groups = {}
+    for fc in U.channelbag_fcurves(cp, arm):
+        if fc.data_path.endswith("rotation_quaternion"):
+            groups.setdefault(fc.data_path, [None] * 4)[fc.array_index] = fc
+    for g in groups.values():
+        if None in g:
+            continue
+        keys = sorted({kp.co[0] for fc in g for kp in fc.keyframe_points})
+        qs = [Quaternion([fc.evaluate(f) for fc in g]) for f in keys]
+        out = []
+        for (f0, q0), (f1, q1) in zip(zip(keys, qs), zip(keys[1:], qs[1:])):
+            if q0.dot(q1) < 0:
+                q1 = -q1                       # the shorter arc, as glTF's slerp
+            out += [(f0 + (f1 - f0) * j / 16, q0.slerp(q1, j / 16)) for j in range(16)]
+        out.append((keys[-1], qs[-1]))
+        for i, fc in enumerate(g):
+            pts = fc.keyframe_points
+            pts.clear()
+            pts.add(len(out))
+            pts.foreach_set("co", [x for f, q in out for x in (f, q[i])])
+            for kp in pts:
+                kp.interpolation = 'LINEAR'
+            fc.update()
+    return cp
+
+
+def _whole_frames(lo, hi):
+    return list(range(math.ceil(lo), math.floor(hi) + 1))
+
+
+@pytest.mark.parametrize("space", ["LOCAL", "WORLD"])
+def test_rig_built_in_bpy(eased, binary, tmp_path, space):
+    arm = U.make_rig()
+    U.select_only(arm)
+    settings = arm.ease_gltf
+    settings.space = space
+    if space == "WORLD":
+        settings.driver_bone = "Arm"      # a hand: moved by its parents only
+    assert eased.engine.driver_bone(arm) == (("Arm", True) if space == "WORLD" else ("Hips", False))
+    assert bpy.ops.ease_gltf.refresh_subsequences() == {'FINISHED'}
+    settings.use_per_subsequence = True
+    rows = settings.subsequences
+    if space == "LOCAL":
+        assert [r.start for r in rows] == [1, 13, 25]
+        rows[0].frames = 18              # the first bounce takes longer: every bone follows
+    for r, a in zip(rows, (0.3, -0.3, 0.25, 0.0)):
+        r.accel = a
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.0, _whole_frames)
+    info = summary["objects"]["Rig"]
+    (run,) = summary["runs"]
+    cmd = run["command"]
+    assert f"--driver={info['driver']}" in cmd and f"--space={space.lower()}" in cmd
+    if space == "LOCAL":
+        assert info["new_key_frames"] == [1, 19, 31, 43]
+        assert [s["category"] for s in info["subsequences"]] == ["ease-out", "ease-in", "ease-out"]
+    print(f"rig {space}: {n} frames, largest bone-head difference from ease-gltf's output {worst:.2e}")
+    assert worst <= HEAD_TOL
+
+
+@pytest.mark.parametrize("name,driver", [("CesiumMan", None), ("Fox", "b_Hip_01"),
+                                         ("RiggedFigure", None)])
+def test_imported_character(eased, binary, tmp_path, name, driver):
+    """A corpus character imported with Blender's importer, eased with the panel's defaults
+    (the automatic driver; keys on every frame: ease-gltf finds the key-frames)."""
+    arms = U.import_armatures(U.REPO / "tests" / "corpus" / f"{name}.glb")
+    arm = arms[0]
+    U.select_only(arm)
+    picked, _ = eased.engine.driver_bone(arm)
+    if driver:
+        assert picked == driver
+    summary, worst, n, (gltf_like, own) = _compare_with_cli(eased, binary, tmp_path, arm, 0.3,
+                                                            _whole_frames, between_keys=True)
+    info = summary["objects"][arm.name]
+    print(f"{name}: driver {info['driver']}, {len(info['subsequences'])} subsequences, {n} frames; "
+          f"largest bone-head difference: eased vs ease-gltf's output {worst:.2e}, the source "
+          f"slerped at τ vs that output {gltf_like:.2e}, eased vs the source at τ {own:.2e}")
+    assert info["subsequences"]
+    extent = max(abs(x) for f in range(int(info["new_key_frames"][0]), int(info["new_key_frames"][-1]) + 1)
+                 for p in U.bone_heads(arm, f).values() for x in p)
+    tol = HEAD_TOL + 2e-6 * extent        # float32 through the bone chains (Fox: ~45 units)
+    assert gltf_like <= tol and own <= tol, (gltf_like, own, tol)
+
+
+def test_panel_for_a_rig(eased):
+    """An armature: the driver bone (its automatic choice named) and the space are in the panel."""
+    arm = U.make_rig()
+    U.select_only(arm)
+    calls = []
+    eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+    props = [c[1] for c in calls if c[0] == "prop"]
+    assert "driver_bone" in props and "space" in props
+    assert ("label", "Automatic: Hips", 'INFO') in calls, calls
+    arm.ease_gltf.driver_bone = "Nope"
+    with pytest.raises(RuntimeError) as err:
+        run_apply()
+    assert "'Nope' is not a bone" in str(err.value)
+
+
+# --- safe and in Blender's words -----------------------------------------------------------
+
+def test_frames_before_zero(eased):
+    """Keys before frame 0 are shifted for the export (glTF has no negative time) and back."""
+    keys = [(-10, (0.0, 0.0, 0.0)), (2, (2.0, 1.0, 0.0)), (14, (2.0, 3.0, 1.0))]
+    obj = U.make_object("Early", keys)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    before = data_names()
+    assert run_apply(accel=0.25) == {'FINISHED'}
+    check_eased(obj, src, snap, [-10, 2, 14], [-10, 2, 14], 24, last_report(), before)
+    cmd = last_report()["runs"][0]["command"]
+    assert "--keys=0.0,0.5,1.0" in cmd, cmd          # shifted by 10 frames for the file
+
+
+def test_rig_before_zero(eased, binary, tmp_path):
+    arm = U.make_rig()
+    for fc in U.channelbag_fcurves(arm.animation_data.action, arm):
+        for kp in fc.keyframe_points:
+            kp.co[0] -= 20
+            kp.handle_left[0] -= 20
+            kp.handle_right[0] -= 20
+    U.select_only(arm)
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.3, _whole_frames)
+    assert summary["objects"]["Rig"]["new_key_frames"] == [-19, -7, 5, 17]
+    assert summary["objects"]["Rig"]["export_offset"] == 19
+    assert worst <= HEAD_TOL
+
+
+def test_constant_key_among_linear_is_refused(eased):
+    obj = U.make_object("Hold", CASES[24])
+    for fc in U.location_fcurves(obj.animation_data.action, obj):
+        fc.keyframe_points[1].interpolation = 'CONSTANT'
+    U.select_only(obj)
+    snap = U.snapshot(obj.animation_data.action)
+    before = data_names()
+    msg = _assert_clean_error(obj, before, snap, "Constant (stepped) key at frame 13.5")
+    assert "--" not in msg and "STEP" not in msg
+
+
+def test_edits_on_the_eased_action_are_not_thrown_away(eased):
+    obj = U.make_object("Edited", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    assert run_apply(accel=0.25) == {'FINISHED'}
+    eased_action = obj.animation_data.action
+    # renaming either action keeps the link (an ID pointer, not a name)
+    src.name = "Walk"
+    eased_action.name = "Walk (my eased)"
+    assert run_apply(accel=-0.2) == {'FINISHED'}
+    eased_action = obj.animation_data.action
+    assert eased_action["ease_gltf_source"] == src and eased_action.name == "Walk.eased"
+    assert "Walk (my eased)" not in bpy.data.actions
+    # an animator keys a correction on the eased action
+    obj.location = (5, 5, 5)
+    obj.keyframe_insert("location", frame=20)
+    edited = U.snapshot(eased_action)
+    for op in (run_apply, lambda: bpy.ops.ease_gltf.restore('EXEC_DEFAULT')):
+        with pytest.raises(RuntimeError) as err:
+            op()
+        msg = str(err.value)
+        assert "'Walk.eased' was edited after easing" in msg and "--" not in msg, msg
+        assert obj.animation_data.action == eased_action and U.snapshot(eased_action) == edited
+    # confirmed (Discard Edits): Restore puts the renamed source back
+    assert bpy.ops.ease_gltf.restore('EXEC_DEFAULT', discard_edits=True) == {'FINISHED'}
+    assert obj.animation_data.action == src and "Walk.eased" not in bpy.data.actions
+
+
+def test_messages_speak_blender(eased):
+    """The tool's warnings and errors without command-line flags, temporary paths, proxies."""
+    words = eased.core.blender_words
+    leap = ("animation Animation / ease_gltf_proxy_000: τ covers 11.1 steps of the input in the "
+            "output step at 0.542 s: the trajectory pauses ... a speed key-frame there (--keys) avoids it")
+    line = words(leap, {"ease_gltf_proxy_000": "Ball"}, lambda t: 1 + t * 24)
+    assert line.startswith("'Ball': the motion pauses or crawls near frame 14") and "--" not in line
+    short = ("animation 0 sampler 0: 3 of 4 subsequences have no frame between their key-frames "
+             "(keys one frame apart, as in a baked animation): easing cannot act there; choose "
+             "speed key-frames with --keys T1,T2,...")
+    assert "--" not in words(short) and "3 of 4 subsequences" in words(short)
+    err = words("error: /tmp/ease_gltf_x/keys.glb: --driver: no node named 'Hips'")
+    assert err == "ease-gltf: the driver bone: no node named 'Hips'", err
+    # the engine passes the run's warnings through it (proxy -> object, seconds -> frames)
+    src = Path(eased.engine.__file__).read_text()
+    assert "core.blender_words(w, names, frame_of" in src
+
+
+def test_nothing_temporary_left_behind(eased):
+    import tempfile
+    tmp = Path(tempfile.gettempdir())
+    before_dirs = {p.name for p in tmp.glob("ease_gltf_*")}
+    obj = U.make_object("Clean", CASES[24])
+    arm = U.make_rig()
+    U.select_only(obj, arm)
+    before = data_names()
+    assert run_apply(accel=0.2) == {'FINISHED'}
+    after = data_names()
+    new = {k: v - before[k] for k, v in after.items() if v - before[k]}
+    assert new == {"actions": {"CleanAction.eased", arm.animation_data.action.name}}, new
+    assert {p.name for p in tmp.glob("ease_gltf_*")} == before_dirs
+    assert [s.name for s in bpy.data.scenes] == [bpy.context.scene.name]
+
+
+def test_rig_without_location_keys_says_what_to_do(eased):
+    arm = U.make_rig()
+    for fc in list(U.channelbag_fcurves(arm.animation_data.action, arm)):
+        if fc.data_path.endswith(".location"):
+            fc.id_data.layers[0].strips[0].channelbag(arm.animation_data.action_slot).fcurves.remove(fc)
+    U.select_only(arm)
+    snap = U.snapshot(arm.animation_data.action)
+    with pytest.raises(RuntimeError) as err:
+        run_apply(accel=0.2)
+    msg = str(err.value)
+    assert "no bone has location keys" in msg and "key the hips or root bone's location" in msg, msg
+    assert "--" not in msg and U.snapshot(arm.animation_data.action) == snap
+    # in world space a hand moved by its parents can drive the timing
+    arm.ease_gltf.space = 'WORLD'
+    arm.ease_gltf.driver_bone = "Arm"
+    assert run_apply(accel=0.2) == {'FINISHED'}
+    assert last_report()["objects"]["Rig"]["driver"] == "Arm"
+
+
+# --- scope and seeing the spacing ----------------------------------------------------------
+
+SCOPE_KEYS = [(1, (0, 0, 0)), (13, (2, 0, 0)), (25, (2, 2, 0)), (37, (0, 2, 1)), (49, (0, 0, 0))]
+
+
+def _outside_unchanged(obj, src, frames):
+    eased_action = obj.animation_data.action
+    ours = [U.location_at(obj, f) for f in frames]
+    rot = []
+    for f in frames:
+        U.location_at(obj, f)
+        rot.append(tuple(obj.rotation_euler))
+    theirs = U.evaluate_action(obj, src, frames)
+    obj.animation_data.action = src
+    src_rot = []
+    for f in frames:
+        U.location_at(obj, f)
+        src_rot.append(tuple(obj.rotation_euler))
+    obj.animation_data.action = eased_action
+    for a, b in zip(ours + rot, theirs + src_rot):
+        assert a == pytest.approx(b, abs=1e-6)
+
+
+@pytest.mark.parametrize("scope", ["RANGE", "SELECTED"])
+def test_scope(eased, scope):
+    scene = bpy.context.scene
+    obj = U.make_object("Scoped", SCOPE_KEYS)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    scene.ease_gltf.scope = scope
+    if scope == "RANGE":
+        scene.use_preview_range = True
+        scene.frame_preview_start, scene.frame_preview_end = 13, 37
+    else:
+        for fc in U.channelbag_fcurves(src, obj):
+            for kp in fc.keyframe_points:
+                kp.select_control_point = kp.co[0] in (13, 37)
+    assert run_apply(accel=0.3) == {'FINISHED'}
+    summary = last_report()
+    info = summary["objects"]["Scoped"]
+    assert info["key_frames"] == [13, 25, 37]
+    assert [s["category"] for s in info["subsequences"]] == ["ease-out", "ease-out"]
+    assert U.snapshot(src) == snap
+    # outside the scope: location and rotation as they were
+    _outside_unchanged(obj, src, [1, 4.5, 7, 12, 38, 44, 49])
+    # inside: eased (spacing changed), key poses kept, Δ measured in Blender as reported
+    frames = list(range(13, 38))
+    positions = [U.location_at(obj, f) for f in frames]
+    measured = U.subsequence_measures(frames, positions, [13, 25, 37], 24)
+    for m, s in zip(measured, info["subsequences"]):
+        assert m == pytest.approx(s["measured_accel"], abs=DELTA_TOL)
+    assert U.location_at(obj, 25) == pytest.approx((2, 2, 0), abs=1e-6)
+
+
+def test_scope_on_a_rig(eased, binary, tmp_path):
+    scene = bpy.context.scene
+    arm = U.make_rig()
+    U.select_only(arm)
+    scene.ease_gltf.scope = 'RANGE'
+    scene.use_preview_range = True
+    scene.frame_preview_start, scene.frame_preview_end = 13, 37
+    src = arm.animation_data.action
+    summary, worst, n = _compare_with_cli(eased, binary, tmp_path, arm, 0.3,
+                                          lambda lo, hi: list(range(13, 38)))
+    assert summary["objects"]["Rig"]["key_frames"] == [13, 25, 37]
+    assert worst <= HEAD_TOL
+    eased_action = arm.animation_data.action
+    outside = [1, 5, 9, 12]
+    ours = [U.bone_heads(arm, f) for f in outside]
+    arm.animation_data.action = src
+    theirs = [U.bone_heads(arm, f) for f in outside]
+    arm.animation_data.action = eased_action
+    for a, b in zip(ours, theirs):
+        for name in a:
+            assert a[name] == pytest.approx(b[name], abs=1e-6)
+
+
+def test_motion_paths_show_the_spacing(eased):
+    scene = bpy.context.scene
+    obj = U.make_object("Pathed", CASES[24])
+    arm = U.make_rig()
+    U.select_only(obj, arm)
+    assert scene.ease_gltf.show_motion_paths
+    assert run_apply(accel=0.3) == {'FINISHED'}
+    assert obj.motion_path is not None and len(obj.motion_path.points) == 45
+    assert obj.animation_visualization.motion_path.show_frame_numbers
+    hips = arm.pose.bones["Hips"]
+    assert hips.motion_path is not None and len(hips.motion_path.points) == 37
+    # the path's dots are the eased positions
+    assert tuple(obj.motion_path.points[10].co) == pytest.approx(U.location_at(obj, 11), abs=1e-5)
+
+
+# --- refinable output ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("kind", ["object", "rig"])
+def test_bezier_output_reproduces_the_baked_result(eased, kind):
+    """Keys: Bezier at Key-Frames: a few keys per channel (the key-frames, more where needed),
+    every frame within 1e-3 of the channel's range of the baked result, and the measured Δ."""
+    scene = bpy.context.scene
+    obj = _squash_ball("BEZIER") if kind == "object" else U.make_rig()
+    U.select_only(obj)
+    scene.ease_gltf.accel = 0.3
+
+    def per_frame():
+        out = []
+        for f in range(1, 38):
+            U.location_at(obj, f)
+            if kind == "object":
+                out.append(tuple(obj.location) + tuple(obj.scale) + tuple(obj.rotation_euler))
+            else:
+                out.append(tuple(x for p in U.bone_heads(obj, f).values() for x in p))
+        return out
+
+    assert run_apply() == {'FINISHED'}
+    baked = per_frame()
+    baked_counts = {(fc.data_path, fc.array_index): len(fc.keyframe_points)
+                    for fc in U.channelbag_fcurves(obj.animation_data.action, obj)}
+    scene.ease_gltf.output = 'BEZIER'
+    assert run_apply() == {'FINISHED'}
+    info = last_report()["objects"][obj.name]
+    assert info["output"] == "bezier"
+    fcs = U.channelbag_fcurves(obj.animation_data.action, obj)
+    moving = [fc for fc in fcs if baked_counts[(fc.data_path, fc.array_index)] > 5]
+    assert moving
+    for fc in moving:
+        frames = [kp.co[0] for kp in fc.keyframe_points]
+        assert {1.0, 13.0, 25.0, 37.0} <= set(frames), frames
+        assert len(frames) <= 12 and all(kp.interpolation == 'BEZIER' for kp in fc.keyframe_points[:-1])
+    now = per_frame()
+    extent = max(1.0, max(max(abs(x) for x in row) for row in baked))
+    worst = max(abs(a - b) for r0, r1 in zip(baked, now) for a, b in zip(r0, r1))
+    print(f"{kind}: {sum(len(fc.keyframe_points) for fc in moving)} Bezier keys on {len(moving)} channels "
+          f"(baked: {sum(baked_counts[(fc.data_path, fc.array_index)] for fc in moving)}), "
+          f"largest difference {worst:.2e}")
+    assert worst <= 1e-3 * extent * 3     # channels' tolerances compose through the bone chain
+    if kind == "object":
+        frames = list(range(1, 38))
+        positions = [U.location_at(obj, f) for f in frames]
+        measured = U.subsequence_measures(frames, positions, [1, 13, 25, 37], 24)
+        for m, s in zip(measured, info["subsequences"]):
+            assert m == pytest.approx(s["measured_accel"], abs=5e-3), (measured, info["subsequences"])
+
+
+# --- live preview --------------------------------------------------------------------------
+
+def _modal_driver(eased, objects):
+    """The Ease Interactively operator's modal() driven with fake events (a modal handler needs a
+    window): returns (send(event type, x, value), the fake operator)."""
+    from types import SimpleNamespace
+    op_cls = eased.operators.EASE_GLTF_OT_interactive
+    model, _ = eased.engine.current_model()
+    op = SimpleNamespace(_preview=eased.engine.Preview(bpy.context, objects), _model=model,
+                         _range=model.accepted_range, _x0=100, _a0=bpy.context.scene.ease_gltf.accel)
+    op._show = lambda c, a: op_cls._show(op, c, a)
+    op._end = lambda c: op_cls._end(op, c)
+
+    def send(kind, x=100, value='NOTHING'):
+        return op_cls.modal(op, bpy.context, SimpleNamespace(type=kind, value=value, mouse_x=x))
+    return send, op
+
+
+def test_interactive_drag_previews_and_cancel_puts_back(eased):
+    obj = U.make_object("Dragged", CASES[24])
+    U.select_only(obj)
+    assert run_apply(accel=0.1) == {'FINISHED'}          # an earlier eased action
+    earlier = obj.animation_data.action
+    earlier_keys = U.snapshot(earlier)
+    before = data_names()
+    bpy.context.scene.ease_gltf.accel = 0.2
+    send, op = _modal_driver(eased, [obj])
+    lo, hi = U.binary_model()["accepted_range"]
+    a0 = op._a0                                          # the slider's float32 0.2
+    for x, expected in ((160, a0 + 60 * (hi - lo) / 600), (40, a0 - 60 * (hi - lo) / 600)):
+        assert send('MOUSEMOVE', x) == {'RUNNING_MODAL'}
+        assert op._preview.last == pytest.approx(round(expected, 3))
+        subs = last_report()["objects"]["Dragged"]["subsequences"]
+        assert all(s["accel"] == pytest.approx(round(expected, 3)) for s in subs)
+        assert obj.animation_data.action != earlier
+    assert send('ESC', value='PRESS') == {'CANCELLED'}
+    assert obj.animation_data.action == earlier and U.snapshot(earlier) == earlier_keys
+    assert data_names() == before
+    assert bpy.context.scene.ease_gltf.accel == pytest.approx(0.2)
+
+
+def test_interactive_drag_applies_on_click(eased):
+    obj = U.make_object("Clicked", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    bpy.context.scene.ease_gltf.accel = 0.0
+    send, op = _modal_driver(eased, [obj])
+    send('MOUSEMOVE', 200)
+    send('MOUSEMOVE', 244)
+    assert send('LEFTMOUSE', 244, 'PRESS') == {'FINISHED'}
+    accel = op._preview.last
+    assert accel > 0.1 and bpy.context.scene.ease_gltf.accel == pytest.approx(accel)
+    act = obj.animation_data.action
+    assert act["ease_gltf_source"] == src and act.name == src.name + ".eased"
+    assert [a.name for a in bpy.data.actions] == sorted([src.name, act.name])
+    assert hasattr(bpy.ops.ease_gltf, "interactive")
+
+
+def test_panel_says_when_the_automatic_driver_is_not_the_root(eased):
+    """RiggedFigure walks in place: its torso's location keys stand still, an arm's move."""
+    (arm,) = U.import_armatures(U.REPO / "tests" / "corpus" / "RiggedFigure.glb")
+    U.select_only(arm)
+    calls = []
+    eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+    auto = [c[1] for c in calls if c[0] == "label" and c[1].startswith("Automatic: ")]
+    assert auto == ["Automatic: arm_joint_L_1 (the bones above it do not move: pick the driver)"], auto
+
+
+def test_live_preview_slider(eased):
+    scene = bpy.context.scene
+    obj = U.make_object("Live", CASES[24])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    scene.ease_gltf.accel = 0.3                    # off: nothing happens
+    assert obj.animation_data.action == src
+    scene.ease_gltf.live_preview = True
+    for a in (0.3, -0.25):
+        scene.ease_gltf.accel = a
+        subs = last_report()["objects"]["Live"]["subsequences"]
+        assert all(s["accel"] == pytest.approx(a) for s in subs)
+        assert obj.animation_data.action["ease_gltf_source"] == src
+    assert [a.name for a in bpy.data.actions] == [src.name, src.name + ".eased"]
+    # an edit on the eased action: the slider does not replace it, the panel says why
+    obj.location = (5, 5, 5)
+    obj.keyframe_insert("location", frame=20)
+    edited = U.snapshot(obj.animation_data.action)
+    scene.ease_gltf.accel = 0.1
+    assert U.snapshot(obj.animation_data.action) == edited
+    assert "was edited after easing" in bpy.context.window_manager.ease_gltf_live_message
+    scene.ease_gltf.live_preview = False
+
+
+def test_selecting_the_characters_mesh_points_to_its_armature(eased):
+    arm = U.make_rig()
+    mesh = U.make_object("Body", [(1, (0, 0, 0)), (2, (0, 0, 0))], rotation_keys=False)
+    mesh.animation_data_clear()
+    mesh.parent = arm
+    mod = mesh.modifiers.new("Armature", 'ARMATURE')
+    mod.object = arm
+    U.select_only(mesh)
+    with pytest.raises(RuntimeError) as err:
+        run_apply(accel=0.2)
+    assert "select 'Rig'" in str(err.value), str(err.value)
