@@ -18,6 +18,7 @@
 pub mod analysis;
 pub mod batch;
 pub mod error;
+pub mod fit;
 pub mod geometry;
 pub mod gltf;
 pub mod model;

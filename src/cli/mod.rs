@@ -6,5 +6,6 @@ pub mod batch;
 pub mod chart;
 mod common;
 pub mod ease;
+pub mod fit;
 pub mod model;
 pub mod plot;

@@ -35,6 +35,10 @@ struct TableFile {
     thresholds: Option<Thresholds>,
     #[serde(default)]
     positive_speed_range: Option<[f64; 2]>,
+    /// What `ease-gltf fit` found (CV errors, SEs, the search): read past, not used.
+    #[serde(default)]
+    #[allow(dead_code)]
+    fit: Option<serde::de::IgnoredAny>,
 }
 
 /// The speed model: four coefficient polynomials and the classification thresholds.
