@@ -60,7 +60,7 @@ pub struct FitResult {
     /// The chosen structure fitted on all subsequences.
     pub model: Fitted,
     /// SD of each coefficient's per-subsequence values around its polynomial in Δ (the paper's
-    /// Table 2 SD column); `None` for a coefficient no subsequence could determine.
+    /// Table 2 SD column; 0 for a coefficient no subsequence could determine).
     pub row_sd: Vec<f64>,
     /// Standard error of each a_{c,i}: grouped jackknife over the folds' fits.
     pub coefficient_se: Vec<Vec<f64>>,
@@ -75,6 +75,9 @@ pub struct FitResult {
     pub subsequences: usize,
     /// Mean speed samples N - 1 per subsequence.
     pub mean_steps: f64,
+    /// The 5th and 95th percentiles of the subsequences' Δ: the model is fitted there and
+    /// extrapolated beyond (a library without acceleration gives a model without it).
+    pub accel_range: [f64; 2],
     pub folds: usize,
     pub seed: u64,
 }
@@ -136,10 +139,18 @@ pub fn fit_normalized(data: &[Normalized], opts: &FitOptions) -> Result<FitResul
         thresholds,
         subsequences: data.len(),
         mean_steps: data.iter().map(Normalized::len).sum::<usize>() as f64 / data.len() as f64,
+        accel_range: percentiles(data),
         folds: k,
         seed: opts.seed,
         scores,
     })
+}
+
+fn percentiles(data: &[Normalized]) -> [f64; 2] {
+    let mut a: Vec<f64> = data.iter().map(|s| s.accel).collect();
+    a.sort_by(f64::total_cmp);
+    let at = |q: f64| a[((a.len() - 1) as f64 * q).round() as usize];
+    [at(0.05), at(0.95)]
 }
 
 /// Per coefficient, the SD of the subsequences' own coefficient around the fitted polynomial.

@@ -85,6 +85,7 @@ pub fn model_file(result: &FitResult, sources: &[String], skipped: usize) -> Res
         "subsequences": result.subsequences,
         "skipped_subsequences": skipped,
         "mean_speed_samples": result.mean_steps,
+        "accel_5_95_percent": result.accel_range,
         "files": sources,
         "thresholds": thresholds_fit,
         "search": search,
@@ -134,6 +135,11 @@ pub fn text(result: &FitResult, model: &SpeedModel, files: usize, skipped: usize
         s,
         "fit: {} subsequences ({:.1} speed samples each on average) from {files} file(s), {} skipped; {}-fold CV, seed {}",
         result.subsequences, result.mean_steps, skipped, result.folds, result.seed
+    );
+    let _ = writeln!(
+        s,
+        "Δ of the data: 5-95 % in [{:+.3}, {:+.3}] (the model is extrapolated beyond)",
+        result.accel_range[0], result.accel_range[1]
     );
     let _ = writeln!(s, "constant speed (δ ≡ 1): error {:.4}", result.constant_error);
     let _ = writeln!(s, "coefficients  best test  best train  best structure");

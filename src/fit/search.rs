@@ -283,6 +283,28 @@ pub fn search(data: &[Normalized], fold: &[usize], k: usize) -> Vec<Scored> {
         .collect()
 }
 
+/// Σ_i w_i |base_i + add_i - y_i| for the test and the training weights, in 4 lanes (independent
+/// add chains, which the compiler can keep in vector registers).
+fn error_sums(pass: &Pass, base: &[f64], add: &[f64]) -> Sums {
+    const LANES: usize = 4;
+    let (mut test, mut train) = ([0.0; LANES], [0.0; LANES]);
+    let n = add.len() / LANES * LANES;
+    for i in (0..n).step_by(LANES) {
+        for l in 0..LANES {
+            let e = (base[i + l] + add[i + l] - pass.y[i + l]).abs();
+            test[l] += e * pass.w_test[i + l];
+            train[l] += e * pass.w_train[i + l];
+        }
+    }
+    let mut s = Sums { test: test.iter().sum(), train: train.iter().sum() };
+    for i in n..add.len() {
+        let e = (base[i] + add[i] - pass.y[i]).abs();
+        s.test += e * pass.w_test[i];
+        s.train += e * pass.w_train[i];
+    }
+    s
+}
+
 /// Depth-first over the coefficient degrees: `partial[c-1]` holds Σ_{c' < c} of the chosen
 /// contributions; at the last coefficient each degree's error sums are reported in order.
 fn accumulate(
@@ -296,14 +318,7 @@ fn accumulate(
     for q in 0..=MAX_COEF_DEGREE {
         let add = &contrib[c][q];
         if c == p {
-            let base = &partial[p - 1];
-            let mut s = Sums::default();
-            for i in 0..add.len() {
-                let e = (base[i] + add[i] - pass.y[i]).abs();
-                s.test += e * pass.w_test[i];
-                s.train += e * pass.w_train[i];
-            }
-            report(s);
+            report(error_sums(pass, &partial[p - 1], add));
         } else {
             let (done, rest) = partial.split_at_mut(c);
             let next = &mut rest[0];
