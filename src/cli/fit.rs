@@ -20,8 +20,8 @@ use std::process::ExitCode;
 /// fewest coefficients within one standard error of the lowest error) refitted on all the data.
 /// With labels, the category thresholds are fitted too (cross-validated SD and agreement).
 ///
-/// `-o` writes the model in the form `--model` reads (the single-file command, `batch`'s
-/// config, `analyze`, `chart`, `plot`, `model`, the add-on), with a `fit` section: CV error and
+/// `-o` writes the model in the form `--model` reads (the single-file command, a `batch`
+/// config's `model`, `analyze`, `chart`, `plot`, `model`), with a `fit` section: CV error and
 /// its SDs, the SE of every coefficient, the search by number of coefficients (the paper's
 /// figure 10), the thresholds, the learning curve and the regression of computed over actual
 /// speed. The report (stdout) has the same as tables. Schema: docs/CLI.md, "fit".
