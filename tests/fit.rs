@@ -153,4 +153,14 @@ fn bad_csv_is_one_line_naming_file_and_row() {
     }
     let out = fit_cmd(&[dir.path().join("missing").as_os_str(), "-o".as_ref(), model.as_os_str()]);
     assert_eq!(out.status.code(), Some(2));
+    // -o naming one of the data files: refused, the file kept
+    let data = dir.path().join("data");
+    std::fs::create_dir(&data).unwrap();
+    library(&data, &PaperSpec { subsequences: 30, ..PaperSpec::default() });
+    let victim = data.join("t000.csv");
+    let before = std::fs::read(&victim).unwrap();
+    let out = fit_cmd(&[data.as_os_str(), "-o".as_ref(), victim.as_os_str()]);
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("one of the data files"));
+    assert_eq!(std::fs::read(&victim).unwrap(), before);
 }

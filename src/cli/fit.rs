@@ -80,6 +80,12 @@ fn run(cli: &Cli) -> Result<String, Error> {
         }
     }
     let lib = read_library(&cli.data, &opts)?;
+    // the data are never written over
+    if let Ok(out) = cli.output.canonicalize() {
+        if lib.files.iter().any(|f| f.canonicalize().ok().as_ref() == Some(&out)) {
+            return Err(Error::Usage(format!("-o {}: that is one of the data files", cli.output.display())));
+        }
+    }
     let data: Vec<Normalized> = lib.subsequences.iter().filter_map(Normalized::of).collect();
     let skipped = lib.skipped + lib.subsequences.len() - data.len();
     let where_ = || {
