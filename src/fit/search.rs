@@ -15,7 +15,7 @@
 //! the 45 coefficient polynomials of a fold is one 5 × 5 solve. The models of one p share
 //! partial sums: the prediction vectors are accumulated coefficient by coefficient, so the 625
 //! cubic models of a fold cost 625 + 125 + 25 + 5 passes over the samples (605 subsequences of
-//! ~6.5 samples: 775 × 10 in ~30 ms on one core).
+//! 6.6 speed samples: 775 × 10 in 0.12 s, `cargo bench --bench fit` on a loaded 2-core machine).
 //!
 //! Folds are seeded: subsequence i goes to fold `perm[i] % k` for a permutation drawn from
 //! `fastrand` with the seed, so the same data and seed give the same table.
