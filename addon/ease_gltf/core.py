@@ -399,11 +399,14 @@ def run_key(seconds, accels):
 
 
 def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel, driver=None,
-                 space=None):
+                 space=None, model=""):
     """The ease-gltf command of one run ("--flag=value": values that start with "-" must not
     read as flags). nodes: the eased nodes (None with a driver: every channel follows it);
-    seconds: the key-frame times, or "auto" (ease-gltf finds them in a baked animation)."""
+    seconds: the key-frame times, or "auto" (ease-gltf finds them in a baked animation);
+    model: a speed model file (`ease-gltf fit` writes them), "" for the program's own table."""
     cmd = [binary, in_path, "-o", out_path, "--json", "-q", "--fps=" + fmt_float(rate)]
+    if model:
+        cmd.append("--model=" + model)
     if driver is not None:
         cmd.append("--driver=" + driver)
         cmd.append("--space=" + (space or "local"))
@@ -713,8 +716,9 @@ def _version(path):
     return words[1]
 
 
-def _model(path):
-    stdout = run([path, "model", "--json"], timeout=PROBE_TIMEOUT)
+def _model(path, model_file=""):
+    stdout = run([path, "model", "--json"] + (["--model=" + model_file] if model_file else []),
+                 timeout=PROBE_TIMEOUT)
     try:
         data = json.loads(stdout)
     except ValueError as exc:
@@ -727,6 +731,14 @@ def binary_version(path):
     return _ask_once("version", path, _version)
 
 
-def model_of(path):
-    """The speed model of the program at path (`model --json`), asked once per program file."""
-    return _ask_once("model", path, _model)
+def model_of(path, model_file=""):
+    """The speed model of the program at path (`model --json`), or of the model file it reads
+    (`model --json --model=FILE`), asked once per program file and model file."""
+    if not model_file:
+        return _ask_once("model", path, _model)
+    try:
+        st = os.stat(model_file)
+    except OSError as exc:
+        raise EaseError(f"cannot read the speed model file '{model_file}': {exc.strerror or exc}") from None
+    question = ("model", model_file, st.st_mtime_ns, st.st_size, st.st_ino)
+    return _ask_once(question, path, lambda p: _model(p, model_file))

@@ -71,10 +71,20 @@ def preferred_binary(context=None):
     return find_binary(prefs.binary_path if prefs is not None else "")
 
 
+def preferred_model_file(context=None):
+    """The speed model file of the preferences (blend-relative paths resolved), "" for none:
+    the program's built-in table."""
+    from .prefs import preferences
+    prefs = preferences(context)
+    path = getattr(prefs, "model_path", "") if prefs is not None else ""
+    return bpy.path.abspath(path) if path else ""
+
+
 def current_model(context=None):
-    """(the model of the program the add-on runs, None) or (None, why there is none)."""
+    """(the model the add-on eases with, None) or (None, why there is none): the program's, or
+    the preferences' model file read by it."""
     try:
-        return core.model_of(preferred_binary(context)), None
+        return core.model_of(preferred_binary(context), preferred_model_file(context)), None
     except EaseError as exc:
         return None, str(exc)
 
@@ -812,13 +822,14 @@ def _tmp_scene(scene):
 def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
     """One ease-gltf run for jobs that share key times and Δs (a rig: alone, with --driver)."""
     first = members[0]
+    model = preferred_model_file()
     if first.rig:
         keys = "auto" if first.baked else first.key_seconds
         cmd = core.ease_command(binary, in_path, out_path, rate, None, keys, first.accels, accel,
-                                driver=first.driver, space=first.space.lower())
+                                driver=first.driver, space=first.space.lower(), model=model)
     else:
         cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
-                                first.key_seconds, first.accels, accel)
+                                first.key_seconds, first.accels, accel, model=model)
     names = {j.node: j.obj.name for j in members}
     if first.rig:
         names = {first.proxy.name: first.obj.name}

@@ -1,4 +1,5 @@
-"""Add-on preferences: where the ease-gltf program is, and whether it is one."""
+"""Add-on preferences: where the ease-gltf program is, and whether it is one; the speed model
+file it eases with (a table `ease-gltf fit` wrote), if any."""
 
 import shutil
 
@@ -26,16 +27,23 @@ class EASE_GLTF_AP_preferences(bpy.types.AddonPreferences):
         "(empty: $EASE_GLTF_BIN, then PATH)",
         update=_binary_changed)
 
+    model_path: StringProperty(
+        name="Speed Model File", subtype='FILE_PATH', default="",
+        description="A speed model fitted to your studio's motion (`ease-gltf fit` writes one) "
+        "or any coefficient table; empty: the program's built-in table (the paper's)",
+        update=_binary_changed)
+
     def draw(self, context):
         layout = self.layout
         layout.prop(self, "binary_path")
-        for text, icon in program_status(self.binary_path):
+        layout.prop(self, "model_path")
+        for text, icon in program_status(self.binary_path, bpy.path.abspath(self.model_path) if self.model_path else ""):
             layout.label(text=text, icon=icon)
 
 
-def program_status(pref_path):
-    """[(line, icon)] under the path field: which program runs (checked with `--version`) and
-    the Δ range its model gives, or why there is none."""
+def program_status(pref_path, model_file=""):
+    """[(line, icon)] under the path fields: which program runs (checked with `--version`), the
+    model it eases with and the Δ range that model gives, or why there is none."""
     try:
         found = engine.find_binary(pref_path)
         version = core.binary_version(found)
@@ -44,9 +52,11 @@ def program_status(pref_path):
     packed = " bundled with the extension" if found == core.bundled_binary() else ""
     lines = [(f"Using {found} ({core.BINARY_NAME} {version}{packed})", 'CHECKMARK')]
     try:
-        model = core.model_of(found)
+        model = core.model_of(found, model_file)
     except core.EaseError as exc:
         return lines + [(f"its speed model: {exc}", 'ERROR')]
+    if model_file:
+        lines.append((f"Speed model '{model.name}' from {model_file}", 'CHECKMARK'))
     lo, hi = model.accepted_range
     lines.append((f"Δ from {lo:g} to {hi:g}: ease-in below {model.ease_in_below:g}, "
                   f"ease-out above {model.ease_out_above:g}", 'INFO'))

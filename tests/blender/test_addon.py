@@ -14,6 +14,7 @@ recording layout that checks every property and operator it names) are tested in
 import json
 import math
 import stat
+import subprocess
 import sys
 import tomllib
 import zipfile
@@ -258,7 +259,7 @@ def test_panel_draw_code(eased):
     # the preferences
     calls.clear()
     prefs_fake = type("A", (), {"layout": RecordingLayout(calls),
-                                "binary_path": U.addon_prefs().binary_path,
+                                "binary_path": U.addon_prefs().binary_path, "model_path": "",
                                 "bl_rna": U.addon_prefs().bl_rna})()
     eased.prefs.EASE_GLTF_AP_preferences.draw(prefs_fake, bpy.context)
     assert any(c[0] == "label" and c[1].startswith("Using ") for c in calls), calls
@@ -505,7 +506,7 @@ def test_tool_stderr_reaches_report(eased, binary, tmp_path):
 def _draw_prefs(eased, path):
     calls = []
     U.addon_prefs().binary_path = path
-    fake = type("A", (), {"layout": RecordingLayout(calls), "binary_path": path,
+    fake = type("A", (), {"layout": RecordingLayout(calls), "binary_path": path, "model_path": "",
                           "bl_rna": U.addon_prefs().bl_rna})()
     eased.prefs.EASE_GLTF_AP_preferences.draw(fake, bpy.context)
     return [(c[1], c[2]) for c in calls if c[0] == "label"]
@@ -578,6 +579,39 @@ def test_sliders_follow_the_programs_model(eased, binary, tmp_path):
     assert first[0].startswith("category unknown") and second[1] == 'ERROR', (first, second)
     assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
     U.addon_prefs().binary_path = binary
+
+
+def test_a_fitted_model_file_is_what_the_add_on_eases_with(eased, binary, tmp_path):
+    """Preferences > Speed Model File: a table `ease-gltf fit` wrote gives the sliders their range
+    and every Apply passes it (--model); emptied, the program's own table again."""
+    fitted = tmp_path / "studio.json"
+    corpus = U.REPO / "tests" / "corpus"
+    subprocess.run([binary, "fit", str(corpus / "CesiumMan.glb"), str(corpus / "Fox.glb"), "-o", str(fitted), "-q"],
+                   check=True)
+    model = json.loads(subprocess.run([binary, "model", "--json", "--model", str(fitted)], capture_output=True,
+                                      text=True, check=True).stdout)
+    prefs = U.addon_prefs()
+    prefs.model_path = str(fitted)
+    try:
+        lo, hi = model["accepted_range"]
+        assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
+        calls = []
+        fake = type("A", (), {"layout": RecordingLayout(calls), "binary_path": binary, "model_path": str(fitted),
+                              "bl_rna": prefs.bl_rna})()
+        eased.prefs.EASE_GLTF_AP_preferences.draw(fake, bpy.context)
+        assert (f"Speed model '{model['name']}' from {fitted}", 'CHECKMARK') in [c[1:] for c in calls], calls
+        obj = U.make_object("Fitted", CASES[24])
+        U.select_only(obj)
+        bpy.context.scene.ease_gltf.accel = 0.4
+        assert run_apply() == {'FINISHED'}
+        (run,) = last_report()["runs"]
+        assert f"--model={fitted}" in run["command"]
+        for s in last_report()["objects"][obj.name]["subsequences"]:
+            assert s["measured_accel"] == pytest.approx(0.4, abs=1e-3)
+    finally:
+        prefs.model_path = ""
+    lo, hi = U.binary_model()["accepted_range"]
+    assert _slider_ranges(eased) == [(round(lo, 6), round(hi, 6))] * 3
 
 
 def test_slider_ends_are_accepted_by_the_tool(eased):
