@@ -9,13 +9,99 @@ use crate::gltf::Document;
 use serde_json::Value;
 use std::collections::HashMap;
 
-/// A sampler whose translation track will be retimed, with the channels that use it.
+/// Which path of a node drives its easing (`--path`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathChoice {
+    /// Translation where the node has a translation channel, else rotation, else scale, else
+    /// weights.
+    #[default]
+    Auto,
+    Translation,
+    Rotation,
+    Scale,
+    Weights,
+}
+
+impl PathChoice {
+    /// From `--path`'s text.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "auto" => PathChoice::Auto,
+            "translation" => PathChoice::Translation,
+            "rotation" => PathChoice::Rotation,
+            "scale" => PathChoice::Scale,
+            "weights" => PathChoice::Weights,
+            _ => return Err(format!("--path: '{s}' is not one of auto, translation, rotation, scale, weights")),
+        })
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PathChoice::Auto => "auto",
+            PathChoice::Translation => "translation",
+            PathChoice::Rotation => "rotation",
+            PathChoice::Scale => "scale",
+            PathChoice::Weights => "weights",
+        }
+    }
+
+    /// The rank of a channel animating `path` as a node's driver (lower drives; `None`: never).
+    fn rank(self, path: &str) -> Option<u8> {
+        let rank = match path {
+            "translation" => 0,
+            "rotation" => 1,
+            "scale" => 2,
+            "weights" => 3,
+            _ => return None,
+        };
+        match self {
+            PathChoice::Auto => Some(rank),
+            _ => (self.as_str() == path).then_some(0),
+        }
+    }
+}
+
+/// The path a track eases along.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Driving {
+    #[default]
+    Translation,
+    Rotation,
+    Scale,
+    Weights,
+}
+
+impl Driving {
+    fn of(path: &str) -> Self {
+        match path {
+            "rotation" => Driving::Rotation,
+            "scale" => Driving::Scale,
+            "weights" => Driving::Weights,
+            _ => Driving::Translation,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Driving::Translation => "translation",
+            Driving::Rotation => "rotation",
+            Driving::Scale => "scale",
+            Driving::Weights => "weights",
+        }
+    }
+}
+
+/// A sampler whose track will be retimed (a translation, or the rotation, scale or weights
+/// that drive a node), with the channels that use it.
 #[derive(Clone, Debug)]
 pub struct TrackPlan {
     pub animation: usize,
     pub sampler: usize,
-    /// (channel index, node index) of every selected translation channel using the sampler.
+    /// (channel index, node index) of every selected channel of the driving path using the
+    /// sampler.
     pub channels: Vec<(usize, usize)>,
+    /// The path the channels animate (translation unless `--path` chose otherwise).
+    pub path: Driving,
     /// The sampler is also used by channels that are not retimed: give ours a copy.
     pub shared: bool,
     pub interpolation: Interpolation,
@@ -78,12 +164,16 @@ impl Coherence {
     }
 }
 
-/// A translation channel left as it is, and why.
+/// (channel index, node index) pairs.
+type ChannelsOfNodes = Vec<(usize, usize)>;
+
+/// A channel of a driving path left as it is, and why.
 #[derive(Clone, Debug)]
 pub struct KeptChannel {
     pub animation: usize,
     pub channel: usize,
     pub node: usize,
+    pub path: Driving,
     pub interpolation: Option<Interpolation>,
     pub reason: String,
 }
@@ -95,6 +185,8 @@ pub struct Selection {
     pub nodes: Option<Vec<String>>,
     /// Animation name or index.
     pub animation: Option<String>,
+    /// Which path drives each node (`--path`).
+    pub path: PathChoice,
 }
 
 /// The plan for a document.
@@ -142,19 +234,28 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
     let mut out = Plan::default();
     for a in selected_anims {
         let chans = channels(doc, a).map_err(file_err)?;
-        let mut by_sampler: Vec<(usize, Vec<(usize, usize)>)> = Vec::new();
+        let mut by_sampler: Vec<(usize, Driving, ChannelsOfNodes)> = Vec::new();
         // indexes built once per animation: the loops below stay linear in the channels
-        let mut slot_of_sampler: HashMap<usize, usize> = HashMap::new();
+        let mut slot_of_sampler: HashMap<(usize, Driving), usize> = HashMap::new();
         let mut users: HashMap<usize, usize> = HashMap::new();
         let mut following: HashMap<usize, Vec<Channel>> = HashMap::new();
+        // per node the path that drives it (the lowest rank among its channels)
+        let mut driver: HashMap<usize, (u8, &str)> = HashMap::new();
         for ch in &chans {
             *users.entry(ch.sampler).or_default() += 1;
-            if let Some(n) = follows_node(doc, ch) {
+            if let Some(n) = node_of(doc, ch) {
                 following.entry(n).or_default().push(ch.clone());
+            }
+            if let (Some(n), Some(r)) = (ch.node, sel.path.rank(&ch.path)) {
+                let slot = driver.entry(n).or_insert((r, &ch.path));
+                if r < slot.0 {
+                    *slot = (r, &ch.path);
+                }
             }
         }
         for ch in &chans {
-            let Some(node) = ch.node.filter(|_| ch.path == "translation") else {
+            let drives = |n: &usize| driver.get(n).is_some_and(|&(_, p)| p == ch.path);
+            let Some(node) = ch.node.filter(drives) else {
                 out.untouched += 1;
                 continue;
             };
@@ -168,20 +269,25 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                     animation: a,
                     channel: ch.index,
                     node,
+                    path: Driving::of(&ch.path),
                     interpolation: Some(interp),
-                    reason: "STEP interpolation: left exactly as it is".into(),
+                    reason: match Driving::of(&ch.path) {
+                        Driving::Translation => "STEP interpolation: left exactly as it is".into(),
+                        p => format!("STEP {}: left exactly as it is", p.as_str()),
+                    },
                 });
                 continue;
             }
-            match slot_of_sampler.get(&ch.sampler) {
-                Some(&k) => by_sampler[k].1.push((ch.index, node)),
+            let path = Driving::of(&ch.path);
+            match slot_of_sampler.get(&(ch.sampler, path)) {
+                Some(&k) => by_sampler[k].2.push((ch.index, node)),
                 None => {
-                    slot_of_sampler.insert(ch.sampler, by_sampler.len());
-                    by_sampler.push((ch.sampler, vec![(ch.index, node)]));
+                    slot_of_sampler.insert((ch.sampler, path), by_sampler.len());
+                    by_sampler.push((ch.sampler, path, vec![(ch.index, node)]));
                 }
             }
         }
-        for (s, list) in by_sampler {
+        for (s, path, list) in by_sampler {
             let keys = key_count(doc, a, s).map_err(file_err)?;
             let interp = interpolation(doc, a, s).map_err(file_err)?;
             if keys < 2 {
@@ -190,6 +296,7 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                         animation: a,
                         channel: c,
                         node,
+                        path,
                         interpolation: Some(interp),
                         reason: format!("{keys} key(s): nothing to retime"),
                     });
@@ -205,7 +312,13 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                 let mut theirs: Vec<Channel> =
                     nodes.iter().flat_map(|n| following.get(n).into_iter().flatten()).cloned().collect();
                 theirs.sort_by_key(|c| c.index);
-                followers(doc, a, &theirs, |_| true).map_err(file_err)?
+                // a translation's followers are the node's other paths (never a translation);
+                // another path's are every other channel of the node (its translation too)
+                let follows = |c: &Channel| match path {
+                    Driving::Translation => !is_translation(doc, c),
+                    _ => c.sampler != s && !list.iter().any(|&(i, _)| i == c.index),
+                };
+                followers(doc, a, &theirs, follows).map_err(file_err)?
             } else {
                 Vec::new()
             };
@@ -215,6 +328,7 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
                 sampler: s,
                 shared: users > list.len(),
                 channels: list,
+                path,
                 interpolation: interp,
                 followers,
                 world: None,
@@ -224,19 +338,27 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
     Ok(out)
 }
 
-/// The node whose translation channel `ch` follows in node mode: its target node for rotation,
-/// scale and weights, the node of a KHR_animation_pointer pointer `/nodes/N/...` (except
-/// `/nodes/N/translation`).
-fn follows_node(doc: &Document, ch: &Channel) -> Option<usize> {
+/// The node channel `ch` animates: its target node, or the node of a KHR_animation_pointer
+/// pointer `/nodes/N/...`.
+fn node_of(doc: &Document, ch: &Channel) -> Option<usize> {
     match ch.node {
-        Some(n) => (ch.path != "translation").then_some(n),
+        Some(n) => Some(n),
         None => {
             let target = target_of(doc, ch.animation, ch.index);
             let rest = target.strip_prefix("/nodes/")?;
-            let (n, prop) = rest.split_once('/')?;
-            (prop != "translation").then(|| n.parse().ok()).flatten()
+            let (n, _) = rest.split_once('/')?;
+            n.parse().ok()
         }
     }
+}
+
+/// Whether `ch` animates a node's translation (its path, or a pointer `/nodes/N/translation`).
+fn is_translation(doc: &Document, ch: &Channel) -> bool {
+    if ch.node.is_some() {
+        return ch.path == "translation";
+    }
+    let target = target_of(doc, ch.animation, ch.index);
+    target.strip_prefix("/nodes/").and_then(|r| r.split_once('/')).is_some_and(|(_, prop)| prop == "translation")
 }
 
 /// The channels of animation `a` for which `pick` holds, grouped by sampler (only the picked
@@ -312,6 +434,7 @@ fn plan_driver(
                 animation: a,
                 sampler: own.map_or(0, |c| c.sampler),
                 channels: Vec::new(),
+                path: Driving::Translation,
                 shared: false,
                 interpolation: Interpolation::Linear,
                 followers: followers(doc, a, &chans, |_| true).map_err(file_err)?,
@@ -337,6 +460,7 @@ fn plan_driver(
                 animation: a,
                 sampler: own.sampler,
                 channels: vec![(own_index, node)],
+                path: Driving::Translation,
                 shared: users > 1,
                 interpolation: interp,
                 followers: followers(doc, a, &chans, |c| c.index != own_index).map_err(file_err)?,

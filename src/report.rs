@@ -14,6 +14,14 @@ pub struct ChannelReport {
     pub node: usize,
     pub node_name: Option<String>,
     pub interpolation: String,
+    /// The path the channel animates when it is not a translation (`rotation`, `scale`,
+    /// `weights`: `--path`); absent for translations.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<&'static str>,
+    /// The unit of `length` when it is not the scene's: `rad` (rotation: the geodesic angle),
+    /// `log-scale` (scale: the distance of the logarithms), `weight` (morph weights, Euclidean).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unit: Option<&'static str>,
     /// "retimed" or "kept".
     pub status: &'static str,
     pub reason: Option<String>,
@@ -248,9 +256,13 @@ impl Report {
                     writeln!(s, "  {anim} / {node}: {}: {}", c.interpolation, c.reason.as_deref().unwrap_or("kept"));
                 continue;
             }
+            let along = match (c.path, c.unit) {
+                (Some(p), Some(u)) => format!(" ({p}, lengths in {u})"),
+                _ => String::new(),
+            };
             let _ = writeln!(
                 s,
-                "  {anim} / {node}: {} -> {} samples, {} subsequences",
+                "  {anim} / {node}: {} -> {} samples, {} subsequences{along}",
                 c.interpolation, c.samples, c.summary.subsequences
             );
             if !self.detailed {

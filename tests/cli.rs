@@ -280,7 +280,8 @@ fn preservation_of_everything_not_touched() {
     let dir = tmp();
     let input = fixture("preserve.glb");
     let out = dir.path().join("p.glb");
-    ease(&input, &out, &["--accel", "0.2"]);
+    // translation only: node 0's rotation (no translation) would be eased along its angle by default
+    ease(&input, &out, &["--accel", "0.2", "--path", "translation"]);
     let a = glb_json(&input);
     let mut b = glb_json(&out);
     // the asset as it was, plus the record of the key-frames used (every other extra kept)

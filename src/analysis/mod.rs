@@ -166,10 +166,18 @@ pub fn analyze_samples(s: &Samples, keys: &[usize], fps: f64, model: &SpeedModel
 /// apart, the detector's key-frames ([`detect_keys_auto`]: a DCC curve's key poses, else the
 /// speed-model segmentation); otherwise every key of the path.
 pub fn auto_keys(path: &Path, fps: f64, model: &SpeedModel) -> Vec<f64> {
-    if !keys_one_frame_apart(path.times()) {
-        return path.times().to_vec();
+    let _ = fps; // baked keys are analyzed at their own times
+    auto_keys_at(path, path.times(), model)
+}
+
+/// [`auto_keys`] for a channel keyed at `times` whose `path` may have knots between its keys
+/// (a rotation's angle table, [`crate::geometry::measure`]): the key-frames are chosen among
+/// the keys, and found in the arc length sampled there.
+pub fn auto_keys_at(path: &Path, times: &[f64], model: &SpeedModel) -> Vec<f64> {
+    if !keys_one_frame_apart(times) {
+        return times.to_vec();
     }
-    let s = Samples::of_path(path, fps);
+    let s = Samples::at(path, times.to_vec());
     detect_keys_auto(&s.times, &s.positions, model, &DetectOptions::default()).iter().map(|&i| s.times[i]).collect()
 }
 
@@ -213,10 +221,46 @@ pub struct ChannelAnalysis {
     /// Index of each key-frame in `samples`.
     #[serde(skip)]
     pub key_index: Vec<usize>,
-    /// The channel's path.
+    /// The channel's path (for a rotation, scale or weights channel: its arc length over
+    /// time in x, [`measured_path`]).
     #[serde(skip)]
     pub path: Path,
+    /// `rotation`, `scale` or `weights` when the channel is not a translation (`--path`).
+    #[serde(rename = "path", skip_serializing_if = "Option::is_none")]
+    pub path_kind: Option<&'static str>,
+    /// The unit of the lengths when not the scene's (`rad` for a rotation).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub unit: Option<&'static str>,
     pub subsequences: Vec<SubsequenceAnalysis>,
+}
+
+/// The arc length over time of a rotation, scale or weights track, as a 1-D path through its
+/// key times ([`crate::geometry::measure`]): exact where the length is linear between keys
+/// (LINEAR rotations and weights); a CUBICSPLINE or LINEAR scale table is integrated with knots
+/// between the keys, and the analysis takes its values at the keys, linear between them.
+pub fn measured_path(
+    doc: &Document,
+    t: &crate::plan::TrackPlan,
+    fps: f64,
+) -> Result<(Path, crate::geometry::measure::Measure), String> {
+    use crate::geometry::measure::{arclen_path, Measure, ValueKeys};
+    let keys = crate::gltf::animation::read_keys(doc, t.animation, t.sampler)?;
+    let cubic = keys.interpolation == crate::gltf::animation::Interpolation::CubicSpline;
+    let vk = ValueKeys { times: &keys.times, values: &keys.values, width: keys.width, cubic };
+    let measure = match t.path {
+        crate::plan::Driving::Rotation if keys.width == 4 => Measure::Rotation,
+        crate::plan::Driving::Rotation => {
+            return Err(format!("animation {} sampler {}: a rotation needs 4 numbers per key", t.animation, t.sampler))
+        }
+        crate::plan::Driving::Scale => Measure::for_scale(&vk.key_values()),
+        _ => Measure::Euclidean,
+    };
+    let fine = arclen_path(measure, vk, 4.0 * fps);
+    if fine.times().len() == keys.times.len() {
+        return Ok((fine, measure));
+    }
+    let points: Vec<DVec3> = keys.times.iter().map(|&k| DVec3::new(fine.arclen_at_time(k), 0.0, 0.0)).collect();
+    Ok((Path::linear(keys.times.clone(), &points), measure))
 }
 
 /// A whole file.
@@ -244,9 +288,17 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
     let recorded = keys::KeyFrames::recorded_in(doc);
     let mut channels = Vec::new();
     for t in &plan.tracks {
-        let track =
-            crate::gltf::animation::read_track(doc, t.animation, t.sampler).map_err(|m| crate::Error::file(path, m))?;
-        let traj = crate::trajectory(track);
+        let (traj, unit) = match t.path {
+            crate::plan::Driving::Translation => {
+                let track = crate::gltf::animation::read_track(doc, t.animation, t.sampler)
+                    .map_err(|m| crate::Error::file(path, m))?;
+                (crate::trajectory(track), None)
+            }
+            _ => {
+                let (p, m) = measured_path(doc, t, opts.fps).map_err(|m| crate::Error::file(path, m))?;
+                (p, Some(m.unit()))
+            }
+        };
         let baked = keys_one_frame_apart(traj.times());
         for &(c, node) in &t.channels {
             let rec = recorded.get(&(t.animation, node)).map(Vec::as_slice);
@@ -267,6 +319,8 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
                 samples,
                 key_index,
                 path: traj.clone(),
+                path_kind: (t.path != crate::plan::Driving::Translation).then(|| t.path.as_str()),
+                unit,
                 subsequences,
             });
         }

@@ -18,6 +18,10 @@
 //! path = "mocap/**"
 //! driver = "Hips"                 # warp / driver / space: whole files only (no `nodes`)
 //! space = "world"
+//!
+//! [[rule]]
+//! nodes = "Door*"
+//! drive = "rotation"               # --path: which path drives the node (auto, translation, ...)
 //! ```
 //!
 //! Every rule whose `path` and `nodes` match is laid over the command line's options in file
@@ -25,6 +29,7 @@
 
 use super::settings::{Models, Settings};
 use crate::gltf::names::NameOrIndex;
+use crate::plan::PathChoice;
 use crate::{Error, KeySpec};
 use globset::{Glob, GlobBuilder, GlobMatcher};
 use serde::Deserialize;
@@ -77,6 +82,8 @@ struct RuleFile {
     driver: Option<NameOrIndex>,
     space: Option<String>,
     skip: Option<bool>,
+    /// `--path` (the key `path` is the file glob).
+    drive: Option<String>,
 }
 
 /// Node-name patterns.
@@ -192,6 +199,8 @@ impl Config {
                     Some(KeySpec::parse(&text.join(",")).map_err(|e| format!("rule {n}: {e}"))?)
                 }
             };
+            let path =
+                r.drive.map(|d| PathChoice::parse(&d)).transpose().map_err(|e| format!("rule {n}: drive: {e}"))?;
             let model = r.model.map(|m| base.join(m));
             if let Some(m) = &model {
                 models.load(m).map_err(|e| format!("rule {n}: {e}"))?;
@@ -209,6 +218,7 @@ impl Config {
                 driver: r.driver.map(NameOrIndex::into_key),
                 world,
                 skip: r.skip,
+                path,
             };
             rules.push(Rule { paths, nodes, settings });
         }

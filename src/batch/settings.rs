@@ -26,6 +26,8 @@ pub struct Settings {
     pub world: Option<bool>,
     /// Files (rule without `nodes`): not processed at all. Nodes: left as they are.
     pub skip: Option<bool>,
+    /// `--path`: which path drives each node.
+    pub path: Option<crate::plan::PathChoice>,
 }
 
 impl Settings {
@@ -47,6 +49,7 @@ impl Settings {
             driver: pick(&self.driver, &over.driver),
             world: pick(&self.world, &over.world),
             skip: pick(&self.skip, &over.skip),
+            path: pick(&self.path, &over.path),
         }
     }
 
@@ -61,6 +64,7 @@ impl Settings {
             on: self.on.unwrap_or(d.on),
             animation: self.animation.clone(),
             model: self.model.clone(),
+            path: self.path.unwrap_or_default(),
             coherence: crate::Coherence::from_flags(
                 self.warp_none.unwrap_or(false),
                 self.driver.as_deref(),
@@ -81,6 +85,8 @@ pub struct Pass {
     pub on: u32,
     pub animation: Option<String>,
     pub model: Option<PathBuf>,
+    /// Which path drives each node.
+    pub path: crate::plan::PathChoice,
     /// What follows the eased translations (or why the flags that say it do not go together).
     pub coherence: Result<crate::Coherence, String>,
 }
@@ -101,6 +107,9 @@ pub(crate) struct CanonicalPass<'a> {
     pub spacing: &'static str,
     /// `node`, `none` or `driver:NODE:local|world`.
     pub coherence: String,
+    /// `--path` when not `auto` (absent from the stamps of default runs, which stay as they were).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<&'static str>,
 }
 
 /// Coefficient tables, loaded once per file path.
@@ -144,7 +153,7 @@ impl Pass {
             keys: self.keys.clone(),
             fps: self.fps,
             on: self.on,
-            selection: crate::plan::Selection { nodes, animation: self.animation.clone() },
+            selection: crate::plan::Selection { nodes, animation: self.animation.clone(), path: self.path },
             model: models.get(self.model.as_deref()).0,
             embed,
             in_place: false,
@@ -165,6 +174,7 @@ impl Pass {
             model: models.get(self.model.as_deref()).1,
             spacing: crate::SpeedModel::default().spacing.as_str(),
             coherence: self.coherence.as_ref().map_or_else(|e| e.clone(), |c| c.describe()),
+            path: (self.path != crate::plan::PathChoice::Auto).then(|| self.path.as_str()),
         }
     }
 }

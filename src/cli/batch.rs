@@ -1,7 +1,7 @@
 //! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
 //! progress bar, JSON Lines report, summary, exit code).
 
-use super::common::{SpaceArg, WarpArg};
+use super::common::{PathArg, SpaceArg, WarpArg};
 use clap::Parser;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
 use ease_gltf::{Error, KeySpec};
@@ -66,6 +66,11 @@ struct Cli {
     /// Only this animation (name or index).
     #[arg(long)]
     animation: Option<String>,
+
+    /// Which path of a node is eased: `auto`, `translation`, `rotation`, `scale` or `weights`
+    /// (see `ease-gltf --help`; config rules: `drive = "rotation"`).
+    #[arg(long, value_enum)]
+    path: Option<PathArg>,
 
     /// What follows an eased translation: `node` or `none` (see `ease-gltf --help`).
     #[arg(long, value_enum)]
@@ -149,6 +154,7 @@ fn batch(cli: &Cli) -> Result<Batch, Error> {
         driver: cli.driver.clone(),
         world: cli.space.map(|s| s == SpaceArg::World),
         skip: None,
+        path: cli.path.map(PathArg::choice),
     };
     let nodes =
         cli.nodes.as_deref().map(NodePatterns::new).transpose().map_err(|e| Error::Usage(format!("--nodes: {e}")))?;

@@ -4,7 +4,7 @@ use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
 use ease_gltf::model::Spacing;
 use ease_gltf::options::check_fps;
-use ease_gltf::plan::Selection;
+use ease_gltf::plan::{PathChoice, Selection};
 use ease_gltf::{Error, KeySpec, SpeedModel};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,6 +29,10 @@ pub struct Common {
     #[arg(long)]
     pub animation: Option<String>,
 
+    /// Which path of a node is analyzed: see `ease-gltf --help` (`--path`).
+    #[arg(long, value_enum, default_value_t = PathArg::Auto)]
+    pub path: PathArg,
+
     /// Coefficient table (JSON, as for the single-file command).
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -44,7 +48,11 @@ impl Common {
         Ok(AnalyzeOptions {
             keys: KeySpec::parse(&self.keys).map_err(Error::Usage)?,
             fps: self.fps,
-            selection: Selection { nodes: self.nodes.clone(), animation: self.animation.clone() },
+            selection: Selection {
+                nodes: self.nodes.clone(),
+                animation: self.animation.clone(),
+                path: self.path.choice(),
+            },
             model: SpeedModel::default(),
         })
     }
@@ -114,6 +122,28 @@ pub fn parse_args<T: Parser>(args: Vec<std::ffi::OsString>) -> Result<T, ExitCod
         let _ = e.print();
         ExitCode::from(code)
     })
+}
+
+/// `--path`: which path of a node drives its easing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PathArg {
+    Auto,
+    Translation,
+    Rotation,
+    Scale,
+    Weights,
+}
+
+impl PathArg {
+    pub fn choice(self) -> PathChoice {
+        match self {
+            PathArg::Auto => PathChoice::Auto,
+            PathArg::Translation => PathChoice::Translation,
+            PathArg::Rotation => PathChoice::Rotation,
+            PathArg::Scale => PathChoice::Scale,
+            PathArg::Weights => PathChoice::Weights,
+        }
+    }
 }
 
 /// `--warp`: what follows an eased translation.

@@ -1,6 +1,6 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
-use super::common::{load_model, SpaceArg, SpacingFlag, WarpArg};
+use super::common::{load_model, PathArg, SpaceArg, SpacingFlag, WarpArg};
 use clap::Parser;
 use ease_gltf::gltf::limits::{self, Limits};
 use ease_gltf::plan::Selection;
@@ -74,6 +74,17 @@ struct Cli {
     /// Only this animation (name or index). Every animation is handled on its own.
     #[arg(long)]
     animation: Option<String>,
+
+    /// Which path of a node is eased: `auto` (its translation when the node has a translation
+    /// channel, else its rotation, else its scale, else its morph weights), or `translation`,
+    /// `rotation`, `scale`, `weights` (only nodes with that channel). The path's arc length is
+    /// how far the value moved: the geodesic angle of a rotation (radians; the report's lengths
+    /// are in the path's unit), the distance in log-scale of a scale (linear when a key scale
+    /// is not positive), the Euclidean distance of the weights. The node's other channels
+    /// follow the path's τ as with --warp node; a rotation is written at τ of every output time
+    /// (so it stays on its own path, key rotations exact).
+    #[arg(long, value_enum, default_value_t = PathArg::Auto)]
+    path: PathArg,
 
     /// What follows an eased translation: `node` (its node's rotation, scale and morph weights
     /// are resampled through the time warp τ, so they stay in step with the position) or `none`
@@ -178,7 +189,7 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         keys: KeySpec::parse(&cli.keys).map_err(Error::Usage)?,
         fps: cli.fps,
         on: cli.on,
-        selection: Selection { nodes: cli.nodes.clone(), animation: cli.animation.clone() },
+        selection: Selection { nodes: cli.nodes.clone(), animation: cli.animation.clone(), path: cli.path.choice() },
         coherence: coherence(cli)?,
         model,
         embed: cli.embed,

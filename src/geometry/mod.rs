@@ -6,8 +6,10 @@
 //! - [`gauss_legendre`]: the quadrature rule used for Hermite lengths.
 //! - [`steps`]: distances between consecutive points (two square roots at a time).
 //! - [`path`]: a whole channel: segments, a cumulative arc-length table, time ↔ arc length.
+//! - [`measure`]: the arc length of a rotation, scale or weights channel, as a 1-D [`Path`].
 
 pub mod gauss_legendre;
+pub mod measure;
 pub mod path;
 pub mod segment;
 pub mod steps;

@@ -2,7 +2,7 @@
 //! warps and their followers, the channels kept as they are.
 
 use crate::gltf::Document;
-use crate::plan::{Plan, TrackPlan};
+use crate::plan::{Driving, Plan, TrackPlan};
 use crate::report::{ChannelReport, ChannelSummary, FollowerReport, WarpReport};
 use crate::retime::resample::Resampled;
 use crate::retime::{self, Baked};
@@ -33,6 +33,8 @@ pub(crate) struct TrackReport {
     times: Vec<f64>,
     /// Per subsequence (in detailed reports).
     subsequences: Vec<retime::Subsequence>,
+    /// The unit of the lengths, when not the scene's (a rotation's radians).
+    pub(crate) unit: Option<&'static str>,
 }
 
 impl TrackReport {
@@ -43,6 +45,7 @@ impl TrackReport {
             short: b.subsequences.iter().filter(|s| s.samples <= 2).count(),
             times: if times { b.times.iter().map(|&t| t as f64).collect() } else { Vec::new() },
             subsequences: if detailed { b.subsequences.clone() } else { Vec::new() },
+            unit: None,
         }
     }
 }
@@ -56,6 +59,8 @@ pub(crate) fn channel_reports(doc: &Document, t: &TrackPlan, r: &TrackReport, re
             node,
             node_name: doc.name("nodes", node),
             interpolation: t.interpolation.as_str().into(),
+            path: (t.path != Driving::Translation).then(|| t.path.as_str()),
+            unit: r.unit,
             status: "retimed",
             reason: None,
             samples: r.samples,
@@ -143,6 +148,8 @@ pub(crate) fn kept_channel_reports(doc: &Document, plan: &Plan, report: &mut Rep
             node: k.node,
             node_name: doc.name("nodes", k.node),
             interpolation: k.interpolation.map_or("?", |i| i.as_str()).into(),
+            path: (k.path != Driving::Translation).then(|| k.path.as_str()),
+            unit: None,
             status: "kept",
             reason: Some(k.reason.clone()),
             samples: 0,

@@ -10,19 +10,23 @@ use super::times::InputTimes;
 use super::writer::TrackWriter;
 
 use super::DETAIL_LIMIT;
-use crate::analysis::auto_keys;
+use crate::analysis::auto_keys_at;
 use crate::analysis::keys::{self, KeyFrames};
+use crate::geometry::measure::{arclen_path, Measure, ValueKeys};
 use crate::gltf::accessor::{bounds_json, F32Data};
 use crate::gltf::animation::trajectory;
-use crate::gltf::animation::{read_keys, read_track, track_source, TrackSource};
+use crate::gltf::animation::{read_keys, read_track, target_of, track_source, Interpolation, TrackSource};
 use crate::gltf::document::get_usize;
 use crate::gltf::names::Names;
+use crate::gltf::sampling::Kind;
 use crate::gltf::scene::World;
 use crate::gltf::write::{DeferredBounds, DeferredSink};
 use crate::gltf::Document;
-use crate::plan::{Plan, TrackPlan};
+use crate::plan::{Driving, Follower, Plan, TrackPlan};
+use crate::retime::grid::Grid;
 use crate::retime::resample::{resample, Resampled};
-use crate::retime::{bake_at, bake_with, Baked, Extras, KeyTiming};
+use crate::retime::warp::Warp;
+use crate::retime::{bake_at, bake_with, measure_steps, Baked, Extras, KeyTiming};
 use crate::{EaseOptions, Error, KeySpec, NodeTiming, Report, Result, SpeedModel, Trajectory};
 use glam::DVec3;
 use rayon::prelude::*;
@@ -218,15 +222,18 @@ pub(crate) fn retime_tracks(
                 }
                 Todo::Now => done.next().expect("a bake per track baked now")?,
             };
-            let Done { baked: b, followers, values, times_hash, keys } = d;
+            let Done { baked: b, followers, values, times_hash, keys, own, unit } = d;
             record(&mut key_frames, t, &keys);
-            let r = TrackReport::of(&b, detailed, opts.report_times);
+            let mut r = TrackReport::of(&b, detailed, opts.report_times);
+            r.unit = unit;
             warn_if_baked(&r, t, report);
             channel_reports(doc, t, &r, report);
             if !t.followers.is_empty() {
                 warp_report(doc, t, &b, &followers, &opts.coherence, (detailed, opts.report_times), report);
             }
-            if t.world.is_none() {
+            if let Some(own) = own {
+                writer.write_follower(doc, t.animation, &own_follower(doc, t), own);
+            } else if t.world.is_none() {
                 writer.write(doc, t, b.times, times_hash, values);
             }
             for (f, r) in t.followers.iter().zip(followers) {
@@ -258,7 +265,7 @@ pub(crate) struct Shared {
 /// instead when other channels follow it (they need its time warp), it is a world path (it
 /// needs its parents' motion), or its accessors are sparse.
 fn plan_deferred(doc: &Document, t: &TrackPlan, timing: &Timing, file: &Path, shared: &Shared) -> Result<Todo> {
-    if !t.followers.is_empty() || t.world.is_some() {
+    if !t.followers.is_empty() || t.world.is_some() || t.path != Driving::Translation {
         return Ok(Todo::Now);
     }
     match track_source(doc, t.animation, t.sampler).map_err(|m| Error::file(file, m))? {
@@ -330,26 +337,103 @@ pub(crate) struct Done {
     times_hash: u64,
     /// The output key-frame times.
     keys: Vec<f64>,
+    /// A rotation, scale or weights track: its own channel as written (resampled through the
+    /// τ of its measure's table; `values` is then empty).
+    own: Option<Resampled>,
+    /// The unit of its lengths, when not the scene's.
+    unit: Option<&'static str>,
 }
 
 /// Reads, eases and bakes one track, and resamples its followers through the bake's τ.
 fn retime_track(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Done> {
+    if t.path != Driving::Translation {
+        return retime_measured(doc, t, timing, baking, file);
+    }
     let (mut baked, keys) = bake_track(doc, t, timing, baking, file)?;
     let values = F32Data::new(std::mem::take(&mut baked.values), 3);
     let times_hash = hash_f32s(&baked.times);
     if t.followers.is_empty() {
-        return Ok(Done { baked, followers: Vec::new(), values, times_hash, keys });
+        return Ok(Done { baked, followers: Vec::new(), values, times_hash, keys, own: None, unit: None });
     }
     let warp = baked.warp();
-    let followers = t
-        .followers
+    let followers = resample_followers(doc, t, &warp, baking, file)?;
+    Ok(Done { baked, followers, values, times_hash, keys, own: None, unit: None })
+}
+
+/// The followers of `t`, resampled through `warp`.
+fn resample_followers(
+    doc: &Document,
+    t: &TrackPlan,
+    warp: &Warp,
+    baking: &Baking,
+    file: &Path,
+) -> Result<Vec<Resampled>> {
+    t.followers
         .iter()
         .map(|f| {
             let keys = read_keys(doc, t.animation, f.sampler).map_err(|m| Error::file(file, m))?;
-            Ok(resample(&keys, f.kind, &warp, baking.on > 1))
+            Ok(resample(&keys, f.kind, warp, baking.on > 1))
         })
-        .collect::<Result<_>>()?;
-    Ok(Done { baked, followers, values, times_hash, keys })
+        .collect()
+}
+
+/// A rotation, scale or weights track written as a follower of its own τ.
+fn own_follower(doc: &Document, t: &TrackPlan) -> Follower {
+    Follower {
+        sampler: t.sampler,
+        channels: t.channels.iter().map(|&(c, _)| (c, target_of(doc, t.animation, c))).collect(),
+        kind: kind_of(t.path),
+        interpolation: t.interpolation,
+    }
+}
+
+fn kind_of(path: Driving) -> Kind {
+    match path {
+        Driving::Rotation => Kind::Rotation,
+        _ => Kind::Vector,
+    }
+}
+
+/// Eases a rotation, scale or weights track along its own path ([`crate::geometry::measure`]):
+/// the arc length over time is a 1-D table (radians for a rotation), baked as a translation
+/// would be; the channel is then written at τ of every output time (so every value lies on the
+/// original path, the key values at the key-frames), and Δ is measured again from the steps
+/// between the values as written (the angles between the f32 rotations).
+fn retime_measured(doc: &Document, t: &TrackPlan, timing: &Timing, baking: &Baking, file: &Path) -> Result<Done> {
+    let drives = |m: String| {
+        let p = t.path.as_str();
+        Error::file(file, format!("{m} (the node's {p} drives its easing: --path translation leaves it as it is)"))
+    };
+    let keys = read_keys(doc, t.animation, t.sampler).map_err(drives)?;
+    if t.path == Driving::Rotation && keys.width != 4 {
+        let what = format!("animation {} sampler {}", t.animation, t.sampler);
+        return Err(Error::file(file, format!("{what}: a rotation needs 4 numbers per key, not {}", keys.width)));
+    }
+    let cubic = keys.interpolation == Interpolation::CubicSpline;
+    let vk = ValueKeys { times: &keys.times, values: &keys.values, width: keys.width, cubic };
+    let measure = match t.path {
+        Driving::Rotation => Measure::Rotation,
+        Driving::Scale => Measure::for_scale(&vk.key_values()),
+        _ => Measure::Euclidean,
+    };
+    let path = arclen_path(measure, vk, WORLD_SAMPLES_PER_FRAME * baking.fps);
+    let (kt, accels) = track_timing(t, timing, file, &keys.times, || Ok(&path))?;
+    let grid = Grid::for_keys(&kt.output, accels, baking.fps, baking.on, &baking.model);
+    let extras = Extras { tau: true, before: baking.detailed };
+    let mut baked = bake_at(&path, &kt, &grid, baking.fps, &baking.model, extras);
+    baked.values = Vec::new();
+    let warp = baked.warp();
+    let own = resample(&keys, kind_of(t.path), &warp, baking.on > 1);
+    if own.times.len() == baked.times.len() {
+        let w = own.width;
+        let value = |k: usize| own.values[k * w..(k + 1) * w].iter().map(|&x| x as f64).collect::<Vec<f64>>();
+        let steps: Vec<f64> = (1..own.times.len()).map(|k| measure.step(&value(k - 1), &value(k))).collect();
+        measure_steps(&mut baked, &grid, &steps, &baking.model);
+    }
+    let followers = resample_followers(doc, t, &warp, baking, file)?;
+    let times_hash = hash_f32s(&baked.times);
+    let values = F32Data::new(Vec::new(), 3);
+    Ok(Done { baked, followers, values, times_hash, keys: kt.output, own: Some(own), unit: Some(measure.unit()) })
 }
 
 /// Output samples per second of a world-space trajectory's polyline, per output frame per
@@ -414,7 +498,7 @@ fn track_timing<P: Borrow<Trajectory>>(
     let recorded = timing.recorded.get(&(t.animation, track_node(t))).map(Vec::as_slice);
     let keys = match keys::from_times(timing.keys, times, recorded, timing.fps) {
         Some((_, keys)) => keys,
-        None => auto_keys(path()?.borrow(), timing.fps, timing.model),
+        None => auto_keys_at(path()?.borrow(), times, timing.model),
     };
     let accels = accels_for(timing, t, file, keys.len())?;
     Ok((KeyTiming::same(keys), accels))
@@ -439,13 +523,13 @@ fn accels_for(timing: &Timing, t: &TrackPlan, file: &Path, keys: usize) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::gltf::animation::Interpolation;
 
     fn track(sampler: usize) -> TrackPlan {
         TrackPlan {
             animation: 0,
             sampler,
             channels: vec![(sampler, sampler)],
+            path: Driving::Translation,
             shared: false,
             interpolation: Interpolation::Linear,
             followers: Vec::new(),

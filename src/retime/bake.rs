@@ -147,6 +147,26 @@ pub fn bake_at(path: &Path, keys: &KeyTiming, grid: &Grid, fps: f64, model: &Spe
     Baked { times: grid.times().clone(), values, source_times, subsequences }
 }
 
+/// Measures each subsequence of `baked` (made on `grid`) again from `steps`, the distances
+/// between consecutive output samples in the eased path's own measure (the angles between the
+/// rotations as written, for a rotation eased along its angle table): Δ and category.
+pub fn measure_steps(baked: &mut Baked, grid: &Grid, steps: &[f64], model: &SpeedModel) {
+    let key_index = grid.key_index();
+    for (j, sub) in baked.subsequences.iter_mut().enumerate() {
+        let (a, b) = (key_index[j], key_index[j + 1]);
+        if sub.category == Category::Still || b - a < 2 || b > steps.len() {
+            continue;
+        }
+        let weights = grid.weights(a, b);
+        let mut sums = WeightedSteps::default();
+        for (k, &s) in steps[a..b].iter().enumerate() {
+            sums.add(weights[k], s);
+        }
+        sub.measured_accel = sums.accel();
+        sub.category = sub.measured_accel.map_or(Category::Even, |d| model.category(d));
+    }
+}
+
 /// Buffers reused from one subsequence to the next.
 #[derive(Default)]
 struct Scratch {

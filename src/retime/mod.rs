@@ -16,5 +16,5 @@ pub mod resample;
 pub mod samples;
 pub mod warp;
 
-pub use bake::{bake, bake_at, bake_with, Baked, Extras, KeyTiming, Subsequence};
+pub use bake::{bake, bake_at, bake_with, measure_steps, Baked, Extras, KeyTiming, Subsequence};
 pub use keyframes::listed_key_times;
