@@ -215,6 +215,12 @@ fn selected_animations(doc: &Document, sel: &Selection, file: &std::path::Path) 
 /// Plans the retiming of `doc` (file errors name `file`).
 pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::path::Path) -> Result<Plan, Error> {
     if let Coherence::Driver { node, world } = coherence {
+        if !matches!(sel.path, PathChoice::Auto | PathChoice::Translation) {
+            let p = sel.path.as_str();
+            return Err(Error::Usage(format!(
+                "--path {p}: --driver eases the driver's translation; it cannot be combined"
+            )));
+        }
         return plan_driver(doc, sel, node, *world, file);
     }
     let selected_anims = selected_animations(doc, sel, file)?;

@@ -247,3 +247,28 @@ fn analyze_measures_rotations_in_radians() {
     let first = door["subsequences"][0]["length"].as_f64().unwrap();
     assert!((first - 100f64.to_radians()).abs() < 1e-5, "{first}");
 }
+
+#[test]
+fn a_turning_track_longer_than_the_frame_limit_is_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, rots) = door_keys();
+    let input = write_asset(dir.path(), &[0.0, 1.0, 2.0, 1.0e6], &rots, &[[1.0; 3]; 4], &[[0.0; 2]; 4]);
+    let out = dir.path().join("long.glb");
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("--max-frames"), "{err}");
+    assert!(!out.exists());
+    // --path with --driver is a usage error
+    let o = run(&[
+        input.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+        "--driver".as_ref(),
+        "0".as_ref(),
+        "--path".as_ref(),
+        "rotation".as_ref(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -304,4 +304,17 @@ mod tests {
         assert!(parse("[[rule]]\npath = \"[\"").unwrap_err().contains("path pattern"));
         assert!(parse("[[rule]]\nmodel = \"/nonexistent/m.json\"").unwrap_err().contains("cannot read"));
     }
+
+    #[test]
+    fn drive_sets_the_path() {
+        let mut models = Models::default();
+        let c =
+            Config::parse("[[rule]]\nnodes = \"Door*\"\ndrive = \"rotation\"", Path::new("."), &mut models).unwrap();
+        let base = Settings::default();
+        let s = c.node_settings(&base, "a.glb", 0, Some("Door.001"));
+        assert_eq!(s.path, Some(PathChoice::Rotation));
+        assert_eq!(c.node_settings(&base, "a.glb", 1, Some("Wall")).path, None);
+        let err = Config::parse("[[rule]]\ndrive = \"spin\"", Path::new("."), &mut models).unwrap_err();
+        assert!(err.contains("rule 1") && err.contains("spin"), "{err}");
+    }
 }

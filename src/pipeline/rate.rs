@@ -134,7 +134,20 @@ pub(crate) fn output_rate(
 /// Checks every translation channel's output frames (its span at `fps`, a frame every `on`)
 /// against `limits.max_frames`, before anything is allocated for them. Channels whose times
 /// cannot be read are left to the reader, which says what is wrong.
-pub(crate) fn check_frames(doc: &Document, fps: f64, on: u32, limits: &Limits) -> Result<(), String> {
+pub(crate) fn check_frames(doc: &Document, plan: &Plan, fps: f64, on: u32, limits: &Limits) -> Result<(), String> {
+    // rotation, scale and weights tracks that drive a node are baked like translations
+    for t in plan.tracks.iter().filter(|t| t.path != crate::plan::Driving::Translation) {
+        let samplers = doc.array("animations").get(t.animation).and_then(|a| a.get("samplers"));
+        let Some(input) = samplers.and_then(|s| s.get(t.sampler)).and_then(|s| get_usize(s, "input")) else { continue };
+        let Some((first, last)) = span(doc, input) else { continue };
+        let frames = crate::retime::samples::frame_count(first, last, fps, on);
+        if frames > limits.max_frames as f64 {
+            return Err(format!(
+                "animation {} sampler {}: times {first} s to {last} s are {frames:.0} frames at {fps} fps, more than the limit of {} frames per channel (--max-frames raises it)",
+                t.animation, t.sampler, limits.max_frames
+            ));
+        }
+    }
     for (a, anim) in doc.array("animations").iter().enumerate() {
         let samplers = anim.get("samplers").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
         let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
