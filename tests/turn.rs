@@ -272,3 +272,33 @@ fn a_turning_track_longer_than_the_frame_limit_is_refused_in_one_line() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn corpus_files_that_only_turn_or_morph_are_eased_validly() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        ("AnimatedTriangle.gltf", "rotation"),
+        ("CesiumMilkTruck.gltf", "rotation"),
+        ("SimpleSkin.gltf", "rotation"),
+        ("SimpleMorph.gltf", "weights"),
+        ("AnimatedMorphCube.gltf", "weights"),
+    ];
+    let mut outputs = Vec::new();
+    for (name, path) in cases {
+        let input = corpus_dir().join(name);
+        let out = dir.path().join(name.replace(".gltf", ".glb"));
+        let report = ease(&input, &out, &["--accel", "0.2"]);
+        let rows: Vec<&Value> =
+            report["channels"].as_array().unwrap().iter().filter(|c| c["status"] == "retimed").collect();
+        assert!(!rows.is_empty() && rows.iter().all(|c| c["path"] == path), "{name}: {rows:?}");
+        for c in rows {
+            for s in c["subsequences"].as_array().unwrap() {
+                if let Some(m) = s["measured_accel"].as_f64() {
+                    assert!((m - 0.2).abs() < 1e-2, "{name}: measured Δ {m}: {s}");
+                }
+            }
+        }
+        outputs.push(out);
+    }
+    assert_valid(&outputs);
+}

@@ -360,12 +360,16 @@ impl FileAnalysis {
             let node = c.node_name.clone().unwrap_or_else(|| format!("node {}", c.node));
             let _ = writeln!(
                 s,
-                "  {anim} / {node}: {}{}, {} samples, {} key-frames ({})",
+                "  {anim} / {node}: {}{}, {} samples, {} key-frames ({}){}",
                 c.interpolation,
                 if c.baked { " baked" } else { "" },
                 c.samples.times.len(),
                 c.key_frames.len(),
-                c.keys_from
+                c.keys_from,
+                match (c.path_kind, c.unit) {
+                    (Some(p), Some(u)) => format!(" ({p}, lengths in {u})"),
+                    _ => String::new(),
+                }
             );
             let _ = writeln!(s, "      start     end  frames    length  Δ measured  Δ model  model error  category");
             for q in &c.subsequences {

@@ -415,4 +415,61 @@ mod tests {
             prop_assert!(baked.times.windows(2).all(|w| w[1] > w[0]));
         }
     }
+
+    fn quat_angle(a: &[f64], b: &[f64]) -> f64 {
+        crate::geometry::measure::rotation_angle(a, b)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// A LINEAR rotation eased along its angle table and written at τ: every output rotation
+        /// on the slerp arc of its key segment, the angle from the segment's first key never
+        /// decreasing, key rotations exact, the measured Δ (on the written angles) the request.
+        #[test]
+        fn eased_rotations_stay_on_their_arcs(delta in -0.6f64..0.6,
+                                             gaps in prop::collection::vec(0.3f64..1.2, 1..4),
+                                             axes in prop::collection::vec((-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, 0.2f64..2.5), 5)) {
+            use crate::geometry::measure::{arclen_path, Measure, ValueKeys};
+            use crate::gltf::animation::{Interpolation, Keys};
+            use crate::gltf::sampling::Kind;
+            use glam::DQuat;
+            let mut times = vec![0.0];
+            for g in &gaps { times.push(((times.last().unwrap() + g) as f32) as f64); }
+            let mut q = DQuat::IDENTITY;
+            let mut values = Vec::new();
+            for &(x, y, z, a) in axes.iter().take(times.len()) {
+                let axis = DVec3::new(x, y, z);
+                let axis = if axis.length() < 1e-2 { DVec3::Y } else { axis.normalize() };
+                q = (DQuat::from_axis_angle(axis, a) * q).normalize();
+                values.extend_from_slice(&[q.x, q.y, q.z, q.w]);
+            }
+            let keys = Keys { times: times.clone(), values: values.clone(), width: 4, interpolation: Interpolation::Linear };
+            let vk = ValueKeys { times: &times, values: &values, width: 4, cubic: false };
+            let path = arclen_path(Measure::Rotation, vk, 96.0);
+            let model = SpeedModel::default();
+            let kt = KeyTiming::same(times.clone());
+            let grid = Grid::for_keys(&kt.output, vec![delta; times.len() - 1], 24.0, 1, &model);
+            let mut baked = bake_at(&path, &kt, &grid, 24.0, &model, Extras { tau: true, before: false });
+            let own = crate::retime::resample::resample(&keys, Kind::Rotation, &baked.warp(), false);
+            prop_assert_eq!(own.times.len(), baked.times.len());
+            let v = |k: usize| own.values[4 * k..4 * k + 4].iter().map(|&x| x as f64).collect::<Vec<f64>>();
+            let steps: Vec<f64> = (1..own.times.len()).map(|k| Measure::Rotation.step(&v(k - 1), &v(k))).collect();
+            measure_steps(&mut baked, &grid, &steps, &model);
+            let key_index = grid.key_index();
+            for j in 0..times.len() - 1 {
+                let (a, b) = (&values[4 * j..4 * j + 4], &values[4 * j + 4..4 * j + 8]);
+                let span = quat_angle(a, b);
+                let mut last = 0.0;
+                for k in key_index[j]..=key_index[j + 1] {
+                    let from_a = quat_angle(&v(k), a);
+                    prop_assert!((from_a + quat_angle(&v(k), b) - span).abs() < 1e-5, "off the arc at sample {}", k);
+                    prop_assert!(from_a >= last - 1e-5, "backwards at sample {}", k);
+                    last = from_a;
+                }
+                prop_assert!(quat_angle(&v(key_index[j]), a) < 1e-6 && quat_angle(&v(key_index[j + 1]), b) < 1e-6);
+                let m = baked.subsequences[j].measured_accel.unwrap();
+                prop_assert!((m - delta).abs() < 5e-3, "measured {} for {}", m, delta);
+            }
+        }
+    }
 }
