@@ -201,6 +201,8 @@ class OutputChecker:
         for ch in rep["channels"]:
             self.check_channel(ch)
         self.check_untouched(rep)
+        # positions in Blender: translations (rotation paths: test_rotation.py)
+        retimed = [c for c in retimed if c.get("path") is None]
         if self.blender and retimed:
             self.check_blender(retimed)
         assert not self.errors, f"{self.label}: {len(self.errors)} problems:\n" + "\n".join(self.errors[:40])
@@ -287,12 +289,62 @@ class OutputChecker:
             return
         if ch["reason"] is not None:
             self.err(f"{where}: retimed channel has reason {ch['reason']!r} (CLI.md: null)")
+        if ch.get("path") is not None:
+            self.check_turning(ch, a, ci, where, tin, tout)
+            return
         if tout[1] != "translation" or tin[1] != "translation":
             self.err(f"{where}: retimed channel is not a translation ({tin}, {tout})")
             return
         STATS.retimed_channels += 1
         self.check_retimed(ch, a, ci, node, where)
         self.check_channel_extras(ch, where)
+
+    def check_turning(self, ch, a, ci, where, tin, tout):
+        """A rotation, scale or weights channel eased along its own path (--path, issue 19; the
+        on-path and Blender checks are in test_rotation.py): the report's path and unit, its times
+        the written ones, key values at the key-frames, measured Δ from the steps as written."""
+        path = ch["path"]
+        units = {"rotation": "rad", "scale": "log-scale", "weights": "weight"}
+        if tin[1] != path or tout[1] != path:
+            self.err(f"{where}: report path {path!r}, input targets {tin}, output {tout}")
+            return
+        if ch.get("unit") not in (units[path], "weight" if path == "scale" else None):
+            self.err(f"{where}: unit {ch.get('unit')!r} for a {path}")
+        STATS.retimed_channels += 1
+        Gi, Go = self.G_in, self.G_out
+        t_out = Go.channel_times(a, ci).astype(np.float64)
+        h = np.array(ch["times"], dtype=np.float64)
+        if len(h) != len(t_out) or np.max(np.abs(h - t_out)) > TIME_TOL:
+            self.err(f"{where}: report times are not the written times")
+            return
+        _, vo, _ = Go.sampler_data(a, Go.animations[a]["channels"][ci]["sampler"])
+        vo = np.asarray(vo, dtype=np.float64).reshape(len(t_out), -1)
+
+        def step(p, q):
+            if path == "rotation":
+                p, q = p / np.linalg.norm(p), q / np.linalg.norm(q)
+                q = -q if float(np.dot(p, q)) < 0 else q
+                return 4.0 * math.atan2(float(np.linalg.norm(p - q)), float(np.linalg.norm(p + q)))
+            if ch["unit"] == "log-scale":
+                return float(np.linalg.norm(np.log(q) - np.log(p)))
+            return float(np.linalg.norm(q - p))
+
+        w = np.concatenate([[0.0], np.cumsum([step(vo[k], vo[k + 1]) for k in range(len(vo) - 1)])])
+        for s in ch["subsequences"]:
+            idx = [i for i, t in enumerate(h) if s["start"] - TIME_TOL <= t <= s["end"] + TIME_TOL]
+            if not idx:
+                self.err(f"{where}: no samples in subsequence {s['start']}..{s['end']}")
+                continue
+            for i in (idx[0], idx[-1]):  # key-frames keep their times: the input's value there
+                want = Gi.sample_channel(a, ci, float(h[i]))
+                tol = 2e-6 * max(1.0, float(np.max(np.abs(vo[i]))))
+                if want is not None and step(np.asarray(want, dtype=np.float64), vo[i]) > tol:
+                    self.err(f"{where}: value at key-frame {h[i]} is not the input's")
+            m = s.get("measured_accel")
+            if m is not None and len(idx) >= 3:
+                got = measured_accel([h[i] for i in idx], [(w[i], 0.0, 0.0) for i in idx])
+                if got is None or abs(got - m) > DELTA_TOL:
+                    self.err(f"{where}: measured_accel {m} but the written steps give {got}")
 
     def check_channel_extras(self, ch, where):
         """Fields beyond CLI.md ("samples", "summary") must at least agree with the rest."""
