@@ -18,6 +18,10 @@
 //! path = "mocap/**"
 //! driver = "Hips"                 # warp / driver / space: whole files only (no `nodes`)
 //! space = "world"
+//!
+//! [[rule]]
+//! nodes = "Door*"
+//! drive = "rotation"               # --path: which path drives the node (auto, translation, ...)
 //! ```
 //!
 //! Every rule whose `path` and `nodes` match is laid over the command line's options in file
@@ -25,6 +29,7 @@
 
 use super::settings::{Models, Settings};
 use crate::gltf::names::NameOrIndex;
+use crate::plan::PathChoice;
 use crate::{Error, KeySpec};
 use globset::{Glob, GlobBuilder, GlobMatcher};
 use serde::Deserialize;
@@ -77,6 +82,8 @@ struct RuleFile {
     driver: Option<NameOrIndex>,
     space: Option<String>,
     skip: Option<bool>,
+    /// `--path` (the key `path` is the file glob).
+    drive: Option<String>,
 }
 
 /// Node-name patterns.
@@ -192,6 +199,8 @@ impl Config {
                     Some(KeySpec::parse(&text.join(",")).map_err(|e| format!("rule {n}: {e}"))?)
                 }
             };
+            let path =
+                r.drive.map(|d| PathChoice::parse(&d)).transpose().map_err(|e| format!("rule {n}: drive: {e}"))?;
             let model = r.model.map(|m| base.join(m));
             if let Some(m) = &model {
                 models.load(m).map_err(|e| format!("rule {n}: {e}"))?;
@@ -209,6 +218,7 @@ impl Config {
                 driver: r.driver.map(NameOrIndex::into_key),
                 world,
                 skip: r.skip,
+                path,
             };
             rules.push(Rule { paths, nodes, settings });
         }
@@ -293,5 +303,18 @@ mod tests {
         assert!(parse("[[rule]]\nnodes = \"A\"\nembed = true").unwrap_err().contains("embed"));
         assert!(parse("[[rule]]\npath = \"[\"").unwrap_err().contains("path pattern"));
         assert!(parse("[[rule]]\nmodel = \"/nonexistent/m.json\"").unwrap_err().contains("cannot read"));
+    }
+
+    #[test]
+    fn drive_sets_the_path() {
+        let mut models = Models::default();
+        let c =
+            Config::parse("[[rule]]\nnodes = \"Door*\"\ndrive = \"rotation\"", Path::new("."), &mut models).unwrap();
+        let base = Settings::default();
+        let s = c.node_settings(&base, "a.glb", 0, Some("Door.001"));
+        assert_eq!(s.path, Some(PathChoice::Rotation));
+        assert_eq!(c.node_settings(&base, "a.glb", 1, Some("Wall")).path, None);
+        let err = Config::parse("[[rule]]\ndrive = \"spin\"", Path::new("."), &mut models).unwrap_err();
+        assert!(err.contains("rule 1") && err.contains("spin"), "{err}");
     }
 }
