@@ -273,6 +273,28 @@ fn followers(
     Ok(out)
 }
 
+/// The node `--driver` names: the one node of that name, else the node at that index. A
+/// missing node, or a name two nodes share, is the file's error (exit 1): picking the first
+/// of two would retime by the wrong part without a word.
+fn driver_node(nodes: &NameList, driver: &str) -> Result<usize, String> {
+    let named: Vec<usize> = (0..nodes.len()).filter(|&i| nodes.name(i) == Some(driver)).collect();
+    match named[..] {
+        [i] => Ok(i),
+        [] => nodes.find(driver).ok_or_else(|| format!("--driver: no node '{driver}' (nodes: {})", nodes.listing())),
+        _ => {
+            let mut list: Vec<String> = named.iter().take(12).map(usize::to_string).collect();
+            if named.len() > 12 {
+                list.push("...".into());
+            }
+            Err(format!(
+                "--driver: {} nodes are named '{driver}' (nodes {}): name the driver by its index",
+                named.len(),
+                list.join(", ")
+            ))
+        }
+    }
+}
+
 /// Driver mode: per selected animation one track, the driver's (its translation channel, or
 /// its world-space path), and every other channel of the animation following its τ.
 fn plan_driver(
@@ -283,10 +305,7 @@ fn plan_driver(
     file: &std::path::Path,
 ) -> Result<Plan, Error> {
     let selected_anims = selected_animations(doc, sel, file)?;
-    let nodes = NameList::of(doc, "nodes");
-    let node = nodes.find(driver).ok_or_else(|| {
-        Error::Usage(format!("{}: --driver: no node '{driver}' (nodes: {})", file.display(), nodes.listing()))
-    })?;
+    let node = driver_node(&NameList::of(doc, "nodes"), driver).map_err(|m| Error::file(file, m))?;
     let file_err = |m: String| Error::file(file, m);
     let name_of = |a: usize| {
         doc.array("animations")[a]

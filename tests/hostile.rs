@@ -482,3 +482,97 @@ fn the_inputs_images_are_protected_like_its_buffers() {
     assert_eq!(std::fs::read(c.asset().join("tex.bin")).unwrap(), b"image");
     assert!(!out.exists());
 }
+
+/// The JSON chunk of a GLB output.
+fn glb_json(path: &Path) -> Value {
+    let b = std::fs::read(path).unwrap();
+    let len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&b[20..20 + len]).unwrap()
+}
+
+#[test]
+fn an_image_that_cannot_be_read_is_the_inputs_error() {
+    // read only when the output is written: the error names the input, not the output
+    let mut j = gltf(&TIMES, "track.bin");
+    j["images"] = json!([{"uri": "tex.dat"}]);
+    let c = Case::new(&j, &TIMES);
+    std::fs::write(c.asset().join("tex.dat"), b"not an image").unwrap();
+    c.refused(&[], &["image 0: cannot tell the media type of 'tex.dat'"]);
+}
+
+#[test]
+fn a_driver_the_file_lacks_or_names_twice_is_the_files_error() {
+    let c = edited(|j| j["nodes"] = json!([{"name": "Mover"}, {"name": "Hand"}]));
+    c.refused(&["--driver", "Head"], &["--driver: no node 'Head' (nodes: 'Mover', 'Hand')"]);
+    // two nodes named Head: an error naming both (picking the first would retime by the wrong part)
+    let c = edited(|j| j["nodes"] = json!([{"name": "Head"}, {"name": "Mover"}, {"name": "Head"}]));
+    c.refused(&["--driver", "Head"], &["2 nodes are named 'Head' (nodes 0, 2)", "by its index"]);
+    let (code, err) = c.run(&["--driver", "0"]);
+    assert_eq!(code, 0, "an index names one of them: {err}");
+}
+
+#[test]
+fn cyclic_or_self_parented_hierarchies_are_refused_in_every_mode() {
+    let modes: [&[&str]; 5] = [
+        &[],
+        &["--warp", "none"],
+        &["--keys", "input"],
+        &["--driver", "Mover"],
+        &["--driver", "Mover", "--space", "world"],
+    ];
+    let self_parented = edited(|j| j["nodes"] = json!([{"name": "Mover", "children": [0]}]));
+    let cycle = edited(|j| j["nodes"] = json!([{"name": "Mover", "children": [1]}, {"children": [0]}]));
+    for extra in modes {
+        self_parented.refused(extra, &["node 0 is its own ancestor (the node hierarchy has a cycle)"]);
+        cycle.refused(extra, &["is its own ancestor", "cycle"]);
+    }
+    let o = run(&["analyze".as_ref(), cycle.input().as_os_str()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cycle"));
+}
+
+/// A chain of `n` nodes below the animated node 0.
+fn chain(n: usize) -> Case {
+    edited(|j| {
+        let mut nodes: Vec<Value> = (0..n).map(|i| json!({"children": [i + 1], "translation": [0.1, 0, 0]})).collect();
+        nodes.push(json!({"name": "Leaf"}));
+        nodes[0]["name"] = json!("Mover");
+        j["nodes"] = Value::from(nodes);
+    })
+}
+
+#[test]
+fn a_hierarchy_deeper_than_the_limit_is_refused_with_the_flag_that_raises_it() {
+    let c = chain(300);
+    c.refused(&["--max-depth", "299"], &["node 300 is more than 299 levels below its root", "--max-depth raises it"]);
+    for extra in [&["--max-depth", "300"][..], &["--max-depth", "300", "--driver", "Leaf", "--space", "world"]] {
+        let (code, err) = c.run(extra);
+        assert_eq!(code, 0, "{err}");
+    }
+    // the leaf's world path: the root's motion, 300 levels up
+    let report = common::ease(&c.input(), &c.out(), &["--max-depth", "300", "--driver", "Leaf", "--space", "world"]);
+    assert_eq!(report["warps"][0]["node_name"], "Leaf", "{report}");
+    let length: f64 =
+        report["warps"][0]["subsequences"].as_array().unwrap().iter().map(|s| s["length"].as_f64().unwrap()).sum();
+    assert!((length - 2.0).abs() < 1e-9, "the root moves 2 units: {length}");
+}
+
+#[test]
+fn retimed_channels_new_accessors_keep_the_old_ones_name_and_extras() {
+    let c = edited(|j| {
+        j["accessors"][0]["name"] = json!("Mover times");
+        j["accessors"][0]["extras"] = json!({"take": 3});
+        j["accessors"][1]["name"] = json!("Mover positions");
+        j["accessors"][1]["extras"] = json!({"units": "m"});
+    });
+    let (code, err) = c.run(&["--accel", "0.3"]);
+    assert_eq!(code, 0, "{err}");
+    let out = glb_json(&c.out());
+    let s = &out["animations"][0]["samplers"][0];
+    let acc = |key: &str| &out["accessors"][s[key].as_u64().unwrap() as usize];
+    assert!(acc("input")["count"].as_u64().unwrap() > 3, "retimed: {}", acc("input"));
+    assert_eq!(acc("input")["name"], "Mover times");
+    assert_eq!(acc("input")["extras"], json!({"take": 3}));
+    assert_eq!(acc("output")["name"], "Mover positions");
+    assert_eq!(acc("output")["extras"], json!({"units": "m"}));
+}

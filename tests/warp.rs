@@ -381,7 +381,9 @@ fn usage_errors_for_warp_flags() {
         let mut a: Vec<&std::ffi::OsStr> = vec![input.as_os_str(), "-o".as_ref(), out.as_os_str()];
         a.extend(args.iter().map(|s| std::ffi::OsStr::new(*s)));
         let o = run(&a);
-        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        // a driver the file lacks is the file's property (exit 1), the rest are usage errors
+        let want = if args == ["--driver", "Nobody"] { 1 } else { 2 };
+        assert_eq!(o.status.code(), Some(want), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(!out.exists());
     }
 }

@@ -130,6 +130,11 @@ struct Cli {
     #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_ACCESSOR_BYTES)]
     max_accessor_bytes: u64,
 
+    /// Refuse a node hierarchy deeper than this many levels below a root (a cyclic one is
+    /// always refused).
+    #[arg(long, value_name = "N", default_value_t = limits::MAX_DEPTH)]
+    max_depth: u64,
+
     /// Print the report as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -155,6 +160,7 @@ fn limits(cli: &Cli) -> Result<Limits, Error> {
         allow_roots: cli.allow_root.clone(),
         max_frames: cli.max_frames,
         max_accessor_bytes: cli.max_accessor_bytes,
+        max_depth: cli.max_depth,
     })
 }
 

@@ -8,6 +8,9 @@
 //! - **Frames per channel.** A retimed channel gets a key per frame of its span: a span of
 //!   [0, 1e9] s asks for 2.4e10 keys. Each translation channel's span × fps / on is checked
 //!   against [`Limits::max_frames`] before anything is allocated.
+//! - **Hierarchy depth.** A node's world transform composes every ancestor's: the node tree is
+//!   checked when read (one parent per node, no cycle, in every mode) and its depth against
+//!   [`Limits::max_depth`], in one pass over the nodes.
 //! - **Accessors without a bufferView** are zeros of the declared count (a 759-byte file may
 //!   declare 2^31 of them): the bytes they decode to are checked against
 //!   [`Limits::max_accessor_bytes`]. Accessors with a bufferView are bounded by their buffer.
@@ -27,16 +30,26 @@ pub struct Limits {
     /// Bytes an accessor without a bufferView may decode to, 8 per component
     /// (`--max-accessor-bytes`). Default 1 GiB.
     pub max_accessor_bytes: u64,
+    /// Levels of the node hierarchy below a root (`--max-depth`). Default 10,000 (skeletons
+    /// have tens to hundreds).
+    pub max_depth: u64,
 }
 
 /// Default of [`Limits::max_frames`].
 pub const MAX_FRAMES: u64 = 1_000_000;
 /// Default of [`Limits::max_accessor_bytes`].
 pub const MAX_ACCESSOR_BYTES: u64 = 1 << 30;
+/// Default of [`Limits::max_depth`].
+pub const MAX_DEPTH: u64 = 10_000;
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits { allow_roots: Vec::new(), max_frames: MAX_FRAMES, max_accessor_bytes: MAX_ACCESSOR_BYTES }
+        Limits {
+            allow_roots: Vec::new(),
+            max_frames: MAX_FRAMES,
+            max_accessor_bytes: MAX_ACCESSOR_BYTES,
+            max_depth: MAX_DEPTH,
+        }
     }
 }
 

@@ -143,6 +143,9 @@ fn finish(
     file_backed_min: usize,
     limits: &Limits,
 ) -> Result<Document, String> {
+    // the node tree is checked in every mode, not only where world space needs it
+    let nodes = json.get("nodes").and_then(Value::as_array).map_or(&[][..], Vec::as_slice);
+    super::scene::parents(nodes, limits.max_depth)?;
     let roots = limits::roots(base_dir, &limits.allow_roots);
     let (buffers, sources) = load_buffers(&json, bin, base_dir, &roots, file_backed_min)?;
     let images = resolve_images(&json, base_dir, &roots)?;

@@ -53,33 +53,65 @@ fn numbers<const N: usize>(node: &Value, key: &str) -> Option<[f64; N]> {
     Some(out)
 }
 
+/// The parent of every node, from their `children`, checked: each child a node index, each
+/// node at most one parent, no node its own ancestor, no node more than `max_depth` levels
+/// below a root. Linear in the number of nodes: each node's depth is found once, by walking up
+/// to the first node whose depth is known (a node met again on the same walk is a cycle).
+pub fn parents(nodes: &[Value], max_depth: u64) -> Result<Vec<Option<usize>>, String> {
+    let n = nodes.len();
+    let mut parents = vec![None; n];
+    for (p, node) in nodes.iter().enumerate() {
+        for c in node.get("children").and_then(Value::as_array).into_iter().flatten() {
+            let c = c.as_u64().map(|c| c as usize).filter(|&c| c < n);
+            let c = c.ok_or_else(|| format!("node {p} has a child that is not a node index"))?;
+            if let Some(q) = parents[c] {
+                return Err(format!("node {c} is a child of both node {q} and node {p}"));
+            }
+            parents[c] = Some(p);
+        }
+    }
+    const UNKNOWN: u64 = u64::MAX;
+    const ON_WALK: u64 = u64::MAX - 1;
+    let mut depth = vec![UNKNOWN; n];
+    let mut walk = Vec::new();
+    for start in 0..n {
+        let mut at = start;
+        // up to a root or a node of known depth
+        let base = loop {
+            match depth[at] {
+                ON_WALK => return Err(format!("node {at} is its own ancestor (the node hierarchy has a cycle)")),
+                UNKNOWN => {}
+                d => break d,
+            }
+            depth[at] = ON_WALK;
+            walk.push(at);
+            match parents[at] {
+                Some(p) => at = p,
+                None => break 0,
+            }
+        };
+        // the walk's top node is a root (depth 0) or the child of a node of depth `base`
+        let top_is_root = walk.last().is_some_and(|&t| parents[t].is_none());
+        let first = if top_is_root { 0 } else { base + 1 };
+        for (d, &m) in (first..).zip(walk.iter().rev()) {
+            if d > max_depth {
+                return Err(format!(
+                    "node {start} is more than {max_depth} levels below its root, the limit of the hierarchy's depth (--max-depth raises it)"
+                ));
+            }
+            depth[m] = d;
+        }
+        walk.clear();
+    }
+    Ok(parents)
+}
+
 impl Hierarchy {
-    /// Reads `nodes`: their `children` (each node at most one parent, no cycles) and rest
-    /// transforms.
+    /// Reads `nodes`: their `children` (each node at most one parent, no cycles, at most
+    /// `doc.limits.max_depth` levels deep: [`parents`]) and rest transforms.
     pub fn from_document(doc: &Document) -> Result<Self, String> {
         let nodes = doc.array("nodes");
-        let n = nodes.len();
-        let mut parents = vec![None; n];
-        for (p, node) in nodes.iter().enumerate() {
-            for c in node.get("children").and_then(Value::as_array).into_iter().flatten() {
-                let c = c.as_u64().map(|c| c as usize).filter(|&c| c < n);
-                let c = c.ok_or_else(|| format!("node {p} has a child that is not a node index"))?;
-                if let Some(q) = parents[c] {
-                    return Err(format!("node {c} is a child of both node {q} and node {p}"));
-                }
-                parents[c] = Some(p);
-            }
-        }
-        for start in 0..n {
-            let (mut at, mut steps) = (start, 0);
-            while let Some(p) = parents[at] {
-                at = p;
-                steps += 1;
-                if steps > n {
-                    return Err(format!("node {start} is its own ancestor (the node hierarchy has a cycle)"));
-                }
-            }
-        }
+        let parents = parents(nodes, doc.limits.max_depth)?;
         let rest = nodes
             .iter()
             .map(|node| match numbers::<16>(node, "matrix") {
@@ -361,9 +393,16 @@ mod tests {
         assert_eq!(h.subtree(0), vec![0, 1]);
         let w = World::from_parts(h, vec![NodeChannels::default(); 3]);
         assert_eq!(w.world_translation(1, 0.0), DVec3::new(3.0, 1.0, 0.0));
-        let cycle = doc(r#"[{"children":[1]},{"children":[0]}]"#);
-        assert!(Hierarchy::from_document(&cycle).unwrap_err().contains("cycle"));
-        let two = doc(r#"[{"children":[1]},{"children":[2]},{"children":[1]}]"#);
-        assert!(Hierarchy::from_document(&two).unwrap_err().contains("child of both"));
+        // refused when read (in every mode), by `parents`
+        let nodes = |text: &str| serde_json::from_str::<Vec<Value>>(text).unwrap();
+        let cycle = nodes(r#"[{"children":[1]},{"children":[0]}]"#);
+        assert!(parents(&cycle, 10).unwrap_err().contains("cycle"));
+        assert!(parents(&nodes(r#"[{"children":[0]}]"#), 10).unwrap_err().contains("node 0 is its own ancestor"));
+        let two = nodes(r#"[{"children":[1]},{"children":[2]},{"children":[1]}]"#);
+        assert!(parents(&two, 10).unwrap_err().contains("child of both"));
+        // depth: node 0 ← 2 ← 1 is two levels below root 2 ... and a walk that stops at a known depth
+        let tree = nodes(r#"[{"children":[1]},{"children":[3]},{"children":[0]},{}]"#);
+        assert_eq!(parents(&tree, 3).unwrap(), vec![Some(2), Some(0), None, Some(1)]);
+        assert!(parents(&tree, 2).unwrap_err().contains("node 3 is more than 2 levels below its root"));
     }
 }

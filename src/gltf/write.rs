@@ -65,7 +65,7 @@ pub fn write(
     let nothing_deferred = |_: &DeferredSink| Ok::<_, std::convert::Infallible>((Vec::new(), ()));
     write_with(doc, dropped, path, container, nothing_deferred).map(|(stats, paths, ())| (stats, paths)).map_err(|e| {
         match e {
-            WriteError::Output(m) => m,
+            WriteError::Output(m) | WriteError::Input(m) => m,
             WriteError::Fill(never) => match never {},
         }
     })
@@ -74,11 +74,13 @@ pub fn write(
 /// Bounds (min, max) of the accessor of each deferred view, by the view's id.
 pub type DeferredBounds = Vec<(usize, Value, Value)>;
 
-/// Why [`write_with`] wrote nothing: the output could not be written, or `fill` failed (with
-/// its own error).
+/// Why [`write_with`] wrote nothing: the output could not be written, a file of the input read
+/// only now (an image) could not be, or `fill` failed (with its own error).
 #[derive(Debug)]
 pub enum WriteError<E> {
     Output(String),
+    /// Something of the input that is read only when writing (an image's file or media type).
+    Input(String),
     Fill(E),
 }
 
@@ -102,7 +104,7 @@ pub fn write_with<R, E>(
 ) -> Result<(RepackStats, Vec<PathBuf>, R), WriteError<E>> {
     let output = WriteError::Output;
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut files = place_images(doc, path, &out_dir, container).map_err(output)?;
+    let mut files = place_images(doc, path, &out_dir, container)?;
     let (stats, laid) =
         repack(doc, dropped, RepackOptions { merge_buffers: container == Container::Glb }).map_err(output)?;
     let main = match container {
@@ -156,7 +158,14 @@ fn buffer_path(path: &Path, i: usize) -> PathBuf {
 }
 
 /// Images: into the BIN chunk (GLB), into data URIs (--embed), or copied beside the output.
-fn place_images(doc: &mut Document, path: &Path, out_dir: &Path, container: Container) -> Result<Vec<Output>, String> {
+/// An image's file that cannot be read, or whose media type is unknown, is the input's error.
+fn place_images<E>(
+    doc: &mut Document,
+    path: &Path,
+    out_dir: &Path,
+    container: Container,
+) -> Result<Vec<Output>, WriteError<E>> {
+    let input = WriteError::Input;
     let mut copies = Vec::new();
     let mut copies_to = ImageNames::new(path);
     let count = doc.array("images").len();
@@ -172,12 +181,12 @@ fn place_images(doc: &mut Document, path: &Path, out_dir: &Path, container: Cont
             Some(p) => p.clone(),
             None => {
                 let roots = super::limits::roots(&doc.base_dir, &doc.limits.allow_roots);
-                super::limits::resolve(&doc.base_dir, &roots, &uri).map_err(|e| format!("image {i}: {e}"))?
+                super::limits::resolve(&doc.base_dir, &roots, &uri).map_err(|e| input(format!("image {i}: {e}")))?
             }
         };
         let read = || {
             super::read::read_regular(&src)
-                .map_err(|e| format!("image {i}: cannot read '{}': {}", src.display(), io_reason(&e)))
+                .map_err(|e| input(format!("image {i}: cannot read '{}': {}", src.display(), io_reason(&e))))
         };
         match container {
             Container::Glb | Container::Gltf { embed: true } => {
@@ -187,7 +196,7 @@ fn place_images(doc: &mut Document, path: &Path, out_dir: &Path, container: Cont
                     .and_then(Value::as_str)
                     .map(String::from)
                     .or_else(|| image_mime(&rel).map(String::from))
-                    .ok_or_else(|| format!("image {i}: cannot tell the media type of '{rel}'"))?;
+                    .ok_or_else(|| input(format!("image {i}: cannot tell the media type of '{rel}'")))?;
                 let img = doc.array_mut("images")[i].as_object_mut().unwrap();
                 img.remove("uri");
                 if container == Container::Glb {
@@ -210,7 +219,7 @@ fn place_images(doc: &mut Document, path: &Path, out_dir: &Path, container: Cont
                     continue;
                 }
                 let bytes = read()?;
-                let dst_rel = copies_to.place(&candidate, &src, &bytes, out_dir)?;
+                let dst_rel = copies_to.place(&candidate, &src, &bytes, out_dir).map_err(WriteError::Output)?;
                 let dst = out_dir.join(&dst_rel);
                 if super::read::read_regular(&dst).ok().as_deref() != Some(bytes.as_slice())
                     && !copies.iter().any(|o: &Output| o.path == dst)

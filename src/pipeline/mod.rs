@@ -61,6 +61,7 @@ pub(crate) fn ease_with(
     let (stats, _, baked_later) =
         gltf::write::write_with(&mut doc, &dropped, output, container, fill).map_err(|e| match e {
             WriteError::Output(m) => Error::file(output, m),
+            WriteError::Input(m) => Error::file(input, m),
             WriteError::Fill(e) => e,
         })?;
     for (i, r) in baked_later {

@@ -40,14 +40,22 @@ impl TrackWriter {
         }
     }
 
-    /// The accessor of these times: one already written with the same times, or a new one.
-    pub(crate) fn times_accessor(&mut self, doc: &mut Document, times: Arc<Vec<f32>>, hash: u64) -> usize {
+    /// The accessor of these times: one already written with the same times, or a new one
+    /// (with the `name` and `extras` of `old`, the input accessor it replaces).
+    pub(crate) fn times_accessor(
+        &mut self,
+        doc: &mut Document,
+        times: Arc<Vec<f32>>,
+        hash: u64,
+        old: Option<usize>,
+    ) -> usize {
         let same = |a: &SharedTimes| Arc::ptr_eq(a, &times) || same_bits(a, &times);
         let list = self.time_accessors.entry(hash).or_default();
         if let Some((_, i)) = list.iter().find(|(t, _)| same(t)) {
             return *i;
         }
         let i = add_f32_accessor(doc, times.to_vec(), 1);
+        keep_identity(doc, old, i);
         list.push((times, i));
         i
     }
@@ -60,15 +68,19 @@ impl TrackWriter {
         times_hash: u64,
         values: F32Data,
     ) {
-        let input = self.times_accessor(doc, times, times_hash);
+        let (old_input, old_output) = sampler_accessors(doc, t.animation, t.sampler);
+        let input = self.times_accessor(doc, times, times_hash, old_input);
         let output = add_f32_data(doc, values);
+        keep_identity(doc, old_output, output);
         self.point_sampler(doc, t, input, output);
     }
 
     /// [`TrackWriter::write`] for a track baked later into the deferred view `id`.
     pub(crate) fn write_deferred(&mut self, doc: &mut Document, t: &TrackPlan, id: usize, d: &DeferredTrack) {
-        let input = self.times_accessor(doc, d.grid.times.clone(), d.grid.times_hash);
+        let (old_input, old_output) = sampler_accessors(doc, t.animation, t.sampler);
+        let input = self.times_accessor(doc, d.grid.times.clone(), d.grid.times_hash, old_input);
         let output = add_deferred_f32(doc, d.grid.times.len(), 3, id);
+        keep_identity(doc, old_output, output);
         self.point_sampler(doc, t, input, output);
     }
 
@@ -92,14 +104,14 @@ impl TrackWriter {
     /// Writes a follower: its own copy of the sampler when channels that do not follow still
     /// use it, else the sampler itself (its old accessors may become unused).
     pub(crate) fn write_follower(&mut self, doc: &mut Document, a: usize, f: &Follower, r: Resampled) {
-        let old_output = doc.array("animations")[a]["samplers"][f.sampler].get("output").and_then(Value::as_u64);
+        let (old_input, old_output) = sampler_accessors(doc, a, f.sampler);
         // Keep the output's element type (SCALAR for weights, VEC3, VEC4, a pointer's type).
-        let components =
-            old_output.and_then(|o| layout(doc, o as usize).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
+        let components = old_output.and_then(|o| layout(doc, o).ok()).map_or(r.width, |l| l.components).clamp(1, 4);
         let components = if r.width % components == 0 { components } else { 1 };
         let hash = hash_f32s(&r.times);
-        let input = self.times_accessor(doc, Arc::new(r.times), hash);
+        let input = self.times_accessor(doc, Arc::new(r.times), hash, old_input);
         let output = add_f32_accessor(doc, r.values, components);
+        keep_identity(doc, old_output, output);
         let ours: Vec<usize> = f.channels.iter().map(|c| c.0).collect();
         let others_use_it =
             self.channel_samplers(doc, a).iter().enumerate().any(|(c, &s)| s == Some(f.sampler) && !ours.contains(&c));
@@ -142,5 +154,25 @@ impl TrackWriter {
         self.dropped.sort_unstable();
         self.dropped.dedup();
         self.dropped
+    }
+}
+
+/// The input and output accessors sampler `s` of animation `a` points at now.
+fn sampler_accessors(doc: &Document, a: usize, s: usize) -> (Option<usize>, Option<usize>) {
+    let sampler = doc.array("animations").get(a).and_then(|an| an.get("samplers")).and_then(|ss| ss.get(s));
+    let get = |key: &str| sampler.and_then(|v| v.get(key)).and_then(Value::as_u64).map(|i| i as usize);
+    (get("input"), get("output"))
+}
+
+/// A new accessor keeps the `name` and `extras` of the one it replaces (`old`): they are the
+/// asset's, not the tool's.
+fn keep_identity(doc: &mut Document, old: Option<usize>, new: usize) {
+    let Some(old) = old.and_then(|o| doc.array("accessors").get(o)) else { return };
+    let kept: Vec<(&str, Value)> =
+        ["name", "extras"].into_iter().filter_map(|k| old.get(k).map(|v| (k, v.clone()))).collect();
+    if let Some(acc) = doc.array_mut("accessors").get_mut(new).and_then(Value::as_object_mut) {
+        for (k, v) in kept {
+            acc.insert(k.into(), v);
+        }
     }
 }
