@@ -331,11 +331,16 @@ fn a_glb_with_its_bin_chunk_first_is_named_so() {
 /// Runs `ease-gltf batch` on `lib` into `out` with a JSON Lines report; returns (exit code,
 /// stderr, report lines).
 fn batch(lib: &Path, out: &Path) -> (i32, String, Vec<Value>) {
+    batch_with(lib, out, &[])
+}
+
+fn batch_with(lib: &Path, out: &Path, extra: &[&str]) -> (i32, String, Vec<Value>) {
     let rep = out.with_extension("jsonl");
     let o = std::process::Command::new(common::bin())
         .arg("batch")
         .args([lib.as_os_str(), "-o".as_ref(), out.as_os_str(), "--report".as_ref(), rep.as_os_str()])
         .args(["--jobs", "1", "-q", "--keys", "input"])
+        .args(extra)
         .output()
         .unwrap();
     let text = std::fs::read_to_string(&rep).unwrap_or_default();
@@ -575,4 +580,25 @@ fn retimed_channels_new_accessors_keep_the_old_ones_name_and_extras() {
     assert_eq!(acc("input")["extras"], json!({"take": 3}));
     assert_eq!(acc("output")["name"], "Mover positions");
     assert_eq!(acc("output")["extras"], json!({"units": "m"}));
+}
+
+#[test]
+fn a_batch_takes_the_same_limit_flags_and_a_file_over_one_is_a_failed_entry() {
+    let t = tempfile::tempdir().unwrap();
+    let lib = library(t.path());
+    // b/ is 100 s long: 2,401 frames at 24 fps
+    let long = [0.0, 50.0, 100.0];
+    std::fs::write(lib.join("b/long.bin"), track_bytes(&long)).unwrap();
+    std::fs::write(lib.join("b/scene.gltf"), serde_json::to_vec(&gltf(&long, "long.bin")).unwrap()).unwrap();
+    let out = t.path().join("out");
+    let (code, err, lines) = batch_with(&lib, &out, &["--max-frames", "1000"]);
+    assert_eq!(code, 1, "{err}");
+    let status = |dir: &str| lines.iter().find(|l| l["input"].as_str().unwrap().contains(dir)).unwrap().clone();
+    assert_eq!(status("/a/")["status"], "eased");
+    let b = status("/b/");
+    assert_eq!(b["status"], "failed");
+    let msg = b["error"].as_str().unwrap();
+    assert!(msg.contains("more than the limit of 1000 frames per channel (--max-frames raises it)"), "{msg}");
+    let (code, err, _) = batch_with(&lib, &out, &["--max-frames", "3000", "--max-depth", "0"]);
+    assert_eq!(code, 0, "{err}");
 }

@@ -48,6 +48,9 @@ pub struct Batch {
     pub models: Models,
     /// Ease even outputs that are up to date.
     pub force: bool,
+    /// Bounds on what each file may ask for (`--max-frames` ...); its URIs may name files
+    /// below the library's root.
+    pub limits: crate::gltf::limits::Limits,
     /// Images being written beside .gltf outputs (two files may share one).
     locks: PathLocks,
 }
@@ -190,7 +193,7 @@ fn node_ref(names: &[Option<&str>], i: usize) -> String {
 impl Batch {
     /// A batch with these command-line options and config.
     pub fn new(base: Settings, nodes: Option<NodePatterns>, config: Config, models: Models, force: bool) -> Self {
-        Batch { base, nodes, config, models, force, locks: PathLocks::default() }
+        Batch { base, nodes, config, models, force, limits: Default::default(), locks: PathLocks::default() }
     }
 
     /// Checks every option set the batch can produce (the command line's, and each rule's laid
@@ -393,6 +396,7 @@ impl Batch {
                 opts.stamp = Some(stamp.clone());
             }
             // the library's files may refer to each other (`../textures/wood.png`), not beyond it
+            opts.limits = self.limits.clone();
             opts.limits.allow_roots.push(job.root.clone());
             let eased = match bytes.take() {
                 Some(b) => ease_read(&input, b, &output, &opts),

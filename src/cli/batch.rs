@@ -1,7 +1,7 @@
 //! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
 //! progress bar, JSON Lines report, summary, exit code).
 
-use super::common::{SpaceArg, WarpArg};
+use super::common::{LimitFlags, SpaceArg, WarpArg};
 use clap::Parser;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
 use ease_gltf::{Error, KeySpec};
@@ -96,6 +96,9 @@ struct Cli {
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
 
+    #[command(flatten)]
+    limits: LimitFlags,
+
     /// Files eased at once (default: all cores).
     #[arg(short, long)]
     jobs: Option<usize>,
@@ -156,7 +159,8 @@ fn batch(cli: &Cli) -> Result<Batch, Error> {
         Some(p) => Config::load(p, &mut models)?,
         None => Config::default(),
     };
-    let b = Batch::new(base, nodes, config, models, cli.force);
+    let mut b = Batch::new(base, nodes, config, models, cli.force);
+    b.limits = cli.limits.limits();
     b.validate().map_err(|e| match (&cli.config, e) {
         (Some(p), Error::Usage(m)) if m.starts_with("config rule") => Error::Usage(format!("{}: {m}", p.display())),
         (_, e) => e,

@@ -2,6 +2,7 @@
 
 use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
+use ease_gltf::gltf::limits::{self, Limits};
 use ease_gltf::model::Spacing;
 use ease_gltf::options::check_fps;
 use ease_gltf::plan::Selection;
@@ -47,6 +48,35 @@ impl Common {
             selection: Selection { nodes: self.nodes.clone(), animation: self.animation.clone() },
             model: SpeedModel::default(),
         })
+    }
+}
+
+/// The bounds on what one file may ask for, shared by the single-file command and batch.
+#[derive(Args, Debug, Clone, Copy)]
+pub struct LimitFlags {
+    /// Refuse a translation channel with more output frames than this (its span × fps / on).
+    #[arg(long, value_name = "N", default_value_t = limits::MAX_FRAMES)]
+    pub max_frames: u64,
+
+    /// Refuse an accessor without a bufferView (all zeros) that decodes to more bytes than this.
+    #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_ACCESSOR_BYTES)]
+    pub max_accessor_bytes: u64,
+
+    /// Refuse a node hierarchy deeper than this many levels below a root (a cyclic one is
+    /// always refused).
+    #[arg(long, value_name = "N", default_value_t = limits::MAX_DEPTH)]
+    pub max_depth: u64,
+}
+
+impl LimitFlags {
+    /// The limits these flags set (no folders allowed beyond the asset's).
+    pub fn limits(&self) -> Limits {
+        Limits {
+            allow_roots: Vec::new(),
+            max_frames: self.max_frames,
+            max_accessor_bytes: self.max_accessor_bytes,
+            max_depth: self.max_depth,
+        }
     }
 }
 

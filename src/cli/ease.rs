@@ -1,8 +1,8 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
-use super::common::{load_model, SpaceArg, SpacingFlag, WarpArg};
+use super::common::{load_model, LimitFlags, SpaceArg, SpacingFlag, WarpArg};
 use clap::Parser;
-use ease_gltf::gltf::limits::{self, Limits};
+use ease_gltf::gltf::limits::Limits;
 use ease_gltf::plan::Selection;
 use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec};
 
@@ -122,18 +122,8 @@ struct Cli {
     #[arg(long, value_name = "DIR")]
     allow_root: Vec<PathBuf>,
 
-    /// Refuse a translation channel with more output frames than this (its span × fps / on).
-    #[arg(long, value_name = "N", default_value_t = limits::MAX_FRAMES)]
-    max_frames: u64,
-
-    /// Refuse an accessor without a bufferView (all zeros) that decodes to more bytes than this.
-    #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_ACCESSOR_BYTES)]
-    max_accessor_bytes: u64,
-
-    /// Refuse a node hierarchy deeper than this many levels below a root (a cyclic one is
-    /// always refused).
-    #[arg(long, value_name = "N", default_value_t = limits::MAX_DEPTH)]
-    max_depth: u64,
+    #[command(flatten)]
+    limits: LimitFlags,
 
     /// Print the report as JSON on stdout.
     #[arg(long)]
@@ -156,12 +146,7 @@ fn limits(cli: &Cli) -> Result<Limits, Error> {
             return Err(Error::Usage(format!("--allow-root {}: not a folder", dir.display())));
         }
     }
-    Ok(Limits {
-        allow_roots: cli.allow_root.clone(),
-        max_frames: cli.max_frames,
-        max_accessor_bytes: cli.max_accessor_bytes,
-        max_depth: cli.max_depth,
-    })
+    Ok(Limits { allow_roots: cli.allow_root.clone(), ..cli.limits.limits() })
 }
 
 fn options(cli: &Cli) -> Result<EaseOptions, Error> {

@@ -169,6 +169,10 @@ fn check_output(
 /// A track from its checked times and its output values (checked by [`check_output`]).
 fn assemble(what: &str, interpolation: Interpolation, times: Vec<f64>, v: Vec<DVec3>) -> Result<Track, String> {
     let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+    if times.is_empty() {
+        // glTF wants count >= 1; a path needs a key (found by fuzzing: a panic in Path)
+        return Err(format!("{what} has no keys (its input accessor's count is 0)"));
+    }
     if let Some(k) = v.iter().position(|p| !p.is_finite()) {
         return Err(format!("{what}: output value {k} is not finite"));
     }
