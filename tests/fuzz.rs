@@ -26,7 +26,11 @@ fn regression_files_give_their_expected_answer() {
     let out_dir = tempfile::tempdir().unwrap();
     for l in &lines {
         let out = out_dir.path().join("out.glb");
-        let r = ease_gltf::ease_file(&dir.join(l[0]), &out, &ease_gltf::EaseOptions::default());
+        let mut opts = ease_gltf::EaseOptions::default();
+        if let Some(node) = l.get(3).and_then(|f| f.strip_prefix("driver-world ")) {
+            opts.coherence = ease_gltf::Coherence::Driver { node: node.into(), world: true };
+        }
+        let r = ease_gltf::ease_file(&dir.join(l[0]), &out, &opts);
         match (l[1], r) {
             ("ok", Ok(_)) => assert!(out.exists(), "{}", l[0]),
             ("error", Err(e)) => {

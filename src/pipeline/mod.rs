@@ -49,7 +49,8 @@ pub(crate) fn ease_with(
     let plan = plan::plan(&doc, &opts.selection, &opts.coherence, input)?;
     let input_times = InputTimes::default();
     let (fps, fps_from) = rate::output_rate(&doc, &plan, opts.fps, &input_times).map_err(|m| Error::file(input, m))?;
-    rate::check_frames(&doc, fps, opts.on, &opts.limits).map_err(|m| Error::file(input, m))?;
+    let world = matches!(opts.coherence, crate::Coherence::Driver { world: true, .. });
+    rate::check_frames(&doc, fps, opts.on, &opts.limits, world).map_err(|m| Error::file(input, m))?;
     let mut report = new_report(input, output, opts, (fps, fps_from));
     report.warnings.extend(plan.warnings.iter().cloned());
     // Tracks are baked straight into the output file unless it embeds its buffers as text.

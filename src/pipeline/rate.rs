@@ -132,14 +132,23 @@ pub(crate) fn output_rate(
 }
 
 /// Checks every translation channel's output frames (its span at `fps`, a frame every `on`)
-/// against `limits.max_frames`, before anything is allocated for them. Channels whose times
+/// against `limits.max_frames`, before anything is allocated for them. With `world` (a
+/// world-space driver) the rotation, scale and pointer channels too: the driver's path is
+/// sampled over the key times of every channel that moves it (found by fuzzing: a rotation
+/// key at 1e30 s made the path ask for more memory than there is). Channels whose times
 /// cannot be read are left to the reader, which says what is wrong.
-pub(crate) fn check_frames(doc: &Document, fps: f64, on: u32, limits: &Limits) -> Result<(), String> {
+pub(crate) fn check_frames(doc: &Document, fps: f64, on: u32, limits: &Limits, world: bool) -> Result<(), String> {
     for (a, anim) in doc.array("animations").iter().enumerate() {
         let samplers = anim.get("samplers").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
         let channels = anim.get("channels").and_then(Value::as_array).map(Vec::as_slice).unwrap_or(&[]);
         for ch in channels {
-            if ch.get("target").and_then(|t| t.get("path")).and_then(Value::as_str) != Some("translation") {
+            let path = ch.get("target").and_then(|t| t.get("path")).and_then(Value::as_str);
+            let moves = match path {
+                Some("translation") => true,
+                Some("rotation" | "scale" | "pointer") => world,
+                _ => false,
+            };
+            if !moves {
                 continue;
             }
             let Some(s) = get_usize(ch, "sampler") else { continue };
