@@ -115,7 +115,10 @@ pub fn discover(args: &[PathBuf]) -> Result<Vec<PathBuf>, Error> {
 /// The subsequences of the glTF file at `path` (its translation channels, as `analyze` cuts
 /// them), and how many were skipped.
 pub fn read_gltf(path: &Path, opts: &AnalyzeOptions, origin: usize) -> Result<(Vec<Subsequence>, usize), Error> {
-    let analysis = analyze_file(path, opts)?;
+    // the model is one of positions: translation channels only, whatever else the node drives by
+    let mut opts = opts.clone();
+    opts.selection.path = crate::plan::PathChoice::Translation;
+    let analysis = analyze_file(path, &opts)?;
     let mut out = Vec::new();
     let mut skipped = 0;
     for c in &analysis.channels {
