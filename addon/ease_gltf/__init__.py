@@ -1,7 +1,8 @@
-"""Ease glTF: hand-animation easing of location keys (Nowicki, Cowan, Mann speed model).
+"""Ease glTF: hand-animation easing of location keys (or, for an object keyed with rotation only,
+rotation keys) with the Nowicki, Cowan, Mann speed model.
 
 The easing itself is done by the ease-gltf program; this extension exports the selected
-objects' location keys, runs the program and puts its result on the objects as a new action.
+objects' keys, runs the program and puts its result on the objects as a new action.
 core.py holds the logic (no bpy), engine.py the Blender side of Apply.
 """
 

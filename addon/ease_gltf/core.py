@@ -89,11 +89,11 @@ def new_key_frames(keys, row_frames):
     return out
 
 
-def check_rows(name, row_starts, keys):
+def check_rows(name, row_starts, keys, what="location"):
     """Raises when a per-subsequence list (its rows' start frames) no longer matches the keys."""
     if len(row_starts) != len(keys) - 1 or any(abs(s - k) > FRAME_SNAP for s, k in zip(row_starts, keys)):
         raise EaseError(
-            f"'{name}': the per-subsequence list does not match its {len(keys)} location keys "
+            f"'{name}': the per-subsequence list does not match its {len(keys)} {what} keys "
             f"(press 'Refresh from Keys')")
 
 
@@ -362,11 +362,38 @@ def key_seconds(exported_times, new_keys, rate):
     return [f32(t0 + (k - new_keys[0]) / rate) for k in new_keys]
 
 
-def baked_keys(name, times, values, t0, rate, new_keys):
-    """(frames, Blender locations) of an eased channel (glTF seconds from t0, glTF axes).
+# The driving path of an object: its Blender F-curve paths, its glTF path, the --path value
+PATHS = {
+    "LOCATION": (("location",), "translation"),
+    "ROTATION": (("rotation_euler", "rotation_quaternion"), "rotation"),
+    "SCALE": (("scale",), "scale"),
+}
+
+
+def driving_path(choice, keyed):
+    """The path an object is eased along: the panel's choice, or (AUTO, the CLI's rule)
+    location if keyed, else rotation, else scale; keyed: the set of keyed PATHS names.
+    None when the chosen (or no) path is keyed."""
+    if choice != "AUTO":
+        return choice if choice in keyed else None
+    return next((p for p in ("LOCATION", "ROTATION", "SCALE") if p in keyed), None)
+
+
+def to_blender(path, v):
+    """A glTF value in Blender's axes (the importer's change): translation (x, y, z) ->
+    (x, -z, y); scale (x, y, z) -> (x, z, y); rotation (x, y, z, w) -> quaternion (w, x, -z, y)."""
+    if path == "rotation":
+        return (v[3], v[0], -v[2], v[1])
+    if path == "scale":
+        return (v[0], v[2], v[1])
+    return (v[0], -v[2], v[1])
+
+
+def baked_keys(name, times, values, t0, rate, new_keys, path="translation"):
+    """(frames, Blender values) of an eased channel (glTF seconds from t0, glTF axes).
 
     Sample times within FRAME_SNAP of a key frame or a whole frame snap to it; a duplicate of a
-    key-frame time keeps the key-frame sample; glTF (x, y, z) -> Blender (x, -z, y)."""
+    key-frame time keeps the key-frame sample; values in Blender's axes (to_blender)."""
     if len(times) != len(values) or len(times) < 2:
         raise EaseError(f"'{name}': eased channel has {len(times)} times, {len(values)} values")
     frames, locations = [], []
@@ -377,7 +404,7 @@ def baked_keys(name, times, values, t0, rate, new_keys):
             f = near_key
         elif abs(round(f) - f) < FRAME_SNAP:
             f = float(round(f))
-        location = (v[0], -v[2], v[1])
+        location = to_blender(path, v)
         if frames and f - frames[-1] < KEY_MERGE:
             if f in new_keys:
                 frames[-1], locations[-1] = f, location
@@ -393,20 +420,25 @@ def baked_keys(name, times, values, t0, rate, new_keys):
 # --------------------------------------------------------------------------------------------
 # Runs and the report
 
-def run_key(seconds, accels):
-    """Objects with equal key times and per-subsequence Δs (None: the global one) share a run."""
-    return ("accel", tuple(seconds)) if accels is None else ("accels", tuple(seconds), tuple(accels))
+def run_key(seconds, accels, path="translation"):
+    """Objects with equal key times, per-subsequence Δs (None: the global one) and driving path
+    share a run."""
+    key = ("accel", tuple(seconds)) if accels is None else ("accels", tuple(seconds), tuple(accels))
+    return key if path == "translation" else key + (path,)
 
 
 def ease_command(binary, in_path, out_path, rate, nodes, seconds, accels, accel, driver=None,
-                 space=None, model=""):
+                 space=None, model="", path="translation"):
     """The ease-gltf command of one run ("--flag=value": values that start with "-" must not
     read as flags). nodes: the eased nodes (None with a driver: every channel follows it);
     seconds: the key-frame times, or "auto" (ease-gltf finds them in a baked animation);
-    model: a speed model file (`ease-gltf fit` writes them), "" for the program's own table."""
+    model: a speed model file (`ease-gltf fit` writes them), "" for the program's own table;
+    path: the glTF path the nodes are eased along (translation: the default, no flag)."""
     cmd = [binary, in_path, "-o", out_path, "--json", "-q", "--fps=" + fmt_float(rate)]
     if model:
         cmd.append("--model=" + model)
+    if path != "translation":
+        cmd.append("--path=" + path)
     if driver is not None:
         cmd.append("--driver=" + driver)
         cmd.append("--space=" + (space or "local"))

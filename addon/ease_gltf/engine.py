@@ -1,10 +1,13 @@
 """The Apply pipeline, Blender side: reads keys from bpy and writes the result back to it.
 
-    selected objects -> location keys (of the source action) -> one proxy empty per object
-    -> temporary .glb (Blender's glTF exporter) -> ease-gltf (one run per distinct setting)
-    -> the eased translation channels read back from ease-gltf's .glb, and the time warp τ
-    -> a new action "<source>.eased" on each original object: location eased, every other
-       channel of the action (rotation, scale, custom properties...) resampled through τ
+    selected objects -> the keys of the path each is eased along (the panel's Path; Auto:
+    location if keyed, else rotation, else scale) -> one proxy empty per object
+    -> temporary .glb (Blender's glTF exporter) -> ease-gltf (one run per distinct setting,
+       `--path rotation|scale` for those paths)
+    -> the eased channels read back from ease-gltf's .glb, and the time warp τ
+    -> a new action "<source>.eased" on each original object: the path eased (a rotation in
+       the object's own rotation mode, Euler angles continuous), every other channel of the
+       action (rotation, scale, custom properties...) resampled through τ
 
     selected armatures with bone keys -> the driver bone's location keys (picked in the panel,
     else the top-most bone that moves) -> a copy of the armature in the temporary scene -> its
@@ -18,9 +21,10 @@ properties glTF has no channel for follow too), at exactly the times ease-gltf s
 What happens between reading and writing (frames F, the time map, frames <-> seconds, the
 command, the report, the baked samples as keys) is decided in core.py, which has no bpy.
 
-Why proxies: a proxy is a parentless empty that carries only copies of the object's location
-F-curves. Its glTF node translation is then exactly the object's `location` (in glTF's Y-up
-axes), whatever the object's parent, parent-inverse matrix, delta transforms or constraints are,
+Why proxies: a proxy is a parentless empty that carries only copies of the object's location,
+rotation and scale F-curves. Its glTF node translation (rotation, scale) is then exactly the
+object's `location` (rotation, scale) in glTF's Y-up axes, whatever the object's parent,
+parent-inverse matrix, delta transforms or constraints are (a camera's: no camera correction),
 and the export does not have to write the object's mesh. The proxies, their actions and the
 temporary scene are removed before the operator returns.
 
@@ -29,7 +33,7 @@ create objects, actions (and, for other files, meshes and materials) that collid
 existing names, it maps seconds to frames with its own rules, and its keys would need to be
 copied anyway. Reading the two accessors of each eased channel gives the float32 values exactly
 as ease-gltf wrote them (and as its report measured them). The axis change is the importer's:
-glTF (x, y, z) -> Blender (x, -z, y).
+glTF (x, y, z) -> Blender (x, -z, y) (core.to_blender: rotations and scales too).
 """
 
 import hashlib
@@ -141,6 +145,40 @@ def action_fcurves(action, slot):
 def location_fcurves(action, slot):
     fcs = [fc for fc in action_fcurves(action, slot) if fc.data_path == "location"]
     return sorted(fcs, key=lambda fc: fc.array_index)
+
+
+GLTF_PATH = {"location": "translation", "rotation_euler": "rotation", "rotation_quaternion": "rotation",
+             "scale": "scale"}
+PATH_WORD = {"LOCATION": "location", "ROTATION": "rotation", "SCALE": "scale"}
+
+
+def rotation_data_path(obj):
+    """The F-curve path of an object's rotation in its rotation mode (None: Axis Angle, which
+    glTF and the proxy do not carry)."""
+    mode = obj.rotation_mode
+    return "rotation_quaternion" if mode == 'QUATERNION' else None if mode == 'AXIS_ANGLE' else "rotation_euler"
+
+
+def eased_data_path(obj, src, slot):
+    """The F-curve path an object is eased along: the panel's Path, or (Auto) its location if
+    keyed, else its rotation (in its rotation mode), else its scale; raises EaseError."""
+    keyed_paths = {fc.data_path for fc in action_fcurves(src, slot) if len(fc.keyframe_points) > 0}
+    data_paths = {"LOCATION": "location", "ROTATION": rotation_data_path(obj), "SCALE": "scale"}
+    keyed = {p for p, dp in data_paths.items() if dp is not None and dp in keyed_paths}
+    choice = bpy.context.scene.ease_gltf.path
+    path = core.driving_path(choice, keyed)
+    if path is not None:
+        return data_paths[path]
+    if rotation_data_path(obj) is None and choice in ("AUTO", "ROTATION") \
+            and "rotation_axis_angle" in keyed_paths:
+        raise EaseError(f"'{obj.name}': its rotation mode is Axis Angle: set Rotation Mode to "
+                        f"Quaternion or an Euler order (Object > Transform) to ease its rotation")
+    if choice == "AUTO":
+        raise EaseError(f"'{obj.name}': action '{src.name}' has no location or rotation keys: key "
+                        f"the object's location or rotation (its other channels follow)")
+    word = PATH_WORD[choice]
+    raise EaseError(f"'{obj.name}': action '{src.name}' has no {word} keys: key the object's "
+                    f"{word}, or set Path to Auto in the Ease panel")
 
 
 def linked_source(action):
@@ -320,11 +358,11 @@ def object_keys(obj, span=None):
                                 f"pick another driver bone in the Ease panel, or measure in World "
                                 f"Space (a hand or foot moved by its parents)")
     else:
-        fcs = location_fcurves(src, slot_in(src, ident))
+        slot = slot_in(src, ident)
+        data_path = eased_data_path(obj, src, slot)
+        fcs = sorted((fc for fc in action_fcurves(src, slot) if fc.data_path == data_path),
+                     key=lambda fc: fc.array_index)
         what = f"action '{src.name}'"
-        if not fcs:
-            raise EaseError(f"'{obj.name}': action '{src.name}' has no location keys (only keyed "
-                            f"location is eased; its other channels follow)")
     keys = core.merge_key_frames(kp.co[0] for fc in fcs for kp in fc.keyframe_points)
     if span is not None:
         if is_rig(obj) and obj.ease_gltf.space == 'WORLD':
@@ -333,9 +371,15 @@ def object_keys(obj, span=None):
         keys = core.keys_in(keys, span)
         what += f" between frames {span[0]:g} and {span[1]:g}"
     if len(keys) < 2:
-        raise EaseError(f"'{obj.name}': {what} has fewer than 2 location keys")
+        word = "location" if is_rig(obj) else _word(fcs[0].data_path)
+        raise EaseError(f"'{obj.name}': {what} has fewer than 2 {word} keys")
     _refuse_mixed_constant(obj, fcs, what)
     return src, ident, fcs, keys
+
+
+def _word(data_path):
+    """An F-curve path in the panel's words (rotation_euler -> rotation)."""
+    return GLTF_PATH.get(data_path, data_path).replace("translation", "location")
 
 
 def _refuse_mixed_constant(obj, fcs, what):
@@ -353,7 +397,8 @@ def _refuse_mixed_constant(obj, fcs, what):
 
 
 def fill_rows(obj, accel, span=None):
-    """Fill the object's per-subsequence list from its location keys (keeps A if the count matches)."""
+    """Fill the object's per-subsequence list from the keys of its eased path (keeps A if the
+    count matches)."""
     _src, _ident, _fcs, keys = object_keys(obj, span)
     settings = obj.ease_gltf
     rows = core.subsequence_rows(keys, [r.accel for r in settings.subsequences], accel)
@@ -380,9 +425,12 @@ class Job:
         self.obj = obj
         self.span = span
         self.src, self.slot_id, self.fcurves, self.keys = object_keys(obj, span)
+        # the path eased: location, rotation_euler / rotation_quaternion or scale (a rig: location)
+        self.data_path = "location" if self.rig else self.fcurves[0].data_path
+        self.gltf_path = GLTF_PATH[self.data_path]
         if per_subsequence:
             rows = obj.ease_gltf.subsequences
-            core.check_rows(obj.name, [r.start for r in rows], self.keys)
+            core.check_rows(obj.name, [r.start for r in rows], self.keys, _word(self.data_path))
             self.accels = [float(r.accel) for r in rows]
             self.new_keys = core.new_key_frames(self.keys, [r.frames for r in rows])
         else:
@@ -426,8 +474,8 @@ class Job:
         return frames, frames
 
     def follows(self, fc):
-        """Whether a channel of the eased action is resampled through τ (location is eased)."""
-        return fc.data_path != "location"
+        """Whether a channel of the eased action is resampled through τ (not the eased path)."""
+        return fc.data_path != self.data_path
 
     @property
     def node(self):
@@ -513,12 +561,18 @@ def _make_proxy(job, index, scene):
     action = bpy.data.actions.new(name)
     job.proxy_action = action
     proxy.animation_data.action = action
+    if job.data_path != "location":
+        # what is not keyed is the object's own (a camera's tilt under its keyed pan)
+        proxy.rotation_euler = job.obj.rotation_euler
+        proxy.rotation_quaternion = job.obj.rotation_quaternion
+        proxy.scale = job.obj.scale
     for src_fc in job.fcurves:
-        _copy_keys(src_fc, _new_fcurve(action, proxy, "location", src_fc.array_index), job.export_tmap,
-                   (job.keys[0], job.keys[-1]))
+        _copy_keys(src_fc, _new_fcurve(action, proxy, job.data_path, src_fc.array_index),
+                   job.export_tmap, (job.keys[0], job.keys[-1]))
     src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
     wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
                           else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())
+    wanted.discard(job.data_path)
     followers = [fc for fc in src_fcs if fc.data_path in wanted and len(fc.keyframe_points) > 0]
     same = core.TimeMap(job.keys, job.keys)
     for src_fc in followers:
@@ -528,13 +582,15 @@ def _make_proxy(job, index, scene):
             _retime_fcurve(dst, job.moved_warp(), job.export_tmap)
         else:
             _copy_keys(src_fc, dst, job.export_tmap)    # whole frames later when shifted
-    if not any(fc.data_path == "scale" for fc in followers):
-        # a follower, so that ease-gltf writes τ (a still scale: nothing else changes)
-        fc = _new_fcurve(action, proxy, "scale", 0)
+    still = "location" if job.data_path == "scale" else "scale"
+    if not any(fc.data_path == still for fc in followers):
+        # a follower, so that ease-gltf writes τ (a still scale, or location: nothing else changes)
+        fc = _new_fcurve(action, proxy, still, 0)
         fc.keyframe_points.add(2)
+        y = 1.0 if still == "scale" else 0.0
         for kp, x in zip(fc.keyframe_points, (job.new_keys[0], job.new_keys[-1])):
             x += job.offset
-            kp.co, kp.handle_left, kp.handle_right = (x, 1.0), (x - 1.0, 1.0), (x + 1.0, 1.0)
+            kp.co, kp.handle_left, kp.handle_right = (x, y), (x - 1.0, y), (x + 1.0, y)
             kp.interpolation = 'LINEAR'
         fc.update()
     return proxy
@@ -592,12 +648,15 @@ def _export(context, scene, proxies, path):
         raise EaseError("the glTF export of the keys failed")
 
 
-def _exported_channels(glb):
-    """{node name: (times, values)} of the exported translation channels."""
+def _exported_channels(glb, path="translation"):
+    """{node name: (times, values)} of the exported channels of a glTF path."""
     out = {}
-    for ai, ci, node in glb.translation_channels():
-        _n, _p, _interp, times, values = glb.channel_sampler(ai, ci)
-        out[glb.node_name(node)] = (times, values)
+    for ai, anim in enumerate(glb.json.get("animations", [])):
+        for ci, ch in enumerate(anim.get("channels", [])):
+            target = ch.get("target", {})
+            if target.get("path") == path and "node" in target:
+                _n, _p, _interp, times, values = glb.channel_sampler(ai, ci)
+                out[glb.node_name(target["node"])] = (times, values)
     return out
 
 
@@ -626,10 +685,40 @@ def _export_rate(jobs, scene, tmp_scene):
 
 def _read_result(job, out_glb, channel, rate):
     node, path, _interp, times, values = out_glb.channel_sampler(channel["animation"], channel["channel"])
-    if path != "translation" or out_glb.node_name(node) != job.proxy.name:
+    if path != job.gltf_path or out_glb.node_name(node) != job.proxy.name:
         raise EaseError(f"'{job.obj.name}': the report's channel does not match the output file")
     job.frames, job.values = core.baked_keys(job.obj.name, times, values, job.exported_times[0], rate,
-                                             job.new_keys)
+                                             job.new_keys, job.gltf_path)
+    if job.gltf_path == "rotation":
+        job.values = _in_rotation_mode(job, job.values)
+
+
+def _in_rotation_mode(job, quaternions):
+    """Eased quaternions (Blender's w, x, y, z) as the object's rotation: quaternions on the
+    source's first key's side (q and -q are one rotation), Euler angles in its order, each the
+    one nearest the previous (continuous: no flips, spins past 180° stay spins), from the
+    source's value at the first key."""
+    from mathutils import Euler, Quaternion
+    first = [fc.evaluate(job.keys[0]) for fc in job.fcurves]
+    start = list(getattr(job.obj, job.data_path))
+    for fc, v in zip(job.fcurves, first):
+        start[fc.array_index] = v
+    out = []
+    if job.data_path == "rotation_quaternion":
+        prev = Quaternion(start)
+        for v in quaternions:
+            q = Quaternion(v)
+            if q.dot(prev) < 0:
+                q.negate()
+            out.append(tuple(q))
+            prev = q
+        return out
+    prev = Euler(start, job.obj.rotation_mode)
+    for v in quaternions:
+        e = Quaternion(v).to_euler(job.obj.rotation_mode, prev)
+        out.append(tuple(e))
+        prev = e
+    return out
 
 
 def _read_warp(job, report, rate):
@@ -777,8 +866,9 @@ def _make_eased_action(job, bezier=False):
     slot = slot_in(new, job.slot_id)
     keep = job.speed_key_frames(job.rate)[1] if bezier else None
     if not job.rig:
-        for fc in location_fcurves(new, slot):
-            _write_location(fc, job.frames, job.values, job.tmap, keep)
+        for fc in action_fcurves(new, slot):
+            if fc.data_path == job.data_path:
+                _write_location(fc, job.frames, job.values, job.tmap, keep)
     if job.warp is not None:
         for fc in action_fcurves(new, slot):
             if job.follows(fc):
@@ -829,7 +919,8 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
                                 driver=first.driver, space=first.space.lower(), model=model)
     else:
         cmd = core.ease_command(binary, in_path, out_path, rate, [j.proxy.name for j in members],
-                                first.key_seconds, first.accels, accel, model=model)
+                                first.key_seconds, first.accels, accel, model=model,
+                                path=first.gltf_path)
     names = {j.node: j.obj.name for j in members}
     if first.rig:
         names = {first.proxy.name: first.obj.name}
@@ -877,13 +968,15 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
 def _exported_times(jobs, exported, what):
     for job in jobs:
         if job.node not in exported:
-            raise EaseError(f"'{job.obj.name}': the export wrote no location channel for {what(job)}")
+            raise EaseError(f"'{job.obj.name}': the export wrote no {_word(job.data_path)} channel for "
+                           f"{what(job)}")
         job.exported_times = exported[job.node][0]
 
 
 def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, discard_edits=False,
           bezier=False):
-    """Ease the location keys of `objects`; return the summary (also kept: last_result()).
+    """Ease the location (or rotation, scale: the panel's Path) keys of `objects`; return the
+    summary (also kept: last_result()).
 
     accel: Δ for objects that do not use per-subsequence values. per_subsequence(obj) -> bool,
     default: the object's own "use per-subsequence values" toggle. keep_dir: a folder the
@@ -901,7 +994,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
         refuse_edited(objects, "easing again")
     jobs = _jobs(context, objects, per_subsequence, warnings)
     if not jobs:
-        raise EaseError("no selected object has location keys to ease" +
+        raise EaseError("no selected object has location or rotation keys to ease" +
                         (f" ({warnings[0]})" if len(warnings) == 1 else ""))
 
     tmp_scene = None
@@ -916,12 +1009,15 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
             proxies = [_make_proxy(job, i, tmp_scene) for i, job in enumerate(plain)]
             in_path = os.path.join(tmpdir, "keys.glb")
             _export(context, tmp_scene, proxies, in_path)
-            _exported_times(plain, _exported_channels(Glb(in_path)), lambda j: "its location")
+            glb = Glb(in_path)
+            for gltf_path in sorted({j.gltf_path for j in plain}):
+                _exported_times([j for j in plain if j.gltf_path == gltf_path],
+                                _exported_channels(glb, gltf_path), lambda j: f"its {_word(j.data_path)}")
             rate = _export_rate(plain, scene, tmp_scene)
             groups = {}   # one run per distinct (key times, accelerations)
             for job in plain:
                 job.key_seconds = core.key_seconds(job.exported_times, job.new_keys, rate)
-                groups.setdefault(core.run_key(job.key_seconds, job.accels), []).append(job)
+                groups.setdefault(core.run_key(job.key_seconds, job.accels, job.gltf_path), []).append(job)
             for gi, members in enumerate(groups.values()):
                 _run_group(members, binary, in_path, os.path.join(tmpdir, f"eased_{gi:03d}.glb"),
                            rate, accel, runs, warnings)

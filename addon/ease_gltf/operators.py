@@ -54,7 +54,7 @@ def _apply(op, context):
         if rigs:
             raise EaseError(f"the keys of this character are on its armature: select "
                             f"'{rigs[0].name}' (Object Mode) and Apply again")
-        raise EaseError("select the objects whose location keys should be eased")
+        raise EaseError("select the objects whose location or rotation keys should be eased")
     summary = engine.apply(context, objects, accel, engine.preferred_binary(context),
                            discard_edits=op.discard_edits,
                            bezier=context.scene.ease_gltf.output == 'BEZIER')
@@ -114,8 +114,8 @@ def _ask_if_edited(op, context, event, doing):
 
 
 class EASE_GLTF_OT_apply(bpy.types.Operator):
-    """Ease the location keys of the selected objects with ease-gltf (a new action; the \
-original is kept)"""
+    """Ease the location (or rotation, see Path) keys of the selected objects with ease-gltf (a \
+new action; the original is kept)"""
     bl_idname = "ease_gltf.apply"
     bl_label = "Apply Easing"
     bl_options = {'REGISTER', 'UNDO'}
@@ -178,7 +178,7 @@ class EASE_GLTF_OT_interactive(bpy.types.Operator):
     def invoke(self, context, event):
         objects = _eligible(context)
         if not objects:
-            self.report({'ERROR'}, "select the objects whose location keys should be eased")
+            self.report({'ERROR'}, "select the objects whose location or rotation keys should be eased")
             return {'CANCELLED'}
         try:
             self._preview = engine.Preview(context, objects)

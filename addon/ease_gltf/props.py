@@ -102,6 +102,16 @@ class EASE_GLTF_PG_scene(bpy.types.PropertyGroup):
                ('RANGE', "Frame Range", "The scene's frame range (the preview range when it is on); "
                 "keys outside are left as they are")],
         description="Which keys are eased")
+    path: EnumProperty(
+        name="Path", default='AUTO',
+        items=[('AUTO', "Auto", "Each object's location if it has location keys, else its rotation "
+                "(a door, a camera pan, a turret), else its scale"),
+               ('LOCATION', "Location", "The location keys (objects without them are left as they are)"),
+               ('ROTATION', "Rotation", "The rotation keys (Euler or Quaternion): the spacing of the "
+                "angle turned"),
+               ('SCALE', "Scale", "The scale keys (the spacing in log-scale)")],
+        description="What each object is eased along: its spacing is that path's; the other channels "
+        "follow (characters: the driver bone's location)")
     output: EnumProperty(
         name="Keys", default='BAKED',
         items=[('BAKED', "Every Frame", "One Linear key per frame (the eased spacing exactly)"),

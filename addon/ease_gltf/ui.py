@@ -63,6 +63,7 @@ class EaseSidebarPanel:
         category = (core.category_words(model.category(settings.accel)) if model is not None
                     else "category unknown")
         col.label(text=f"{category} · {engine.scene_fps(scene):g} fps (scene)")
+        col.prop(settings, "path")
         col.prop(settings, "scope")
         col.prop(settings, "output")
         col.prop(settings, "show_motion_paths")

@@ -193,6 +193,23 @@ def test_baked_keys_snap_convert_axes_and_drop_duplicates():
     assert locations[2] == (7, -9, 8)                   # the later sample at a key-frame time is kept
 
 
+def test_baked_keys_of_rotations_and_scales_in_blender_axes():
+    times, keys = [0.0, 1.0], [1.0, 25.0]
+    _f, rot = core.baked_keys("Door", times, [(1, 2, 3, 4), (0, 0, 0, 1)], 0.0, 24.0, keys, "rotation")
+    assert rot == [(4, 1, -3, 2), (1, 0, 0, 0)]         # glTF (x, y, z, w) -> Blender (w, x, -z, y)
+    _f, sc = core.baked_keys("Door", times, [(1, 2, 3), (1, 1, 1)], 0.0, 24.0, keys, "scale")
+    assert sc == [(1, 3, 2), (1, 1, 1)]                 # scales have no sign flip
+
+
+def test_driving_path_is_the_clis_rule():
+    assert core.driving_path("AUTO", {"LOCATION", "ROTATION", "SCALE"}) == "LOCATION"
+    assert core.driving_path("AUTO", {"ROTATION", "SCALE"}) == "ROTATION"
+    assert core.driving_path("AUTO", {"SCALE"}) == "SCALE"
+    assert core.driving_path("AUTO", set()) is None
+    assert core.driving_path("ROTATION", {"LOCATION", "ROTATION"}) == "ROTATION"
+    assert core.driving_path("LOCATION", {"ROTATION"}) is None
+
+
 def test_baked_keys_refuse_what_does_not_fit():
     with pytest.raises(core.EaseError, match="'Ball': eased channel has 2 times, 1 values"):
         core.baked_keys("Ball", [0.0, 1.0], [(0, 0, 0)], 0.0, 24.0, [0.0, 24.0])
@@ -217,12 +234,19 @@ def test_ease_command():
     assert cmd[-1] == "--accels=0.3,-0.3" and not any(a.startswith("--accel=") for a in cmd)
     cmd = core.ease_command("bin", "in", "out", 24.0, None, "auto", None, 0.2, driver="-Hips", space="world")
     assert cmd[6:] == ["--fps=24.0", "--driver=-Hips", "--space=world", "--keys=auto", "--accel=0.2"]
+    cmd = core.ease_command("bin", "in", "out", 24.0, ["p0"], [0.0, 0.5], None, 0.3, path="rotation")
+    assert cmd[6:9] == ["--fps=24.0", "--path=rotation", "--nodes=p0"]
+    # location: no flag, the command as before
+    assert not any(a.startswith("--path") for a in core.ease_command("b", "i", "o", 24.0, ["p"], [0.0, 1.0],
+                                                                      None, 0.3, path="translation"))
 
 
 def test_run_key_groups_equal_settings():
     assert core.run_key([0.0, 1.0], None) == core.run_key((0.0, 1.0), None)
     assert core.run_key([0.0, 1.0], None) != core.run_key([0.0, 1.0], [0.0])
     assert core.run_key([0.0, 1.0], [0.1]) != core.run_key([0.0, 1.0], [0.2])
+    assert core.run_key([0.0, 1.0], None) != core.run_key([0.0, 1.0], None, "rotation")
+    assert core.run_key([0.0, 1.0], None) == core.run_key([0.0, 1.0], None, "translation")
 
 
 def test_retimed_channel():

@@ -236,7 +236,7 @@ def test_panel_draw_code(eased):
     ops = {c[1] for c in calls if c[0] == "operator"}
     assert {"ease_gltf.apply", "ease_gltf.refresh_subsequences"} <= ops
     props = {c[1] for c in calls if c[0] == "prop"}
-    assert {"accel", "use_per_subsequence", "scope", "output", "show_motion_paths"} <= props
+    assert {"accel", "use_per_subsequence", "path", "scope", "output", "show_motion_paths"} <= props
     assert ("template_list", "subsequences") in calls
     # the list rows
     item_calls = []
@@ -1333,3 +1333,214 @@ def test_selecting_the_characters_mesh_points_to_its_armature(eased):
     with pytest.raises(RuntimeError) as err:
         run_apply(accel=0.2)
     assert "select 'Rig'" in str(err.value), str(err.value)
+
+
+# --- objects keyed with rotation only (issue 19) ---------------------------------------------
+
+ROT_ACCEL = 0.3
+ROT_TOL = 1e-5           # rad: Blender's orientation vs the CLI's file, key orientations
+
+# (object, rotation mode, [(frame, rotation_euler in degrees)]): a door swings open, overshoots,
+# closes; a camera pans (Euler keys converted, for the quaternion-keyed one)
+ROT_CASES = [
+    ("Door", 'XYZ', [(1, (0, 0, 0)), (25, (0, 0, 95)), (37, (0, 0, 80)), (61, (0, 0, 0))]),
+    ("Pan", 'QUATERNION', [(1, (80, 0, -30)), (31, (80, 0, 40)), (49, (75, 5, 60)), (73, (85, 0, 10))]),
+]
+
+
+def _rotation_only(name, mode, keys):
+    from mathutils import Euler
+    data = bpy.data.cameras.new(name) if mode == 'QUATERNION' else None
+    obj = bpy.data.objects.new(name, data)
+    bpy.context.scene.collection.objects.link(obj)
+    obj.rotation_mode = mode
+    prev = None
+    for frame, deg in keys:
+        e = Euler([math.radians(d) for d in deg], 'XYZ')
+        if mode == 'QUATERNION':
+            q = e.to_quaternion()
+            if prev is not None and q.dot(prev) < 0:
+                q.negate()
+            obj.rotation_quaternion = prev = q
+            obj.keyframe_insert("rotation_quaternion", frame=frame)
+        else:
+            obj.rotation_euler = e
+            obj.keyframe_insert("rotation_euler", frame=frame)
+    assert {fc.data_path for fc in U.channelbag_fcurves(obj.animation_data.action, obj)} == \
+        {"rotation_quaternion" if mode == 'QUATERNION' else "rotation_euler"}
+    return obj
+
+
+def _orientation(obj, frame=None):
+    """The object's own rotation as a unit quaternion (at a frame: evaluated there)."""
+    if frame is not None:
+        U.location_at(obj, frame)
+    if obj.rotation_mode == 'QUATERNION':
+        return obj.rotation_quaternion.normalized()
+    return obj.rotation_euler.to_quaternion()
+
+
+def _angle(a, b):
+    """Rotation angle between two quaternions in float64 (q and -q: one rotation), by
+    4 atan2(|a - b|, |a + b|) of the unit quaternions: accurate near 0, where 2 acos(w) of
+    mathutils' float32 is not (its resolution there is ~7e-4 rad)."""
+    a = [float(x) for x in a]
+    b = [float(x) for x in b]
+    na, nb = math.sqrt(sum(x * x for x in a)), math.sqrt(sum(x * x for x in b))
+    a, b = [x / na for x in a], [x / nb for x in b]
+    if sum(x * y for x, y in zip(a, b)) < 0:
+        b = [-x for x in b]
+    diff = math.sqrt(sum((x - y) ** 2 for x, y in zip(a, b)))
+    total = math.sqrt(sum((x + y) ** 2 for x, y in zip(a, b)))
+    return 4.0 * math.atan2(diff, total)
+
+
+def _rotation_keys(action, obj):
+    return sorted({kp.co[0] for fc in U.channelbag_fcurves(action, obj)
+                   if fc.data_path.startswith("rotation") for kp in fc.keyframe_points})
+
+
+@pytest.mark.parametrize("name,mode,keys", ROT_CASES, ids=[c[0] for c in ROT_CASES])
+def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_path, name, mode, keys):
+    """Apply with Δ 0.3 on an object keyed with rotation only: its rotation keys are the
+    key-frames, the run eases the rotation (--path rotation); at every frame Blender's
+    orientation equals what ease-gltf writes for the exported file and the same command, key
+    orientations are exact, the angle along the path never goes back, the measured Δ (Blender's
+    angle steps and the report) is 0.3; the result stays in the object's rotation mode."""
+    from mathutils import Quaternion
+    Glb = eased.glb.Glb
+    obj = _rotation_only(name, mode, keys)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    snap = U.snapshot(src)
+    key_frames = [float(k) for k, _ in keys]
+    src_q = [_orientation(obj, k) for k in key_frames]
+    before = data_names()
+    summary = eased.engine.apply(bpy.context, [obj], ROT_ACCEL, binary, keep_dir=str(tmp_path))
+    assert U.snapshot(src) == snap
+    info = summary["objects"][name]
+    assert info["key_frames"] == key_frames and info["followers"]
+    (run,) = summary["runs"]
+    assert "--path=rotation" in run["command"], run["command"]
+    act = obj.animation_data.action
+    assert act.name == src.name + ".eased"
+    want_path = "rotation_quaternion" if mode == 'QUATERNION' else "rotation_euler"
+    assert {fc.data_path for fc in U.channelbag_fcurves(act, obj)} == {want_path}
+    after = data_names()
+    assert {k: v - before[k] for k, v in after.items()} == {
+        k: ({act.name} if k == "actions" else set()) for k in after}
+    # the panel's last result: the measured Δ of each subsequence
+    subs = info["subsequences"]
+    assert len(subs) == len(keys) - 1
+    for s in subs:
+        assert s["measured_accel"] == pytest.approx(ROT_ACCEL, abs=0.01), subs
+    # the CLI's own output for the same file and command
+    cmd = list(run["command"])
+    cli_out = tmp_path / "cli.glb"
+    cmd[1], cmd[cmd.index("-o") + 1] = str(tmp_path / "keys.glb"), str(cli_out)   # the kept copy
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["channels"] == run["report"]["channels"]
+    proxy = next(iter(run["objects"]))
+    t0 = _channel(Glb(str(tmp_path / "keys.glb")), proxy, "rotation")[0][0]
+    times, values = _channel(Glb(str(cli_out)), proxy, "rotation")
+    frames, worst = [], 0.0
+    for t, q in zip(times, values):
+        frame = key_frames[0] + (t - t0) * summary["rate"]
+        frames.append(frame)
+        worst = max(worst, _angle(_orientation(obj, frame), Quaternion((q[3], q[0], -q[2], q[1]))))
+    print(f"{name}: largest angle Blender - CLI {worst:.2e} rad over {len(frames)} frames")
+    assert worst <= ROT_TOL, worst
+    assert frames[0] == pytest.approx(key_frames[0], abs=1e-4)
+    assert frames[-1] == pytest.approx(key_frames[-1], abs=1e-4)
+    # key orientations exact
+    for k, q in zip(key_frames, src_q):
+        assert _angle(_orientation(obj, k), q) <= ROT_TOL, k
+    # Euler kept continuous: the door's Z goes 0 -> 95° -> 80° -> 0 without a 360° flip
+    eased_q = [_orientation(obj, f) for f in frames]
+    if mode != 'QUATERNION':
+        zs = []
+        for f in frames:
+            U.location_at(obj, f)
+            zs.append(math.degrees(obj.rotation_euler[2]))
+        assert max(abs(b - a) for a, b in zip(zs, zs[1:])) < 15, zs
+        assert max(zs) == pytest.approx(95, abs=1e-3)
+    # never backwards: along each subsequence the eased orientation's place on the source path
+    # (the nearest of the source's orientations 1/100 frame apart) does not decrease
+    for a, b in zip(key_frames, key_frames[1:]):
+        n = int(round((b - a) * 100))
+        path = [_orientation_of(obj, src, a + (b - a) * i / n) for i in range(n + 1)]
+        last = -1
+        for f, q in zip(frames, eased_q):
+            if not a - 1e-4 <= f <= b + 1e-4:
+                continue
+            dists = [_angle(q, p) for p in path]
+            at = min(range(len(path)), key=dists.__getitem__)
+            assert dists[at] < 2e-3, (f, dists[at])
+            assert at >= last - 1, (f, at, last)
+            last = max(last, at)
+    # measured Δ from Blender's angle steps
+    steps = [0.0]
+    for p, q in zip(eased_q, eased_q[1:]):
+        steps.append(steps[-1] + _angle(p, q))
+    measured = U.subsequence_measures(frames, [(w, 0.0, 0.0) for w in steps], key_frames, 24)
+    print(f"{name}: measured Δ from Blender {[round(m, 4) for m in measured]}, report "
+          f"{[round(s['measured_accel'], 4) for s in subs]}")
+    for m, s in zip(measured, subs):
+        assert m == pytest.approx(ROT_ACCEL, abs=0.01), measured
+        assert m == pytest.approx(s["measured_accel"], abs=1e-3), (measured, subs)
+
+
+def _orientation_of(obj, action, frame):
+    """The orientation an action gives the object at a frame (from its F-curves)."""
+    from mathutils import Euler, Quaternion
+    fcs = {fc.array_index: fc for fc in U.channelbag_fcurves(action, obj) if fc.data_path.startswith("rotation")}
+    if obj.rotation_mode == 'QUATERNION':
+        return Quaternion([fcs[i].evaluate(frame) for i in range(4)]).normalized()
+    return Euler([fcs[i].evaluate(frame) for i in range(3)], obj.rotation_mode).to_quaternion()
+
+
+def test_rotation_rows_move_the_later_rotation_keys(eased):
+    """A door's rows come from its rotation keys; a longer F of the first row moves every
+    later rotation key (the key orientations land on the moved key-frames)."""
+    name, mode, keys = ROT_CASES[0]
+    obj = _rotation_only(name, mode, keys)
+    U.select_only(obj)
+    src = obj.animation_data.action
+    assert bpy.ops.ease_gltf.refresh_subsequences() == {'FINISHED'}
+    settings = obj.ease_gltf
+    rows = settings.subsequences
+    assert [r.start for r in rows] == [1, 25, 37] and [r.frames for r in rows] == [24, 12, 24]
+    settings.use_per_subsequence = True
+    rows[0].frames = 30
+    for r in rows:
+        r.accel = ROT_ACCEL
+    assert run_apply(accel=0.0) == {'FINISHED'}
+    info = last_report()["objects"][name]
+    assert info["new_key_frames"] == [1, 31, 43, 67]
+    assert _rotation_keys(obj.animation_data.action, obj)[-1] == pytest.approx(67, abs=1e-4)
+    for old, new in zip(info["key_frames"], info["new_key_frames"]):
+        assert _angle(_orientation(obj, new), _orientation_of(obj, src, old)) <= ROT_TOL, new
+    assert _angle(_orientation(obj, 37), _orientation_of(obj, src, 37)) > 0.05
+    for s in info["subsequences"]:
+        assert s["measured_accel"] == pytest.approx(ROT_ACCEL, abs=0.01), info["subsequences"]
+
+
+def test_path_choice_and_messages(eased):
+    """Path Location on a rotation-only door: one line in Blender's words; Auto on an object
+    without location or rotation keys: the brief's line; the panel draws the choice."""
+    name, mode, keys = ROT_CASES[0]
+    obj = _rotation_only(name, mode, keys)
+    U.select_only(obj)
+    bpy.context.scene.ease_gltf.path = 'LOCATION'
+    with pytest.raises(eased.core.EaseError, match="'Door': action '.*' has no location keys: key "
+                       "the object's location, or set Path to Auto"):
+        eased.engine.object_keys(obj)
+    bpy.context.scene.ease_gltf.path = 'AUTO'
+    still = bpy.data.objects.new("Still", None)
+    bpy.context.scene.collection.objects.link(still)
+    still.hide_viewport = False
+    still.keyframe_insert("hide_viewport", frame=1)
+    with pytest.raises(eased.core.EaseError, match="no location or rotation keys: key the object's "
+                       "location or rotation"):
+        eased.engine.object_keys(still)
