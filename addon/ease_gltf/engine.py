@@ -566,9 +566,16 @@ def _make_proxy(job, index, scene):
         proxy.rotation_euler = job.obj.rotation_euler
         proxy.rotation_quaternion = job.obj.rotation_quaternion
         proxy.scale = job.obj.scale
+    exported_keys = [k + job.offset for k in job.new_keys]
     for src_fc in job.fcurves:
-        _copy_keys(src_fc, _new_fcurve(action, proxy, job.data_path, src_fc.array_index),
-                   job.export_tmap, (job.keys[0], job.keys[-1]))
+        dst = _new_fcurve(action, proxy, job.data_path, src_fc.array_index)
+        _copy_keys(src_fc, dst, job.export_tmap, (job.keys[0], job.keys[-1]))
+        if job.data_path == "rotation_euler":
+            # sampled on every frame: the exporter turns Euler Bezier keys into CUBICSPLINE
+            # quaternions, which leave Blender's curve between keys (radians for a turret's
+            # 200° segment); per-frame LINEAR samples keep the path Blender shows
+            same = core.TimeMap(exported_keys, exported_keys)
+            _retime_fcurve(dst, core.Warp.identity(core.moved_frames(same)), same)
     src_fcs = action_fcurves(job.src, slot_in(job.src, job.slot_id))
     wanted = {"scale"} | ({"rotation_quaternion"} if proxy.rotation_mode == 'QUATERNION'
                           else {"rotation_euler"} if proxy.rotation_mode != 'AXIS_ANGLE' else set())

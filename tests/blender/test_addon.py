@@ -1345,6 +1345,7 @@ ROT_TOL = 1e-5           # rad: Blender's orientation vs the CLI's file, key ori
 ROT_CASES = [
     ("Door", 'XYZ', [(1, (0, 0, 0)), (25, (0, 0, 95)), (37, (0, 0, 80)), (61, (0, 0, 0))]),
     ("Pan", 'QUATERNION', [(1, (80, 0, -30)), (31, (80, 0, 40)), (49, (75, 5, 60)), (73, (85, 0, 10))]),
+    ("Turret", 'ZXY', [(1, (0, 0, 0)), (25, (0, 0, 200)), (49, (10, 0, 420))]),   # spins past 360°
 ]
 
 
@@ -1443,7 +1444,7 @@ def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_pat
     assert json.loads(done.stdout)["channels"] == run["report"]["channels"]
     proxy = next(iter(run["objects"]))
     t0 = _channel(Glb(str(tmp_path / "keys.glb")), proxy, "rotation")[0][0]
-    times, values = _channel(Glb(str(cli_out)), proxy, "rotation")
+    times, values = _read_channel(cli_out, proxy, "rotation")    # an independent reader
     frames, worst = [], 0.0
     for t, q in zip(times, values):
         frame = key_frames[0] + (t - t0) * summary["rate"]
@@ -1456,17 +1457,21 @@ def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_pat
     # key orientations exact
     for k, q in zip(key_frames, src_q):
         assert _angle(_orientation(obj, k), q) <= ROT_TOL, k
-    # Euler kept continuous: the door's Z goes 0 -> 95° -> 80° -> 0 without a 360° flip
+    # Euler kept continuous: the door's Z goes 0 -> 95° -> 80° -> 0, the turret's to 420°,
+    # without a 360° flip; at the keys the Euler angles are the keyed ones
     eased_q = [_orientation(obj, f) for f in frames]
     if mode != 'QUATERNION':
         zs = []
         for f in frames:
             U.location_at(obj, f)
             zs.append(math.degrees(obj.rotation_euler[2]))
-        assert max(abs(b - a) for a, b in zip(zs, zs[1:])) < 15, zs
-        assert max(zs) == pytest.approx(95, abs=1e-3)
+        assert max(abs(b - a) for a, b in zip(zs, zs[1:])) < 20, zs
+        for k, deg in keys:
+            U.location_at(obj, k)
+            assert [math.degrees(a) for a in obj.rotation_euler] == pytest.approx(deg, abs=1e-3), k
     # never backwards: along each subsequence the eased orientation's place on the source path
     # (the nearest of the source's orientations 1/100 frame apart) does not decrease
+    far = 0.0
     for a, b in zip(key_frames, key_frames[1:]):
         n = int(round((b - a) * 100))
         path = [_orientation_of(obj, src, a + (b - a) * i / n) for i in range(n + 1)]
@@ -1479,6 +1484,8 @@ def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_pat
             assert dists[at] < 2e-3, (f, dists[at])
             assert at >= last - 1, (f, at, last)
             last = max(last, at)
+            far = max(far, dists[at])
+    print(f"{name}: largest angle to the source's path (1/100-frame samples) {far:.2e} rad")
     # measured Δ from Blender's angle steps
     steps = [0.0]
     for p, q in zip(eased_q, eased_q[1:]):
@@ -1489,6 +1496,18 @@ def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_pat
     for m, s in zip(measured, subs):
         assert m == pytest.approx(ROT_ACCEL, abs=0.01), measured
         assert m == pytest.approx(s["measured_accel"], abs=1e-3), (measured, subs)
+
+
+def _read_channel(path, node_name, gltf_path):
+    """(times, values) of a node's channel read by tests/blender/gltf_read.py."""
+    from gltf_read import Gltf
+    g = Gltf(str(path))
+    node = g.node_index(node_name)
+    for ci in range(len(g.animations[0]["channels"])):
+        if g.channel_target(0, ci) == (node, gltf_path):
+            times = g.channel_times(0, ci)
+            return list(times), [g.sample_channel(0, ci, float(t)) for t in times]
+    raise AssertionError(f"no {gltf_path} channel for {node_name}")
 
 
 def _orientation_of(obj, action, frame):
@@ -1544,3 +1563,57 @@ def test_path_choice_and_messages(eased):
     with pytest.raises(eased.core.EaseError, match="no location or rotation keys: key the object's "
                        "location or rotation"):
         eased.engine.object_keys(still)
+
+
+def test_path_rotation_on_an_object_with_location_keys(eased, binary, tmp_path):
+    """Path Rotation: a ball keyed with location and rotation is eased along its rotation (the
+    run says --path=rotation, the report's channel is a rotation in radians), its location
+    follows τ: at each key-frame it shows the key pose."""
+    obj = U.make_object("Ball", [(1, (0, 0, 0)), (13, (2, 0, 0)), (25, (2, 3, 0))])
+    U.select_only(obj)
+    src = obj.animation_data.action
+    bpy.context.scene.ease_gltf.path = 'ROTATION'
+    summary = eased.engine.apply(bpy.context, [obj], ROT_ACCEL, binary)
+    (run,) = summary["runs"]
+    assert "--path=rotation" in run["command"]
+    (ch,) = [c for c in run["report"]["channels"] if c["status"] == "retimed"]
+    assert ch["path"] == "rotation" and ch["unit"] == "rad", ch
+    for s in summary["objects"]["Ball"]["subsequences"]:
+        assert s["measured_accel"] == pytest.approx(ROT_ACCEL, abs=0.01)
+    for k, pos in ((1, (0, 0, 0)), (13, (2, 0, 0)), (25, (2, 3, 0))):
+        assert U.location_at(obj, k) == pytest.approx(pos, abs=1e-5)
+        assert _angle(_orientation(obj, k), _orientation_of(obj, src, k)) <= ROT_TOL
+    # the location follows the eased rotation's τ, not its own spacing: between keys it differs
+    (orig,) = U.evaluate_action(obj, src, [7])
+    assert abs(U.location_at(obj, 7)[0] - orig[0]) > 1e-2, (U.location_at(obj, 7), orig)
+    bpy.context.scene.ease_gltf.path = 'AUTO'
+    summary = eased.engine.apply(bpy.context, [obj], ROT_ACCEL, binary)
+    assert not any(a.startswith("--path") for a in summary["runs"][0]["command"])
+
+
+def test_scale_only_object_is_eased_along_its_scale(eased, binary, tmp_path):
+    """A pulse keyed with scale only (Auto: no location or rotation keys): eased along its
+    scale (--path=scale), key scales exact, every frame's scale equals ease-gltf's file."""
+    obj = bpy.data.objects.new("Pulse", None)
+    bpy.context.scene.collection.objects.link(obj)
+    keys = [(1, (1, 1, 1)), (13, (2, 2, 1)), (31, (0.5, 0.5, 1))]
+    for f, sc in keys:
+        obj.scale = sc
+        obj.keyframe_insert("scale", frame=f)
+    U.select_only(obj)
+    summary = eased.engine.apply(bpy.context, [obj], ROT_ACCEL, binary, keep_dir=str(tmp_path))
+    (run,) = summary["runs"]
+    assert "--path=scale" in run["command"]
+    for s in summary["objects"]["Pulse"]["subsequences"]:
+        assert s["measured_accel"] == pytest.approx(ROT_ACCEL, abs=0.01)
+    for f, sc in keys:
+        U.location_at(obj, f)
+        assert tuple(obj.scale) == pytest.approx(sc, abs=1e-6)
+    proxy = next(iter(run["objects"]))
+    t0 = _channel(eased.glb.Glb(str(tmp_path / "keys.glb")), proxy, "scale")[0][0]
+    times, values = _read_channel(tmp_path / run["command"][3].split("/")[-1], proxy, "scale")
+    worst = 0.0
+    for t, v in zip(times, values):
+        U.location_at(obj, 1 + (t - t0) * summary["rate"])
+        worst = max(worst, max(abs(a - b) for a, b in zip(obj.scale, (v[0], v[2], v[1]))))
+    assert worst <= 2e-6, worst
