@@ -371,13 +371,13 @@ def object_keys(obj, span=None):
         keys = core.keys_in(keys, span)
         what += f" between frames {span[0]:g} and {span[1]:g}"
     if len(keys) < 2:
-        word = "location" if is_rig(obj) else _word(fcs[0].data_path)
+        word = "location" if is_rig(obj) else path_word(fcs[0].data_path)
         raise EaseError(f"'{obj.name}': {what} has fewer than 2 {word} keys")
     _refuse_mixed_constant(obj, fcs, what)
     return src, ident, fcs, keys
 
 
-def _word(data_path):
+def path_word(data_path):
     """An F-curve path in the panel's words (rotation_euler -> rotation)."""
     return GLTF_PATH.get(data_path, data_path).replace("translation", "location")
 
@@ -430,7 +430,7 @@ class Job:
         self.gltf_path = GLTF_PATH[self.data_path]
         if per_subsequence:
             rows = obj.ease_gltf.subsequences
-            core.check_rows(obj.name, [r.start for r in rows], self.keys, _word(self.data_path))
+            core.check_rows(obj.name, [r.start for r in rows], self.keys, path_word(self.data_path))
             self.accels = [float(r.accel) for r in rows]
             self.new_keys = core.new_key_frames(self.keys, [r.frames for r in rows])
         else:
@@ -975,7 +975,7 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
 def _exported_times(jobs, exported, what):
     for job in jobs:
         if job.node not in exported:
-            raise EaseError(f"'{job.obj.name}': the export wrote no {_word(job.data_path)} channel for "
+            raise EaseError(f"'{job.obj.name}': the export wrote no {path_word(job.data_path)} channel for "
                            f"{what(job)}")
         job.exported_times = exported[job.node][0]
 
@@ -1019,7 +1019,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
             glb = Glb(in_path)
             for gltf_path in sorted({j.gltf_path for j in plain}):
                 _exported_times([j for j in plain if j.gltf_path == gltf_path],
-                                _exported_channels(glb, gltf_path), lambda j: f"its {_word(j.data_path)}")
+                                _exported_channels(glb, gltf_path), lambda j: f"its {path_word(j.data_path)}")
             rate = _export_rate(plain, scene, tmp_scene)
             groups = {}   # one run per distinct (key times, accelerations)
             for job in plain:
@@ -1079,6 +1079,7 @@ def apply(context, objects, accel, binary, per_subsequence=None, keep_dir=None, 
             "followers": job.warp is not None,
             "export_offset": job.offset,     # frames added for the export (no time before 0)
             "output": "bezier" if bezier else "baked",
+            "path": job.data_path,            # the F-curve path eased (location, rotation_..., scale)
         }
         info["speed_key_frames"], info["new_speed_key_frames"] = job.speed_key_frames(rate)
         if job.rig:

@@ -102,6 +102,9 @@ class EaseSidebarPanel:
         if info:
             res = layout.box()
             res.label(text="Last result (measured Δ)")
+            if info.get("path", "location") != "location":
+                res.label(text=f"Eased along its {engine.path_word(info['path'])} (lengths in the path's "
+                               f"unit: radians for a rotation)", icon='ORIENTATION_GIMBAL')
             if info.get("driver"):
                 space = "world space" if info.get("space") == "world" else "its own space"
                 res.label(text=f"Driver: {info['driver']} ({space})", icon='BONE_DATA')

@@ -1430,7 +1430,13 @@ def test_rotation_only_object_is_eased_along_its_rotation(eased, binary, tmp_pat
     after = data_names()
     assert {k: v - before[k] for k, v in after.items()} == {
         k: ({act.name} if k == "actions" else set()) for k in after}
-    # the panel's last result: the measured Δ of each subsequence
+    # the panel's last result: the path and the measured Δ of each subsequence
+    assert info["path"] == want_path
+    calls = []
+    eased.ui.EASE_GLTF_PT_view3d.draw(type("P", (), {"layout": RecordingLayout(calls)})(), bpy.context)
+    labels = [c[1] for c in calls if c[0] == "label"]
+    assert any(t.startswith("Eased along its rotation") for t in labels), labels
+    assert sum("Δ +0.3" in t for t in labels) == len(keys) - 1, labels
     subs = info["subsequences"]
     assert len(subs) == len(keys) - 1
     for s in subs:
