@@ -519,11 +519,11 @@ def blender_words(text, names=None, frame_of=None):
     return text
 
 
-def reason_words(reason):
-    """A report's reason for keeping a channel, in Blender's words."""
+def reason_words(reason, what="location"):
+    """A report's reason for keeping a channel, in Blender's words (what: the path's word)."""
     text = str(reason or "")
     if text.startswith("STEP"):
-        return "its location keys are Constant (stepped): set them to Linear or Bezier to ease them"
+        return f"its {what} keys are Constant (stepped): set them to Linear or Bezier to ease them"
     return text
 
 

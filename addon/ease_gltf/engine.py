@@ -958,7 +958,7 @@ def _run_group(members, binary, in_path, out_path, rate, accel, runs, warnings):
             continue
         channel, reason = core.retimed_channel(report, job.proxy.name, job.obj.name)
         if channel is None:
-            warnings.append(f"'{job.obj.name}' left as it is: {core.reason_words(reason)}")
+            warnings.append(f"'{job.obj.name}' left as it is: {core.reason_words(reason, path_word(job.data_path))}")
             continue
         if out_glb is None:
             try:

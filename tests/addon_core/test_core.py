@@ -259,6 +259,11 @@ def test_retimed_channel():
         core.retimed_channel(report, "c", "C")
 
 
+def test_reason_words_name_the_path():
+    assert core.reason_words("STEP interpolation").startswith("its location keys are Constant")
+    assert core.reason_words("STEP interpolation", "rotation").startswith("its rotation keys are Constant")
+
+
 def test_measured_line():
     objects = {"Ball": {"subsequences": [{"measured_accel": 0.18123}, {"measured_accel": None}]}}
     assert core.measured_line(objects) == "Eased Ball: measured Δ 0.181, -"

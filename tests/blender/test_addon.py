@@ -1623,3 +1623,36 @@ def test_scale_only_object_is_eased_along_its_scale(eased, binary, tmp_path):
         U.location_at(obj, 1 + (t - t0) * summary["rate"])
         worst = max(worst, max(abs(a - b) for a, b in zip(obj.scale, (v[0], v[2], v[1]))))
     assert worst <= 2e-6, worst
+
+
+def test_constant_rotation_keys_are_left_alone(eased):
+    """A door keyed with Constant (stepped) rotation keys: STEP, kept by ease-gltf; the line
+    names its rotation keys."""
+    name, mode, keys = ROT_CASES[0]
+    obj = _rotation_only(name, mode, keys)
+    for fc in U.channelbag_fcurves(obj.animation_data.action, obj):
+        for kp in fc.keyframe_points:
+            kp.interpolation = 'CONSTANT'
+    U.select_only(obj)
+    snap = U.snapshot(obj.animation_data.action)
+    with pytest.raises(RuntimeError) as err:
+        run_apply(accel=0.25)
+    msg = str(err.value)
+    assert "nothing was eased" in msg and "its rotation keys are Constant" in msg, msg
+    assert U.snapshot(obj.animation_data.action) == snap
+
+
+def test_a_door_and_a_ball_in_one_apply(eased, binary):
+    """Selected together, a rotation-only door and a ball with location keys are eased in two
+    runs (one per path): the ball's command as before, the door's with --path=rotation."""
+    name, mode, keys = ROT_CASES[0]
+    door = _rotation_only(name, mode, keys)
+    ball = U.make_object("Ball", CASES[24])
+    summary = eased.engine.apply(bpy.context, [door, ball], ROT_ACCEL, binary)
+    runs = {next(iter(r["objects"].values())): r["command"] for r in summary["runs"]}
+    assert set(runs) == {"Door", "Ball"}
+    assert "--path=rotation" in runs["Door"]
+    assert not any(a.startswith("--path") for a in runs["Ball"])
+    for obj in ("Door", "Ball"):
+        for s in summary["objects"][obj]["subsequences"]:
+            assert s["measured_accel"] == pytest.approx(ROT_ACCEL, abs=0.01), (obj, s)
