@@ -19,6 +19,7 @@ fn main() -> ExitCode {
         Some("plot") => cli::plot::main(args),
         Some("batch") => cli::batch::main(args),
         Some("model") => cli::model::main(args),
+        Some("preview") => cli::preview::main(args),
         _ => cli::ease::main(args),
     }
 }

@@ -22,6 +22,7 @@ pub mod detect;
 pub mod fit;
 pub mod keys;
 pub mod plot;
+pub mod preview;
 pub mod synth;
 
 use crate::geometry::Path;

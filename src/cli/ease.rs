@@ -14,6 +14,7 @@ const OTHER_COMMANDS: &str = "Other commands (each has its own --help):
   ease-gltf analyze FILE              key-frames, measured and model Δ, category per subsequence
   ease-gltf chart FILE > chart.json   the spacing chart (F, A), to edit and apply with --chart
   ease-gltf plot FILE [OTHER] --node NAME -o plot.svg
+  ease-gltf preview IN [OUT] -o preview.html   before/after page: plays both, in a browser
   ease-gltf model [--model FILE] --json   the speed model in use: Δ range, thresholds, table";
 
 /// Write hand-animation easing into glTF 2.0 animations.

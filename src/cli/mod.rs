@@ -8,3 +8,4 @@ mod common;
 pub mod ease;
 pub mod model;
 pub mod plot;
+pub mod preview;

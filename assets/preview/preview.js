@@ -1,0 +1,352 @@
+// ease-gltf preview: the original and the eased glTF side by side, in step.
+//
+// Both files are parsed from the base64 GLBs in the page (THREE.GLTFLoader, no network); one
+// clock (a frame index at the tool's --fps) drives both AnimationMixers. For the chosen node:
+// ghosts at every frame (translucent copies of its mesh, or dots), its path, the key poses
+// (key-frames from the tool's analysis, embedded as JSON), and under each view the speed graph
+// and spacing chart with the measured Δ per subsequence. `window.preview` is the hook the
+// browser test reads the scene through.
+'use strict';
+
+const DATA = JSON.parse(document.getElementById('data').textContent);
+const FPS = DATA.fps;
+const state = { anim: 0, node: null, frame: 0, frames: 1, playing: false, ready: false, errors: [] };
+const sides = [];
+
+function el(tag, attrs, parent) {
+  const e = Object.assign(document.createElement(tag), attrs || {});
+  if (parent) parent.appendChild(e);
+  return e;
+}
+
+function base64Buffer(id) {
+  const bin = atob(document.getElementById(id).textContent);
+  const bytes = new Uint8Array(bin.length);
+  for (let i = 0; i < bin.length; i++) bytes[i] = bin.charCodeAt(i);
+  return bytes.buffer;
+}
+
+function parseGlb(id) {
+  return new Promise((resolve, reject) => new THREE.GLTFLoader().parse(base64Buffer(id), '', resolve, reject));
+}
+
+// ---- layout -------------------------------------------------------------------------------
+
+const app = document.getElementById('app');
+const bar = el('div', { id: 'bar' }, app);
+el('span', { textContent: 'animation' }, bar);
+const animMenu = el('select', { id: 'anim' }, bar);
+el('span', { textContent: 'node' }, bar);
+const nodeMenu = el('select', { id: 'node' }, bar);
+const prevBtn = el('button', { id: 'prev', textContent: '◀ frame' }, bar);
+const playBtn = el('button', { id: 'play', textContent: 'play' }, bar);
+const nextBtn = el('button', { id: 'next', textContent: 'frame ▶' }, bar);
+const scrub = el('input', { id: 'scrub', type: 'range', min: 0, max: 0, step: 1, value: 0 }, bar);
+const label = el('span', { id: 'label' }, bar);
+el('div', { id: 'notes', textContent: DATA.notes.join('; ') }, app);
+const cols = el('div', { id: 'cols' }, app);
+
+// ---- one side: scene, camera, renderer, mixer, charts ----------------------------------------
+
+function makeSide(d, gltf) {
+  const col = el('div', { className: 'col' }, cols);
+  el('h2', { textContent: d.label + ': ' + d.file }, col);
+  const canvas = el('canvas', { width: 640, height: 420 }, col);
+  const chart = el('canvas', { width: 640, height: 220 }, col);
+  const deltas = el('div', { className: 'deltas' }, col);
+  const renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+  renderer.outputEncoding = THREE.sRGBEncoding;
+  const scene = new THREE.Scene();
+  scene.background = new THREE.Color(0x30343a);
+  scene.add(new THREE.HemisphereLight(0xffffff, 0x444444, 1.0));
+  const sun = new THREE.DirectionalLight(0xffffff, 0.8);
+  sun.position.set(3, 10, 6);
+  scene.add(sun);
+  const root = gltf.scene || gltf.scenes[0];
+  scene.add(root);
+  const overlay = new THREE.Group(); // ghosts, path, key poses of the chosen node
+  scene.add(overlay);
+  const nodes = new Map(); // glTF node index -> Object3D
+  root.traverse((o) => {
+    const a = gltf.parser.associations.get(o);
+    if (a && a.nodes !== undefined) nodes.set(a.nodes, o);
+  });
+  const camera = new THREE.PerspectiveCamera(40, canvas.width / canvas.height, 0.01, 1000);
+  return { d, gltf, scene, root, overlay, nodes, camera, renderer, chart, deltas, mixer: new THREE.AnimationMixer(root), action: null, track: [] };
+}
+
+// The clip's pose at time t: the action restarted and advanced by t (LoopOnce, clamped, so the
+// last frame shows the last key rather than wrapping to the first).
+function pose(s, t) {
+  if (s.action) {
+    s.action.reset().play();
+    s.mixer.setTime(Math.min(t, s.action.getClip().duration));
+  }
+  s.root.updateMatrixWorld(true);
+}
+
+function chooseAnimation(i) {
+  state.anim = i;
+  let duration = 0;
+  for (const s of sides) {
+    s.mixer.stopAllAction();
+    const clip = s.gltf.animations[i];
+    s.action = clip ? s.mixer.clipAction(clip) : null;
+    if (s.action) {
+      s.action.setLoop(THREE.LoopOnce, 1);
+      s.action.clampWhenFinished = true;
+      duration = Math.max(duration, clip.duration);
+    }
+  }
+  state.frames = Math.max(1, Math.round(duration * FPS) + 1);
+  scrub.max = state.frames - 1;
+  nodeMenu.innerHTML = '';
+  const seen = new Set();
+  for (const s of sides) {
+    for (const c of s.d.channels) {
+      if (c.animation !== i || seen.has(c.node)) continue;
+      seen.add(c.node);
+      el('option', { value: c.node, textContent: c.node_name || 'node ' + c.node }, nodeMenu);
+    }
+  }
+  chooseNode(seen.size ? Number(nodeMenu.value) : null);
+}
+
+// The chosen node's channel (analysis) on one side, if it has one.
+function channel(s) {
+  return s.d.channels.find((c) => c.animation === state.anim && c.node === state.node) || null;
+}
+
+// Ghosts at every frame: translucent copies of the node's own meshes (skinned meshes need the
+// whole skeleton, so they get dots), placed by the node's world matrix at that frame.
+const MAX_MESH_GHOSTS = 240;
+
+function buildOverlay(s, scale) {
+  s.overlay.clear();
+  s.track = [];
+  const node = s.nodes.get(state.node);
+  if (!node) return;
+  const meshes = [];
+  node.traverse((o) => {
+    if (o.isMesh && !o.isSkinnedMesh && (o === node || o.parent === node)) meshes.push(o);
+  });
+  const useMeshes = meshes.length > 0 && state.frames <= MAX_MESH_GHOSTS;
+  const ghostMat = new THREE.MeshBasicMaterial({ color: 0x8fb8ff, transparent: true, opacity: 0.12, depthWrite: false });
+  const dot = new THREE.SphereGeometry(scale * 0.006, 8, 6);
+  // dots, path and key poses are drawn over the meshes: a hip or a hand is inside the body
+  const dotMat = new THREE.MeshBasicMaterial({ color: 0x8fb8ff, depthTest: false, transparent: true, opacity: 0.85 });
+  const points = [];
+  for (let f = 0; f < state.frames; f++) {
+    pose(s, f / FPS);
+    const p = node.getWorldPosition(new THREE.Vector3());
+    points.push(p);
+    s.track.push(p);
+    if (useMeshes) {
+      for (const m of meshes) {
+        const g = new THREE.Mesh(m.geometry, ghostMat);
+        g.matrixAutoUpdate = false;
+        g.matrix.copy(m.matrixWorld);
+        s.overlay.add(g);
+      }
+    }
+    const d = new THREE.Mesh(dot, dotMat);
+    d.position.copy(p);
+    s.overlay.add(d);
+  }
+  s.overlay.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(points), new THREE.LineBasicMaterial({ color: 0xffffff, depthTest: false, transparent: true })));
+  const c = channel(s);
+  const key = new THREE.SphereGeometry(scale * 0.014, 12, 8);
+  const keyMat = new THREE.MeshBasicMaterial({ color: 0xffc040, depthTest: false, transparent: true });
+  for (const t of c ? c.key_frames : []) {
+    pose(s, t);
+    const k = new THREE.Mesh(key, keyMat);
+    k.position.copy(node.getWorldPosition(new THREE.Vector3()));
+    s.overlay.add(k);
+  }
+}
+
+// One camera for both sides, framing the scene at frame 0 and the chosen node's path.
+function frameCameras() {
+  const box = new THREE.Box3();
+  for (const s of sides) {
+    pose(s, 0);
+    box.expandByObject(s.root);
+    for (const p of s.track) box.expandByPoint(p);
+  }
+  if (box.isEmpty()) box.set(new THREE.Vector3(-1, -1, -1), new THREE.Vector3(1, 1, 1));
+  const centre = box.getCenter(new THREE.Vector3());
+  const size = Math.max(box.getSize(new THREE.Vector3()).length(), 1e-3);
+  for (const s of sides) {
+    s.camera.position.copy(centre).add(new THREE.Vector3(0.35, 0.3, 1).normalize().multiplyScalar(size * 1.25));
+    s.camera.near = size / 200;
+    s.camera.far = size * 20;
+    s.camera.updateProjectionMatrix();
+    s.camera.lookAt(centre);
+  }
+  return size;
+}
+
+function chooseNode(n) {
+  state.node = n;
+  for (const s of sides) s.overlay.clear();
+  const size = frameCameras();
+  for (const s of sides) buildOverlay(s, size);
+  frameCameras();
+  for (const s of sides) describeDeltas(s);
+  setFrame(state.frame);
+}
+
+function describeDeltas(s) {
+  const c = channel(s);
+  if (!c) {
+    s.deltas.textContent = 'no analyzed translation of this node here';
+    return;
+  }
+  const rows = c.subsequences.map((q) => {
+    const d = q.measured_accel === null ? '   -  ' : (q.measured_accel >= 0 ? '+' : '') + q.measured_accel.toFixed(3);
+    return `${q.start.toFixed(3)}–${q.end.toFixed(3)} s  ${q.frames.toFixed(1)} frames  Δ ${d}  ${q.category}`;
+  });
+  s.deltas.textContent = `key-frames: ${c.keys_from}\n` + rows.join('\n');
+}
+
+// ---- charts: speed over time (key-frames as lines, Δ per subsequence) and the spacing chart --
+
+function drawChart(s) {
+  const g = s.chart.getContext('2d');
+  const W = s.chart.width, H = s.chart.height, top = 130;
+  g.fillStyle = '#181a1d';
+  g.fillRect(0, 0, W, H);
+  const c = channel(s);
+  if (!c || c.times.length < 2) return;
+  const t0 = c.times[0], t1 = c.times[c.times.length - 1], span = Math.max(t1 - t0, 1e-9);
+  const x = (t) => 30 + ((t - t0) / span) * (W - 45);
+  const speeds = [];
+  for (let i = 1; i < c.times.length; i++) speeds.push((c.arclen[i] - c.arclen[i - 1]) / Math.max(c.times[i] - c.times[i - 1], 1e-9));
+  const vmax = Math.max(1e-9, ...speeds);
+  const y = (v) => top - 12 - (v / vmax) * (top - 30);
+  g.strokeStyle = '#555';
+  g.fillStyle = '#ccc';
+  g.font = '11px sans-serif';
+  g.fillText('speed', 2, 12);
+  for (const k of c.key_frames) {
+    g.beginPath(); g.moveTo(x(k), 16); g.lineTo(x(k), top - 12); g.stroke();
+  }
+  g.strokeStyle = '#6fa8ff';
+  g.beginPath();
+  speeds.forEach((v, i) => {
+    const tm = (c.times[i] + c.times[i + 1]) / 2;
+    i ? g.lineTo(x(tm), y(v)) : g.moveTo(x(tm), y(v));
+  });
+  g.stroke();
+  g.fillStyle = '#ffc040';
+  for (const q of c.subsequences) {
+    if (q.measured_accel !== null) g.fillText('Δ ' + q.measured_accel.toFixed(2), x((q.start + q.end) / 2) - 18, 26);
+  }
+  // spacing chart: arc length along the bar, a tick per frame, tall ticks at key-frames
+  const L = Math.max(c.arclen[c.arclen.length - 1], 1e-12);
+  const sx = (w) => 30 + (w / L) * (W - 45);
+  const yb = top + 40;
+  g.fillStyle = '#ccc';
+  g.fillText('spacing', 2, top + 10);
+  g.strokeStyle = '#aaa';
+  g.beginPath(); g.moveTo(sx(0), yb); g.lineTo(sx(L), yb); g.stroke();
+  const keyTimes = new Set(c.key_frames.map((k) => k.toFixed(5)));
+  for (let i = 0; i < c.times.length; i++) {
+    const k = keyTimes.has(c.times[i].toFixed(5));
+    g.strokeStyle = k ? '#ffc040' : '#6fa8ff';
+    g.beginPath(); g.moveTo(sx(c.arclen[i]), yb - (k ? 16 : 7)); g.lineTo(sx(c.arclen[i]), yb + (k ? 16 : 7)); g.stroke();
+  }
+  // the current frame: a cursor on the speed graph, a marker on the spacing chart
+  const t = Math.min(state.frame / FPS, t1);
+  let w = c.arclen[0];
+  for (let i = 1; i < c.times.length && c.times[i - 1] <= t; i++) {
+    const u = Math.min(1, (t - c.times[i - 1]) / Math.max(c.times[i] - c.times[i - 1], 1e-12));
+    w = c.arclen[i - 1] + u * (c.arclen[i] - c.arclen[i - 1]);
+  }
+  g.strokeStyle = '#ff5050';
+  g.beginPath(); g.moveTo(x(Math.max(t, t0)), 16); g.lineTo(x(Math.max(t, t0)), top - 12); g.stroke();
+  g.fillStyle = '#ff5050';
+  g.beginPath(); g.arc(sx(w), yb, 4, 0, 2 * Math.PI); g.fill();
+}
+
+// ---- the clock -------------------------------------------------------------------------------
+
+function setFrame(k) {
+  state.frame = Math.max(0, Math.min(state.frames - 1, Math.round(k)));
+  scrub.value = state.frame;
+  const t = state.frame / FPS;
+  label.textContent = `frame ${state.frame} / ${state.frames - 1}   t = ${t.toFixed(3)} s   ${FPS} fps`;
+  for (const s of sides) {
+    pose(s, t);
+    s.renderer.render(s.scene, s.camera);
+    drawChart(s);
+  }
+}
+
+let playStart = 0, playFrom = 0;
+function tick(now) {
+  if (!state.playing) return;
+  const k = playFrom + Math.floor(((now - playStart) / 1000) * FPS);
+  if (k !== state.frame) setFrame(k % state.frames);
+  requestAnimationFrame(tick);
+}
+
+function setPlaying(on) {
+  state.playing = on;
+  playBtn.textContent = on ? 'pause' : 'play';
+  if (on) {
+    playStart = performance.now();
+    playFrom = state.frame;
+    requestAnimationFrame(tick);
+  }
+}
+
+playBtn.onclick = () => setPlaying(!state.playing);
+prevBtn.onclick = () => { setPlaying(false); setFrame(state.frame - 1); };
+nextBtn.onclick = () => { setPlaying(false); setFrame(state.frame + 1); };
+scrub.oninput = () => { setPlaying(false); setFrame(Number(scrub.value)); };
+animMenu.onchange = () => chooseAnimation(Number(animMenu.value));
+nodeMenu.onchange = () => chooseNode(Number(nodeMenu.value));
+document.addEventListener('keydown', (e) => {
+  if (e.key === 'ArrowLeft') prevBtn.onclick();
+  else if (e.key === 'ArrowRight') nextBtn.onclick();
+  else if (e.key === ' ') { e.preventDefault(); playBtn.onclick(); }
+});
+
+// ---- the test hook -----------------------------------------------------------------------------
+
+window.preview = {
+  state,
+  setFrame,
+  play: () => setPlaying(true),
+  pause: () => setPlaying(false),
+  // a node's local translation and world position on side i, as the scene holds them now
+  nodePosition(i, n) {
+    const o = sides[i].nodes.get(n);
+    return o ? o.position.toArray() : null;
+  },
+  nodeWorld(i, n) {
+    const o = sides[i].nodes.get(n);
+    return o ? o.getWorldPosition(new THREE.Vector3()).toArray() : null;
+  },
+  // the node's world position projected to canvas pixels on side i
+  nodePixel(i, n) {
+    const s = sides[i];
+    const p = s.nodes.get(n).getWorldPosition(new THREE.Vector3()).project(s.camera);
+    return [((p.x + 1) / 2) * s.renderer.domElement.width, ((1 - p.y) / 2) * s.renderer.domElement.height];
+  },
+  actionTimes: () => sides.map((s) => (s.action ? s.action.time : null)),
+};
+
+Promise.all(DATA.sides.map((d) => parseGlb(d.glb)))
+  .then((list) => {
+    list.forEach((gltf, i) => sides.push(makeSide(DATA.sides[i], gltf)));
+    const anims = sides[0].gltf.animations;
+    anims.forEach((a, i) => el('option', { value: i, textContent: a.name || 'animation ' + i }, animMenu));
+    chooseAnimation(0);
+    state.ready = true;
+  })
+  .catch((e) => {
+    state.errors.push(String(e));
+    console.error('preview: cannot load the files:', e);
+  });

@@ -1,0 +1,142 @@
+//! `ease-gltf preview IN [OUT] -o preview.html`: the original and the eased animation side by
+//! side in one self-contained page (the page itself: `analysis::preview`).
+
+use super::common::{load_model, parse_or_exit, Common};
+use clap::Parser;
+use ease_gltf::analysis::preview::{preview_html, Bounds, Side, MAX_CHANNELS, MAX_GLB_BYTES};
+use ease_gltf::analysis::{analyze_file, AnalyzeOptions};
+use ease_gltf::gltf::write::Container;
+use ease_gltf::{ease_file, Coherence, EaseOptions, Error};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+/// Write a before/after preview page (HTML) of an easing.
+///
+/// One self-contained .html file that works from file:// with no network: three.js (MIT,
+/// bundled) plays the original (IN) and the eased animation (OUT, or IN eased here with
+/// --accel/--accels and the shared flags) side by side in sync, with their meshes, skins and
+/// materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
+/// menu, onion-skin ghosts at every frame, its path with the key poses marked, and under each
+/// view the speed graph and the spacing chart with the measured Δ per subsequence (the
+/// analysis `analyze` prints). The files are embedded as GLB, bounded by --max-bytes (refused
+/// above) and --max-channels (a subset, which the page states).
+#[derive(Parser, Debug)]
+#[command(name = "ease-gltf preview", version, long_about, max_term_width = 100)]
+struct Cli {
+    /// The original .glb or .gltf file.
+    input: PathBuf,
+
+    /// The eased file; when absent, IN is eased with the flags given (nothing is written but
+    /// the page).
+    eased: Option<PathBuf>,
+
+    /// Output .html file.
+    #[arg(short, long)]
+    output: PathBuf,
+
+    /// Δ for easing IN when no OUT is given (as the single-file command's --accel).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    accel: f64,
+
+    /// One Δ per subsequence for easing IN when no OUT is given (as the single-file command's).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    accels: Option<Vec<f64>>,
+
+    /// Retime the whole animation from this node's trajectory when easing IN (as the
+    /// single-file command's --driver).
+    #[arg(long, value_name = "NODE")]
+    driver: Option<String>,
+
+    /// Refuse files whose GLBs together exceed this many bytes (the page embeds them).
+    #[arg(long, value_name = "BYTES", default_value_t = MAX_GLB_BYTES)]
+    max_bytes: usize,
+
+    /// Offer at most this many animated nodes per file in the menu (the first ones; the page
+    /// says when it shows a subset).
+    #[arg(long, value_name = "N", default_value_t = MAX_CHANNELS)]
+    max_channels: usize,
+
+    #[command(flatten)]
+    common: Common,
+}
+
+/// The file as GLB bytes: a .glb as it is, a .gltf (with its buffers and images) packed into
+/// one GLB in `dir`; refused when the file alone holds more than `max` bytes (checked before
+/// it is read).
+fn glb_bytes(path: &Path, dir: &Path, max: usize) -> Result<Vec<u8>, Error> {
+    let too_large = |n: u64| Error::file(path, format!("too large to preview: {n} bytes, more than --max-bytes {max}"));
+    let len = std::fs::metadata(path).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))?.len();
+    if len > max as u64 {
+        return Err(too_large(len));
+    }
+    let bytes = ease_gltf::gltf::read::read_regular(path)
+        .map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))?;
+    if bytes.starts_with(b"glTF") {
+        return Ok(bytes);
+    }
+    let mut doc = ease_gltf::gltf::read::read(path).map_err(|m| Error::file(path, m))?;
+    let packed = dir.join("input.glb");
+    ease_gltf::gltf::write::write(&mut doc, &[], &packed, Container::Glb).map_err(|m| Error::file(path, m))?;
+    let len = std::fs::metadata(&packed).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))?.len();
+    if len > max as u64 {
+        return Err(too_large(len));
+    }
+    std::fs::read(&packed).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))
+}
+
+fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> {
+    Ok(EaseOptions {
+        accel: cli.accel,
+        accels: cli.accels.clone(),
+        keys: opts.keys.clone(),
+        fps: Some(opts.fps),
+        selection: opts.selection.clone(),
+        coherence: Coherence::from_flags(false, cli.driver.as_deref(), false).map_err(Error::Usage)?,
+        model: opts.model.clone(),
+        detail: Some(false),
+        ..EaseOptions::default()
+    })
+}
+
+fn run(cli: &Cli) -> Result<(), Error> {
+    if cli.output.extension().and_then(|e| e.to_str()) != Some("html") {
+        return Err(Error::Usage(format!("{}: the preview is written as .html", cli.output.display())));
+    }
+    let opts = AnalyzeOptions { model: load_model(&cli.common.model, cli.common.spacing)?, ..cli.common.options()? };
+    let dir = tempfile::tempdir().map_err(|e| Error::file(&cli.output, format!("no temporary folder: {e}")))?;
+    let (eased_path, label) = match &cli.eased {
+        Some(p) => (p.clone(), "eased"),
+        None => {
+            let p = dir.path().join("eased.glb");
+            ease_file(&cli.input, &p, &ease_options(cli, &opts)?)?;
+            (p, "eased (in memory)")
+        }
+    };
+    let first = analyze_file(&cli.input, &opts)?;
+    let mut second = analyze_file(&eased_path, &opts)?;
+    if cli.eased.is_none() {
+        second.file = format!("{} eased", first.file);
+    }
+    let (glb1, glb2) =
+        (glb_bytes(&cli.input, dir.path(), cli.max_bytes)?, glb_bytes(&eased_path, dir.path(), cli.max_bytes)?);
+    let sides =
+        [Side { label: "original", glb: &glb1, analysis: &first }, Side { label, glb: &glb2, analysis: &second }];
+    let html = preview_html(&sides, opts.fps, Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels })
+        .map_err(|m| Error::file(&cli.input, m))?;
+    ease_gltf::gltf::write::write_file(&cli.output, html.as_bytes())
+        .map_err(|e| Error::file(&cli.output, ease_gltf::gltf::read::io_reason(&e)))
+}
+
+pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
+    let cli: Cli = match parse_or_exit(args) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code() as u8)
+        }
+    }
+}

@@ -1,0 +1,70 @@
+// Drives the system Chromium (Debian's package, through playwright-core) over one page written
+// by `ease-gltf preview`, offline, and prints what it saw as one JSON line; tests/preview.rs
+// compares that with the files. Usage: node check.mjs PAGE.html SCREENSHOT.png FRAME...
+//
+// Every wait below is bounded by the page reaching a state (ready, a frame advanced), never by
+// elapsed time; the timeouts only keep a broken page from hanging the test.
+import { chromium } from 'playwright-core';
+import { pathToFileURL } from 'node:url';
+
+const [page, shot, ...frameArgs] = process.argv.slice(2);
+const executablePath = process.env.EASE_GLTF_CHROMIUM || '/usr/bin/chromium';
+const browser = await chromium.launch({
+  executablePath,
+  // WebGL without a GPU: SwiftShader, the software renderer Chromium ships
+  args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
+});
+const context = await browser.newContext({ offline: true, viewport: { width: 1320, height: 860 } });
+const url = pathToFileURL(page).href;
+const requests = [];
+const errors = [];
+context.on('request', (r) => requests.push(r.url()));
+const p = await context.newPage();
+p.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
+p.on('pageerror', (e) => errors.push(String(e)));
+await p.goto(url);
+await p.waitForFunction(() => window.preview && (window.preview.state.ready || window.preview.state.errors.length), null, { timeout: 120000 });
+const info = await p.evaluate(() => ({ ...window.preview.state }));
+const out = { url, info, readings: [], steps: [], play: null };
+
+const read = () => p.evaluate(() => {
+  const v = window.preview, n = v.state.node;
+  return {
+    frame: v.state.frame,
+    scrub: Number(document.getElementById('scrub').value),
+    times: v.actionTimes(),
+    local: [v.nodePosition(0, n), v.nodePosition(1, n)],
+    world: [v.nodeWorld(0, n), v.nodeWorld(1, n)],
+    pixel: [v.nodePixel(0, n), v.nodePixel(1, n)],
+  };
+});
+
+if (info.ready) {
+  // the scrubber: set its value as a user drags it, then read the scene
+  for (const k of frameArgs.map(Number)) {
+    await p.$eval('#scrub', (e, k) => { e.value = k; e.dispatchEvent(new Event('input')); }, k);
+    out.readings.push({ asked: k, ...(await read()) });
+  }
+  // frame stepping: the buttons, then the arrow keys
+  await p.click('#next');
+  out.steps.push(await read());
+  await p.click('#prev');
+  out.steps.push(await read());
+  await p.keyboard.press('ArrowRight');
+  out.steps.push(await read());
+  // play from frame 0 until the clock has moved 3 frames, then pause
+  await p.$eval('#scrub', (e) => { e.value = 0; e.dispatchEvent(new Event('input')); });
+  const before = await read();
+  await p.click('#play');
+  await p.waitForFunction(() => window.preview.state.frame >= 3, null, { timeout: 60000 });
+  await p.click('#play');
+  out.play = { before, after: await read(), playing: await p.evaluate(() => window.preview.state.playing) };
+  // the screenshot: the middle frame
+  const mid = Math.floor((info.frames - 1) / 2);
+  await p.$eval('#scrub', (e, k) => { e.value = k; e.dispatchEvent(new Event('input')); }, mid);
+  await p.screenshot({ path: shot, fullPage: true });
+}
+out.requests = requests.filter((r) => r !== url);
+out.errors = errors;
+console.log(JSON.stringify(out));
+await browser.close();
