@@ -52,8 +52,9 @@ fn page(input: &Path, eased: Option<&Path>, html: &Path, args: &[&str]) {
     assert!(out.status.success(), "preview failed: {}", String::from_utf8_lossy(&out.stderr));
 }
 
-/// Opens the page in Chromium; scrubs to `frames`, steps, plays; returns what it saw.
-fn browse(html: &Path, shot: &Path, frames: &[usize]) -> Value {
+/// Opens the page in Chromium (first choosing `select`, "ANIM:NODE", in the menus); scrubs to
+/// `frames`, steps, plays; returns what it saw.
+fn browse(html: &Path, shot: &Path, frames: &[usize], select: &str) -> Value {
     let script = repo().join("tests/preview/check.mjs");
     assert!(
         repo().join("tests/preview/node_modules/playwright-core").is_dir(),
@@ -65,6 +66,7 @@ fn browse(html: &Path, shot: &Path, frames: &[usize]) -> Value {
         .arg(shot)
         .args(frames.iter().map(|k| k.to_string()))
         .env("EASE_GLTF_CHROMIUM", chromium())
+        .env("EASE_GLTF_PREVIEW_SELECT", select)
         .output()
         .expect("node must be installed");
     assert!(out.status.success(), "check.mjs failed: {}", String::from_utf8_lossy(&out.stderr));
@@ -104,8 +106,8 @@ impl Truth {
 }
 
 /// The checks every page passes; returns the browser's readings.
-fn check_page(html: &Path, shot: &Path, files: [&Path; 2], mid: usize) -> Value {
-    let v = browse(html, shot, &[0, 1000, mid]);
+fn check_page(html: &Path, shot: &Path, files: [&Path; 2], mid: usize, select: &str) -> Value {
+    let v = browse(html, shot, &[0, 1000, mid], select);
     let info = &v["info"];
     assert_eq!(info["ready"], true, "the page did not load: {info}");
     assert_eq!(v["errors"], serde_json::json!([]), "console errors");
@@ -147,10 +149,10 @@ fn the_bouncing_ball_plays_where_the_files_say() {
     // eased in memory by the page's command, and the same easing written by the single-file command
     let in_memory = dir.path().join("ball.html");
     page(&ball, None, &in_memory, &["--accel", "0.3"]);
-    let v = check_page(&in_memory, &artifacts().join("bouncing_ball.png"), [&ball, &eased], 30);
+    let v = check_page(&in_memory, &artifacts().join("bouncing_ball.png"), [&ball, &eased], 30, "");
     let given = dir.path().join("given.html");
     page(&ball, Some(&eased), &given, &[]);
-    let w = check_page(&given, &dir.path().join("given.png"), [&ball, &eased], 30);
+    let w = check_page(&given, &dir.path().join("given.png"), [&ball, &eased], 30, "");
     assert_eq!(v["readings"], w["readings"], "easing in memory and reading the eased file differ");
 }
 
@@ -162,7 +164,21 @@ fn a_character_plays_where_the_files_say() {
     ease(&man, &eased, &["--accel", "-0.3", "--fps", "24"]);
     let html = dir.path().join("man.html");
     page(&man, None, &html, &["--accel", "-0.3"]);
-    check_page(&html, &artifacts().join("CesiumMan.png"), [&man, &eased], 20);
+    check_page(&html, &artifacts().join("CesiumMan.png"), [&man, &eased], 20, "");
+}
+
+#[test]
+fn the_menus_choose_the_animation_and_the_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let two = fixture("two_animations.glb");
+    let eased = dir.path().join("eased.glb");
+    ease(&two, &eased, &["--accel", "0.25", "--fps", "24"]);
+    let html = dir.path().join("two.html");
+    page(&two, None, &html, &["--accel", "0.25"]);
+    // animation 1 ("Jump"), its second animated node ("B", node 1)
+    let v = check_page(&html, &dir.path().join("two.png"), [&two, &eased], 9, "1:1");
+    assert_eq!((v["info"]["anim"].as_u64(), v["info"]["node"].as_u64()), (Some(1), Some(1)));
+    assert_eq!(v["info"]["frames"].as_u64(), Some(37), "Jump lasts 1.5 s: 37 frames at 24 fps");
 }
 
 #[test]
@@ -182,7 +198,7 @@ fn a_page_too_large_is_refused_and_a_subset_is_stated() {
     let two = fixture("hierarchy.glb");
     page(&two, None, &html, &["--max-channels", "1"]);
     let text = std::fs::read_to_string(&html).unwrap();
-    assert!(text.contains("showing the first 1 of 2 animated translation channels"));
+    assert!(text.contains("showing 1 of 2 animated translation channels"));
     // not .html: a usage error
     let out = Command::new(bin()).args(["preview".as_ref(), two.as_os_str(), "-o".as_ref(), "p.svg".as_ref()]).output();
     assert_eq!(out.unwrap().status.code(), Some(2));

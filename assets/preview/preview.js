@@ -10,7 +10,9 @@
 
 const DATA = JSON.parse(document.getElementById('data').textContent);
 const FPS = DATA.fps;
-const state = { anim: 0, node: null, frame: 0, frames: 1, playing: false, ready: false, errors: [] };
+const state = { anim: 0, node: null, frame: 0, frames: 1, playing: false, ready: false, errors: [], marks: {} };
+const mark = (what) => { state.marks[what] = Math.round(performance.now()); };
+mark('script');
 const sides = [];
 
 function el(tag, attrs, parent) {
@@ -27,8 +29,26 @@ function base64Buffer(id) {
 }
 
 function parseGlb(id) {
+  mark('decode ' + id);
   return new Promise((resolve, reject) => new THREE.GLTFLoader().parse(base64Buffer(id), '', resolve, reject));
 }
+
+// three.js binds each animation track to its node by searching the whole tree by name (a
+// 10,000-node file: 10^8 visits, seconds); index the names once per root instead. GLTFLoader
+// makes node names unique; anything not found falls back to three's own search.
+const byName = new WeakMap();
+const findNode = THREE.PropertyBinding.findNode;
+THREE.PropertyBinding.findNode = (root, name) => {
+  if (!byName.has(root)) {
+    const map = new Map();
+    root.traverse((o) => {
+      if (o.name && !map.has(o.name)) map.set(o.name, o);
+      map.set(o.uuid, o);
+    });
+    byName.set(root, map);
+  }
+  return byName.get(root).get(name) || findNode(root, name);
+};
 
 // ---- layout -------------------------------------------------------------------------------
 
@@ -77,12 +97,13 @@ function makeSide(d, gltf) {
 
 // The clip's pose at time t: the action restarted and advanced by t (LoopOnce, clamped, so the
 // last frame shows the last key rather than wrapping to the first).
+// World matrices are left to the caller: the renderer updates them for drawing, and the ghosts
+// update only the chosen node's (a 10,000-node scene would cost that many per frame).
 function pose(s, t) {
   if (s.action) {
     s.action.reset().play();
     s.mixer.setTime(Math.min(t, s.action.getClip().duration));
   }
-  s.root.updateMatrixWorld(true);
 }
 
 function chooseAnimation(i) {
@@ -138,6 +159,7 @@ function buildOverlay(s, scale) {
   const points = [];
   for (let f = 0; f < state.frames; f++) {
     pose(s, f / FPS);
+    node.updateWorldMatrix(true, useMeshes);
     const p = node.getWorldPosition(new THREE.Vector3());
     points.push(p);
     s.track.push(p);
@@ -170,6 +192,7 @@ function frameCameras() {
   const box = new THREE.Box3();
   for (const s of sides) {
     pose(s, 0);
+    s.root.updateMatrixWorld(true);
     box.expandByObject(s.root);
     for (const p of s.track) box.expandByPoint(p);
   }
@@ -340,10 +363,12 @@ window.preview = {
 
 Promise.all(DATA.sides.map((d) => parseGlb(d.glb)))
   .then((list) => {
+    mark('parsed');
     list.forEach((gltf, i) => sides.push(makeSide(DATA.sides[i], gltf)));
     const anims = sides[0].gltf.animations;
     anims.forEach((a, i) => el('option', { value: i, textContent: a.name || 'animation ' + i }, animMenu));
     chooseAnimation(0);
+    state.loadMs = performance.now(); // from navigation to ready (reported by scripts/preview-large)
     state.ready = true;
   })
   .catch((e) => {

@@ -49,6 +49,8 @@ pub struct Side<'a> {
     pub label: &'a str,
     pub glb: &'a [u8],
     pub analysis: &'a FileAnalysis,
+    /// The animated translation channels the file has (the analysis may hold only some).
+    pub channels: usize,
 }
 
 /// Rounds to 7 significant digits: f32's precision, which is all the file holds.
@@ -69,11 +71,12 @@ fn side_json(side: &Side, index: usize, max_channels: usize, notes: &mut Vec<Str
         notes.push(format!("{}: {long} channels with more than {MAX_SAMPLES} samples are not charted", side.label));
     }
     let shown: Vec<_> = a.channels.iter().filter(fits).take(max_channels).collect();
-    if a.channels.len() - long > max_channels {
+    let total = side.channels.max(a.channels.len());
+    if total > shown.len() + long {
         notes.push(format!(
-            "{}: showing the first {max_channels} of {} animated translation channels",
+            "{}: showing {} of {total} animated translation channels (--max-channels)",
             side.label,
-            a.channels.len() - long
+            shown.len()
         ));
     }
     let channels: Vec<Value> = shown

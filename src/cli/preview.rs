@@ -84,6 +84,33 @@ fn glb_bytes(path: &Path, dir: &Path, max: usize) -> Result<Vec<u8>, Error> {
     std::fs::read(&packed).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))
 }
 
+/// The analysis options for `path` that select only the nodes the menu offers (the first
+/// `max` animated nodes, in animation and channel order: analyzing every channel of a 10,000-node
+/// file costs ~5 ms each), and the number of animated translation channels there are.
+fn offered(path: &Path, opts: &AnalyzeOptions, max: usize) -> Result<(AnalyzeOptions, usize), Error> {
+    let doc = ease_gltf::gltf::read::read(path).map_err(|m| Error::file(path, m))?;
+    let plan = ease_gltf::plan::plan(&doc, &opts.selection, &Coherence::None, path)?;
+    let mut channels: Vec<(usize, usize, usize)> =
+        plan.tracks.iter().flat_map(|t| t.channels.iter().map(|&(c, n)| (t.animation, c, n))).collect();
+    channels.sort_unstable();
+    let total = channels.len();
+    if total <= max {
+        return Ok((opts.clone(), total));
+    }
+    let mut nodes: Vec<usize> = Vec::new();
+    for (_, _, n) in channels {
+        if nodes.len() == max {
+            break;
+        }
+        if !nodes.contains(&n) {
+            nodes.push(n);
+        }
+    }
+    let mut sel = opts.selection.clone();
+    sel.nodes = Some(nodes.iter().map(usize::to_string).collect());
+    Ok((AnalyzeOptions { selection: sel, ..opts.clone() }, total))
+}
+
 fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> {
     Ok(EaseOptions {
         accel: cli.accel,
@@ -112,15 +139,21 @@ fn run(cli: &Cli) -> Result<(), Error> {
             (p, "eased (in memory)")
         }
     };
-    let first = analyze_file(&cli.input, &opts)?;
-    let mut second = analyze_file(&eased_path, &opts)?;
+    let analyze = |p: &Path| -> Result<_, Error> {
+        let (o, total) = offered(p, &opts, cli.max_channels)?;
+        Ok((analyze_file(p, &o)?, total))
+    };
+    let (first, total1) = analyze(&cli.input)?;
+    let (mut second, total2) = analyze(&eased_path)?;
     if cli.eased.is_none() {
         second.file = format!("{} eased", first.file);
     }
     let (glb1, glb2) =
         (glb_bytes(&cli.input, dir.path(), cli.max_bytes)?, glb_bytes(&eased_path, dir.path(), cli.max_bytes)?);
-    let sides =
-        [Side { label: "original", glb: &glb1, analysis: &first }, Side { label, glb: &glb2, analysis: &second }];
+    let sides = [
+        Side { label: "original", glb: &glb1, analysis: &first, channels: total1 },
+        Side { label, glb: &glb2, analysis: &second, channels: total2 },
+    ];
     let html = preview_html(&sides, opts.fps, Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels })
         .map_err(|m| Error::file(&cli.input, m))?;
     ease_gltf::gltf::write::write_file(&cli.output, html.as_bytes())

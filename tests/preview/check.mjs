@@ -1,6 +1,7 @@
 // Drives the system Chromium (Debian's package, through playwright-core) over one page written
 // by `ease-gltf preview`, offline, and prints what it saw as one JSON line; tests/preview.rs
 // compares that with the files. Usage: node check.mjs PAGE.html SCREENSHOT.png FRAME...
+// EASE_GLTF_PREVIEW_SELECT=ANIM:NODE first picks an animation and a node in the menus.
 //
 // Every wait below is bounded by the page reaching a state (ready, a frame advanced), never by
 // elapsed time; the timeouts only keep a broken page from hanging the test.
@@ -24,6 +25,12 @@ p.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
 p.on('pageerror', (e) => errors.push(String(e)));
 await p.goto(url);
 await p.waitForFunction(() => window.preview && (window.preview.state.ready || window.preview.state.errors.length), null, { timeout: 120000 });
+const select = process.env.EASE_GLTF_PREVIEW_SELECT;
+if (select && (await p.evaluate(() => window.preview.state.ready))) {
+  const [anim, node] = select.split(':');
+  await p.selectOption('#anim', anim);
+  await p.selectOption('#node', node);
+}
 const info = await p.evaluate(() => ({ ...window.preview.state }));
 const out = { url, info, readings: [], steps: [], play: null };
 
