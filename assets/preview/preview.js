@@ -142,7 +142,7 @@ function channel(s) {
 // whole skeleton, so they get dots), placed by the node's world matrix at that frame.
 const MAX_MESH_GHOSTS = 240;
 
-function buildOverlay(s, scale) {
+function buildOverlay(s) {
   s.overlay.clear();
   s.track = [];
   const node = s.nodes.get(state.node);
@@ -153,7 +153,8 @@ function buildOverlay(s, scale) {
   });
   const useMeshes = meshes.length > 0 && state.frames <= MAX_MESH_GHOSTS;
   const ghostMat = new THREE.MeshBasicMaterial({ color: 0x8fb8ff, transparent: true, opacity: 0.12, depthWrite: false });
-  const dot = new THREE.SphereGeometry(scale * 0.006, 8, 6);
+  // unit spheres, scaled once the cameras frame the path (sizeMarkers)
+  const dot = new THREE.SphereGeometry(1, 8, 6);
   // dots, path and key poses are drawn over the meshes: a hip or a hand is inside the body
   const dotMat = new THREE.MeshBasicMaterial({ color: 0x8fb8ff, depthTest: false, transparent: true, opacity: 0.85 });
   const points = [];
@@ -173,16 +174,19 @@ function buildOverlay(s, scale) {
     }
     const d = new THREE.Mesh(dot, dotMat);
     d.position.copy(p);
+    d.userData.radius = 0.006;
     s.overlay.add(d);
   }
   s.overlay.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(points), new THREE.LineBasicMaterial({ color: 0xffffff, depthTest: false, transparent: true })));
   const c = channel(s);
-  const key = new THREE.SphereGeometry(scale * 0.014, 12, 8);
+  const key = new THREE.SphereGeometry(1, 12, 8);
   const keyMat = new THREE.MeshBasicMaterial({ color: 0xffc040, depthTest: false, transparent: true });
   for (const t of c ? c.key_frames : []) {
     pose(s, t);
     const k = new THREE.Mesh(key, keyMat);
+    node.updateWorldMatrix(true, false);
     k.position.copy(node.getWorldPosition(new THREE.Vector3()));
+    k.userData.radius = 0.014;
     s.overlay.add(k);
   }
 }
@@ -212,9 +216,10 @@ function frameCameras() {
 function chooseNode(n) {
   state.node = n;
   for (const s of sides) s.overlay.clear();
+  for (const s of sides) buildOverlay(s);
   const size = frameCameras();
-  for (const s of sides) buildOverlay(s, size);
-  frameCameras();
+  // dots and key poses: a fixed fraction of the view, whatever the scene's units
+  for (const s of sides) s.overlay.children.forEach((o) => o.userData.radius && o.scale.setScalar(o.userData.radius * size));
   for (const s of sides) describeDeltas(s);
   setFrame(state.frame);
 }
