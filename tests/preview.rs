@@ -24,11 +24,12 @@ fn chromium() -> PathBuf {
             }
             let system = PathBuf::from("/usr/bin/chromium");
             if !system.exists() {
-                let ok = Command::new("apt-get")
-                    .args(["install", "-y", "-qq", "chromium"])
-                    .status()
-                    .is_ok_and(|s| s.success());
-                assert!(ok && system.exists(), "chromium is missing and `apt-get install -y chromium` failed");
+                let apt = |args: &[&str]| Command::new("apt-get").args(args).status().is_ok_and(|s| s.success());
+                let ok = apt(&["update", "-qq"]) && apt(&["install", "-y", "-qq", "chromium"]);
+                assert!(
+                    ok && system.exists(),
+                    "chromium is missing and `apt-get update && apt-get install -y chromium` failed"
+                );
             }
             system
         })
