@@ -20,6 +20,7 @@ fn main() -> ExitCode {
         Some("batch") => cli::batch::main(args),
         Some("model") => cli::model::main(args),
         Some("fit") => cli::fit::main(args),
+        Some("preview") => cli::preview::main(args),
         _ => cli::ease::main(args),
     }
 }

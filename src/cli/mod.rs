@@ -9,3 +9,4 @@ pub mod ease;
 pub mod fit;
 pub mod model;
 pub mod plot;
+pub mod preview;
