@@ -183,7 +183,7 @@ const MAX_FAMILY_COEFS: usize = 17;
 
 /// [`segment_cost_free`] in the calibrated spacing: the fractions are a(p) · r_i on `grid`
 /// ([`crate::model::family`]), so with P(p) = a(p) · Σ (w_i - w̄)(r_i - r̄) and
-/// Q(p) = a(p)ᵀ gram a(p) the cost is min over p of Σ (w_i - w̄)² - P²/Q (P ≤ 0: no length).
+/// Q(p) = a(p)ᵀ G a(p) (G = Σ (r_i - r̄)(r_i - r̄)ᵀ) the cost is min over p of Σ (w_i - w̄)² - P²/Q (P ≤ 0: no length).
 /// Between nodes a(p) is Σ_m l_m a(p_m), so P is Σ_m l_m P(p_m) and Q is Σ_mn l_m l_n of the
 /// grid's node pairs: after P at the nodes (K + 1 products each), a value costs ~40 operations.
 fn family_cost(family: &Family, grid: &FamilyGrid, ws: &[f64], p_at_nodes: &mut Vec<f64>) -> f64 {
@@ -205,14 +205,8 @@ fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f
     let mut pp = [0.0; C];
     for (x, g) in ws.iter().zip(grid.centered.chunks_exact(c)) {
         let d = x - mean_w;
-        if C == c {
-            for k in 0..C {
-                pp[k] += d * g[k];
-            }
-        } else {
-            for k in 0..c {
-                pp[k] += d * g[k];
-            }
+        for (p, g) in pp.iter_mut().zip(g) {
+            *p += d * g;
         }
     }
     p_at_nodes.clear();

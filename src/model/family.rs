@@ -77,21 +77,20 @@ pub struct FamilyGrid {
     pub rows: Vec<f64>,
     /// r_i - r̄, `coefs` per sample.
     pub centered: Vec<f64>,
-    /// Σ (r_i - r̄)(r_i - r̄)ᵀ, `coefs`² (row-major).
-    pub gram: Vec<f64>,
     /// [p(lo), p(hi)] of the model's positive range (from a uniform grid of as many steps).
     pub range: (f64, f64),
     /// The nodes j with range.0 < p_j < range.1.
     pub nodes: std::ops::Range<usize>,
     /// The nodes any p of the range interpolates from (`nodes` and up to 3 more on each side).
     pub span: std::ops::Range<usize>,
-    /// a(p_j)ᵀ gram a(p_{j+d}) for j in `span` (from its start) and d = 0..3: Q(p) = a(p)ᵀ gram
-    /// a(p) of an interpolated a(p) is Σ_mn l_m l_n of these.
+    /// a(p_j)ᵀ G a(p_{j+d}) for j in `span` (from its start) and d = 0..3, with
+    /// G = Σ (r_i - r̄)(r_i - r̄)ᵀ: Q(p) = a(p)ᵀ G a(p) of an interpolated a(p) is Σ_mn l_m l_n
+    /// of these.
     pub q_pairs: Vec<[f64; 4]>,
 }
 
 impl FamilyGrid {
-    /// a(p_x)ᵀ gram a(p_y) for nodes x, y of `span` at most 3 apart.
+    /// a(p_x)ᵀ G a(p_y) for nodes x, y of `span` at most 3 apart.
     pub fn q_between(&self, x: usize, y: usize) -> f64 {
         let (lo, hi) = if x <= y { (x, y) } else { (y, x) };
         self.q_pairs[lo - self.span.start][hi - lo]
@@ -255,7 +254,7 @@ impl Family {
                 q
             })
             .collect();
-        FamilyGrid { coefs: c, rows, centered, gram, range, nodes, span, q_pairs }
+        FamilyGrid { coefs: c, rows, centered, range, nodes, span, q_pairs }
     }
 
     /// [`Family::on_grid`] for a uniform grid of `steps` steps, computed once per number of steps.
