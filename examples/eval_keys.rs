@@ -4,7 +4,7 @@
 //!
 //! ```text
 //! cargo run --release --example eval_keys -- [--count N] [--seed S] [--fps 12,24] [--noise 0,0.1,...] [--json]
-//!     [--spacing calibrated|literal] [--penalty P] [--length-penalty Q] [--min-duration S] [--floor F] [--window W] [--reach R] [--temperature T]
+//!     [--spacing calibrated|literal] [--penalty P] [--length-penalty Q] [--min-duration S] [--floor F] [--window W] [--reach R] [--temperature T] [--exhaustive]
 //! ```
 
 use ease_gltf::analysis::synth::{evaluate, table};
@@ -44,6 +44,7 @@ fn main() {
                     other => panic!("unknown spacing {other}"),
                 }
             }
+            "--exhaustive" => detect.exhaustive = true,
             "--json" => json = true,
             other => panic!("unknown argument {other} (see the source's doc comment)"),
         }

@@ -9,7 +9,7 @@
 //! ```
 //!
 //! In process, a panic is a crash (its case is saved and the run goes on); a case that runs
-//! longer than `--case-seconds` (a hang) or makes the live heap exceed `--case-mib` (a huge
+//! longer than `--case-seconds` of CPU time, or waits ten times that (a hang), or makes the live heap exceed `--case-mib` (a huge
 //! allocation) is saved by the watchdog or the allocator, which then end the process with exit
 //! code 3. The counting allocator wraps the system's; the dump writes with `libc` calls only
 //! (no allocation inside the allocator). Exit code 0: no crash, hang or huge allocation.
@@ -35,6 +35,16 @@ static CASE_PTR: AtomicPtr<u8> = AtomicPtr::new(std::ptr::null_mut());
 static CASE_LEN: AtomicUsize = AtomicUsize::new(0);
 /// Milliseconds since `EPOCH` when the current case started (0: none running).
 static CASE_START: AtomicU64 = AtomicU64::new(0);
+/// The process's CPU time (ms) when the current case started.
+static CASE_CPU_START: AtomicU64 = AtomicU64::new(0);
+
+/// CPU milliseconds this process has used (all threads; the watchdog's own are negligible).
+fn cpu_ms() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: a valid pointer to a timespec; CLOCK_PROCESS_CPUTIME_ID is always supported on Linux
+    unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    ts.tv_sec as u64 * 1000 + ts.tv_nsec as u64 / 1_000_000
+}
 static DUMP_OOM: AtomicPtr<libc::c_char> = AtomicPtr::new(std::ptr::null_mut());
 static DUMP_HANG: AtomicPtr<libc::c_char> = AtomicPtr::new(std::ptr::null_mut());
 
@@ -162,10 +172,15 @@ fn main() {
     DUMP_HANG.store(leak("hang-case"), Relaxed);
     let epoch = Instant::now();
     let case_ms = args.case_seconds * 1000;
+    // A hang is a case that uses more than --case-seconds of CPU, or that waits (blocked on a
+    // read, say) ten times that long: CPU time, because on a busy machine a niced run's wall
+    // time says more about the other processes than about the case (a 0.13 s case once took
+    // over 10 s of wall time at a load average of 13 on 2 cores).
     std::thread::spawn(move || loop {
         std::thread::sleep(Duration::from_millis(100));
         let start = CASE_START.load(Relaxed);
-        if start != 0 && (epoch.elapsed().as_millis() as u64).saturating_sub(start) > case_ms {
+        let cpu = cpu_ms().saturating_sub(CASE_CPU_START.load(Relaxed));
+        if start != 0 && (cpu > case_ms || (epoch.elapsed().as_millis() as u64).saturating_sub(start) > 10 * case_ms) {
             dump_and_exit(&DUMP_HANG, b"fuzz: a case ran longer than --case-seconds (saved as hang-case)\n");
         }
     });
@@ -193,6 +208,7 @@ fn main() {
         CASE_LEN.store(case.len(), Relaxed);
         // the bound counts the case's own allocations: what is live before it is free
         CAP.store(LIVE.load(Relaxed).saturating_add(args.case_mib << 20), Relaxed);
+        CASE_CPU_START.store(cpu_ms(), Relaxed);
         CASE_START.store((epoch.elapsed().as_millis() as u64).max(1), Relaxed);
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             harness::run_case(target, &case, &seed.dir, &mut scratch, &mut Rng(case_rng))

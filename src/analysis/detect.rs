@@ -18,9 +18,10 @@
 //! would add correlated errors of √2 σ to every step length.
 //!
 //! **[`detect_keys`]** (the method `--keys auto` uses): the segmentation minimizing
-//! Σ_j (C'_j + β_j), found exactly by dynamic programming (optimal partitioning) over every
-//! subsequence of at least `min_steps` steps, `min_duration` (0.12 s) and at most `max_duration`
-//! (4 s). C' is C with the subsequence's start arc length and length fitted too
+//! Σ_j (C'_j + β_j) by dynamic programming (optimal partitioning) over subsequences of at least
+//! `min_steps` steps, `min_duration` (0.12 s) and at most `max_duration` (4 s); with
+//! `exhaustive`, over every such subsequence (the exact optimum), by default over key-frame
+//! positions chosen first (see **Search** below). C' is C with the subsequence's start arc length and length fitted too
 //! ([`segment_cost_free`]). The penalty of a subsequence of m_j steps out of n - 1 has the shape
 //! of the modified BIC of Zhang & Siegmund (2007):
 //!
@@ -28,7 +29,24 @@
 //! β_j = σ² ( p ln n + q ln((n - 1) / m_j) ),   p = `penalty` = 1.75,  q = `length_penalty` = 1
 //! ```
 //!
-//! Cost of the search: every candidate (a, b) costs O(N) sums plus a fixed scan and
+//! **Search.** The exhaustive search tries every sample as a key-frame and every one within 4 s
+//! before it as the previous one: ~100 segment costs per sample at 24 samples/s, ~1-2 µs each,
+//! about 0.25 s per 2,400-sample channel. The default search makes ~10 times fewer (measured:
+//! 22,000 against 220,000 on 2,578 samples at 24/s) in two passes:
+//!
+//! 1. Key-frames among candidates ([`key_candidates`]): the local maxima of a change score
+//!    (a likelihood-ratio statistic of a break at the sample against one smooth piece over
+//!    ±0.2 s, [`change_scores`], O(n)), plus fillers wherever those leave more than 0.25 s.
+//! 2. Key-frames among the samples within 2 of the first pass's ([`band_around`]), each
+//!    subsequence spanning at most two of those bands: it moves a key-frame or drops one.
+//!
+//! The placement below then searches every sample within `reach` again. On the evaluation's
+//! trajectories (README) recall stays within 1.7 points of the exhaustive search's and
+//! precision within 2.8 (most rows within 1); tests compare the two. It is not exact: a
+//! key-frame that no candidate comes within 2 samples of is found only if the placement
+//! reaches it.
+//!
+//! Cost of one segment: every candidate (a, b) costs O(N) sums plus a fixed scan and
 //! golden-section search over Δ; on a uniform grid the fractions are cached per segment length,
 //! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
 //! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
@@ -100,6 +118,10 @@ pub struct DetectOptions {
     pub reach: usize,
     /// The posterior's temperature in units of σ².
     pub temperature: f64,
+    /// Search every sample as a key-frame and every earlier one within `max_duration` as the
+    /// previous one (the exact optimum, ~10 times the cost); else the two passes of the module
+    /// doc's **Search**. Default false.
+    pub exhaustive: bool,
 }
 
 impl Default for DetectOptions {
@@ -114,6 +136,7 @@ impl Default for DetectOptions {
             window: 2,
             reach: 6,
             temperature: 2.0,
+            exhaustive: false,
         }
     }
 }
@@ -624,54 +647,234 @@ pub fn detect_keys_with_noise(
     let by_steps: Vec<f64> =
         (0..n).map(|k| if k == 0 { 0.0 } else { opts.length_penalty * var * (last as f64 / k as f64).ln() }).collect();
     let mut fractions = FractionCache::new(times);
-    // best[b]: the least penalized cost of samples 0..=b ending with a key-frame at b
-    let mut best = vec![f64::INFINITY; n];
-    let mut from = vec![usize::MAX; n];
-    best[0] = 0.0;
-    // candidates for the key-frame before b, by their cost-free total: C ≥ 0 and rounding is
-    // monotone, so once that total is no better than best[b] no later candidate can win, and
-    // their costs are not computed; equal totals go to the latest a (the first one a scan from
-    // b back would have kept)
-    let mut candidates: Vec<(f64, usize)> = Vec::new();
-    for b in opts.min_steps..n {
-        candidates.clear();
-        let mut a = b - opts.min_steps;
-        loop {
-            let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
-            if best[a].is_finite() && long_enough {
-                candidates.push((best[a] + beta + by_steps[b - a], a));
-            }
-            if a == 0 || times[b] - times[a - 1] > opts.max_duration + 1e-9 {
-                break;
-            }
-            a -= 1;
-        }
-        candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
-        for &(bound, a) in &candidates {
-            if bound > best[b] || bound == best[b] && a < from[b] {
-                break;
-            }
-            let c = best[a] + fractions.cost(model, times, w, a, b) + beta + by_steps[b - a];
-            if c < best[b] || c == best[b] && a > from[b] {
-                best[b] = c;
-                from[b] = a;
-            }
-        }
-    }
-    if !best[last].is_finite() {
+    let mut dp = Partition { times, w, model, opts, beta, by_steps: &by_steps, fractions: &mut fractions };
+    let keys = if opts.exhaustive {
+        dp.optimal(&(0..n).collect::<Vec<_>>(), None)
+    } else {
+        let candidates = key_candidates(times, w, var, opts);
+        dp.optimal(&candidates, None).map(|first| {
+            let (around, band) = band_around(&first, BAND, n);
+            dp.optimal(&around, Some(&band)).unwrap_or(first)
+        })
+    };
+    let Some(mut keys) = keys else {
         return vec![0, last];
-    }
-    let mut keys = vec![last];
-    let mut b = last;
-    while b > 0 {
-        b = from[b];
-        keys.push(b);
-    }
-    keys.reverse();
+    };
     if opts.window > 0 {
         relocate(times, w, var, &by_steps, model, opts, &mut fractions, &mut keys);
     }
     keys
+}
+
+/// Half-width (samples) of the band the second pass searches around each key-frame of the first.
+const BAND: usize = 2;
+
+/// The samples within `half` of each of `keys` (ascending) and, for each, the index of the key
+/// it is near (the first one, where two bands meet; `usize::MAX` for the other samples).
+fn band_around(keys: &[usize], half: usize, n: usize) -> (Vec<usize>, Vec<usize>) {
+    let mut around = Vec::new();
+    let mut near = vec![usize::MAX; n];
+    for (j, &k) in keys.iter().enumerate() {
+        let lo = k.saturating_sub(half);
+        for (x, slot) in near.iter_mut().enumerate().take((k + half).min(n - 1) + 1).skip(lo) {
+            if *slot == usize::MAX {
+                *slot = j;
+                around.push(x);
+            }
+        }
+    }
+    (around, near)
+}
+
+/// The dynamic program of [`detect_keys_with_noise`] over one trajectory.
+struct Partition<'a> {
+    times: &'a [f64],
+    w: &'a [f64],
+    model: &'a SpeedModel,
+    opts: &'a DetectOptions,
+    beta: f64,
+    by_steps: &'a [f64],
+    fractions: &'a mut FractionCache,
+}
+
+impl Partition<'_> {
+    /// The segmentation minimizing Σ (C' + β + length term) whose key-frames are among
+    /// `positions` (ascending, the first and last samples included): `None` when no
+    /// segmentation meets the duration limits. With `band` (the first pass's key each position
+    /// is near, [`band_around`]), a subsequence spans at most two of those bands: it may move
+    /// a key-frame within its band or drop one, not reach further.
+    fn optimal(&mut self, positions: &[usize], band: Option<&[usize]>) -> Option<Vec<usize>> {
+        let (times, opts) = (self.times, self.opts);
+        let n = times.len();
+        let last = n - 1;
+        // best[b]: the least penalized cost of samples 0..=b ending with a key-frame at b
+        let mut best = vec![f64::INFINITY; n];
+        let mut from = vec![usize::MAX; n];
+        best[0] = 0.0;
+        // the starts still in play, ascending: those within `max_duration` of b
+        let mut starts: Vec<usize> = vec![0];
+        // candidates for the key-frame before b, by their cost-free total: C ≥ 0 and rounding is
+        // monotone, so once that total is no better than best[b] no later candidate can win, and
+        // their costs are not computed; equal totals go to the latest a (the first one a scan from
+        // b back would have kept)
+        let mut candidates: Vec<(f64, usize)> = Vec::new();
+        for &b in &positions[1..] {
+            if b < opts.min_steps {
+                starts.push(b);
+                continue;
+            }
+            // a start more than max_duration before b is out of reach of every later b too (the
+            // latest start, b - min_steps, is always in reach, as in a scan from b back)
+            starts.retain(|&a| a + opts.min_steps >= b || times[b] - times[a] <= opts.max_duration + 1e-9);
+            if let Some(near) = band {
+                starts.retain(|&a| near[a] + 2 >= near[b]);
+            }
+            candidates.clear();
+            for &a in starts.iter().take_while(|&&a| a + opts.min_steps <= b) {
+                let long_enough = times[b] - times[a] >= opts.min_duration - 1e-9 || a == 0 && b == last;
+                if best[a].is_finite() && long_enough {
+                    candidates.push((best[a] + self.beta + self.by_steps[b - a], a));
+                }
+            }
+            candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(y.1.cmp(&x.1)));
+            for &(bound, a) in &candidates {
+                if bound > best[b] || bound == best[b] && a < from[b] {
+                    break;
+                }
+                let c =
+                    best[a] + self.fractions.cost(self.model, times, self.w, a, b) + self.beta + self.by_steps[b - a];
+                if c < best[b] || c == best[b] && a > from[b] {
+                    best[b] = c;
+                    from[b] = a;
+                }
+            }
+            starts.push(b);
+        }
+        if !best[last].is_finite() {
+            return None;
+        }
+        let mut keys = vec![last];
+        let mut b = last;
+        while b > 0 {
+            b = from[b];
+            keys.push(b);
+        }
+        keys.reverse();
+        Some(keys)
+    }
+}
+
+/// The samples [`detect_keys_with_noise`] tries as key-frames when it does not search them all:
+/// the first and the last; each local maximum above 2σ² (over ± ~0.06 s) of the change
+/// score ([`change_scores`]), the likelihood-ratio statistic of a break at the sample against one
+/// smooth piece through the window around it; and, where those leave a gap of more than
+/// ~0.25 s, evenly spaced fillers, so that no subsequence the model could fit is out of reach.
+/// Inner key-frames are then placed by [`relocate`] among every sample within `reach`.
+pub fn key_candidates(times: &[f64], w: &[f64], var: f64, opts: &DetectOptions) -> Vec<usize> {
+    let n = times.len();
+    let last = n - 1;
+    let rate = last as f64 / (times[last] - times[0]).max(1e-12);
+    let half = ((0.2 * rate).round() as usize).max(3);
+    let radius = ((0.06 * rate).round() as usize).max(1);
+    let gap = ((0.25 * rate).round() as usize).max(2 * opts.min_steps).max(2);
+    let scores = change_scores(times, w, half);
+    let threshold = 2.0 * var;
+    let mut keys = vec![0];
+    let push = |keys: &mut Vec<usize>, k: usize| {
+        let prev = *keys.last().expect("starts with 0");
+        if k > prev {
+            let fill = (k - prev - 1) / gap;
+            for j in 1..=fill {
+                keys.push(prev + j * (k - prev) / (fill + 1));
+            }
+            keys.push(k);
+        }
+    };
+    for c in 1..last {
+        let lo = c.saturating_sub(radius);
+        let hi = (c + radius).min(last);
+        let s = scores[c];
+        let is_peak = s > threshold && (lo..=hi).all(|k| k == c || scores[k] < s || scores[k] == s && k > c);
+        if is_peak {
+            push(&mut keys, c);
+        }
+    }
+    push(&mut keys, last);
+    keys
+}
+
+/// The change score of each sample c: RSS(one cubic in t through samples c - h..=c + h) -
+/// RSS(a quadratic through c - h..=c) - RSS(a quadratic through c..=c + h), in the arc
+/// lengths w. A key-frame breaks the speed or its slope, which one smooth piece cannot follow
+/// and two can; without one the statistic is about σ² χ²(2). 0 where the window does not fit.
+/// O(n h): each fit from its window's moments in local coordinates.
+pub fn change_scores(times: &[f64], w: &[f64], h: usize) -> Vec<f64> {
+    let n = times.len();
+    let mut out = vec![0.0; n];
+    if n < 2 * h + 1 {
+        return out;
+    }
+    for c in h..n - h {
+        let scale = (times[c + h] - times[c - h]).max(1e-12) / 2.0;
+        let x = |i: usize| (times[i] - times[c]) / scale;
+        let one = poly_rss::<4>(c - h..=c + h, &x, w, w[c]);
+        let left = poly_rss::<3>(c - h..=c, &x, w, w[c]);
+        let right = poly_rss::<3>(c..=c + h, &x, w, w[c]);
+        out[c] = (one - left - right).max(0.0);
+    }
+    out
+}
+
+/// RSS of the least-squares polynomial of D coefficients in x(i) through w_i - `origin`, i in
+/// `range` (normal equations by Gaussian elimination; x within [-1, 1] keeps them well
+/// conditioned for D ≤ 4).
+fn poly_rss<const D: usize>(
+    range: std::ops::RangeInclusive<usize>,
+    x: &impl Fn(usize) -> f64,
+    w: &[f64],
+    origin: f64,
+) -> f64 {
+    let mut m = [[0.0; D]; D];
+    let mut r = [0.0; D];
+    let mut yy = 0.0;
+    for i in range {
+        let (xi, y) = (x(i), w[i] - origin);
+        let mut p = [1.0; D];
+        for k in 1..D {
+            p[k] = p[k - 1] * xi;
+        }
+        for j in 0..D {
+            r[j] += p[j] * y;
+            for k in 0..D {
+                m[j][k] += p[j] * p[k];
+            }
+        }
+        yy += y * y;
+    }
+    // solve m c = r; RSS = yy - c · r
+    let mut c = r;
+    for col in 0..D {
+        let piv = m[col][col];
+        if piv.abs() < 1e-300 {
+            return 0.0;
+        }
+        let pivot_row = m[col];
+        for row in col + 1..D {
+            let f = m[row][col] / piv;
+            for (x, p) in m[row][col..].iter_mut().zip(&pivot_row[col..]) {
+                *x -= f * p;
+            }
+            c[row] -= f * c[col];
+        }
+    }
+    for col in (0..D).rev() {
+        let mut v = c[col];
+        for k in col + 1..D {
+            v -= m[col][k] * c[k];
+        }
+        c[col] = v / m[col][col];
+    }
+    (yy - c.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>()).max(0.0)
 }
 
 /// Moves each inner key-frame in turn, its neighbours fixed, to the centre of the window of
@@ -1130,5 +1333,68 @@ mod tests {
             t.iter().map(|x| 3.0 * x + 0.2 * x * x + 0.01 * super::super::synth::gauss(&mut rng)).collect();
         let s = noise_sigma(&t, &w);
         assert!((s - 0.01).abs() < 0.0015, "{s}");
+    }
+
+    #[test]
+    fn candidates_hold_the_ends_a_sample_near_the_key_frame_and_no_long_gap() {
+        let (t, w) = two_pieces();
+        let var = (0.02 * 3.0 / 24.0f64).powi(2);
+        let c = key_candidates(&t, &w, var, &DetectOptions::default());
+        assert_eq!((c[0], *c.last().unwrap()), (0, 24));
+        assert!(c.windows(2).all(|p| p[0] < p[1]), "{c:?}");
+        assert!(c.iter().any(|&k| k.abs_diff(12) <= 1), "{c:?}");
+        // fillers every 0.25 s at most: 6 samples at 24 per second
+        assert!(c.windows(2).all(|p| p[1] - p[0] <= 6), "{c:?}");
+    }
+
+    #[test]
+    fn change_score_is_zero_on_one_cubic_and_large_at_a_break() {
+        let t: Vec<f64> = (0..40).map(|k| k as f64 / 24.0).collect();
+        let smooth: Vec<f64> = t.iter().map(|x| 1.0 + 2.0 * x - x * x * x).collect();
+        assert!(change_scores(&t, &smooth, 4).iter().all(|&s| s < 1e-20));
+        let kink: Vec<f64> =
+            t.iter().map(|&x| if x < 20.0 / 24.0 { x } else { 20.0 / 24.0 + 3.0 * (x - 20.0 / 24.0) }).collect();
+        let s = change_scores(&t, &kink, 4);
+        let top = (0..40).max_by(|&a, &b| s[a].total_cmp(&s[b])).unwrap();
+        assert_eq!(top, 20, "{s:?}");
+    }
+
+    #[test]
+    fn band_marks_the_samples_near_each_key_frame() {
+        let (around, near) = band_around(&[0, 3, 10], 2, 12);
+        assert_eq!(around, vec![0, 1, 2, 3, 4, 5, 8, 9, 10, 11]);
+        assert_eq!((near[1], near[2], near[4], near[8], near[6]), (0, 0, 1, 2, usize::MAX));
+    }
+
+    /// The two-pass search against the exhaustive one on seeded synthetic trajectories (the
+    /// evaluation's generator, another seed): about as many key-frames found, and most of them
+    /// the same samples (the README's evaluation has the full comparison).
+    #[test]
+    fn the_candidate_search_finds_what_the_exhaustive_one_finds() {
+        use super::super::synth::{generate, score, Score, SynthSpec};
+        let model = SpeedModel::default();
+        let exhaustive = DetectOptions { exhaustive: true, ..DetectOptions::default() };
+        for (fps, noise) in [(24.0, 0.0), (24.0, 0.125), (12.0, 0.125)] {
+            let mut rng = fastrand::Rng::with_seed(99);
+            let (mut fast, mut full, mut same, mut found) = (Score::default(), Score::default(), 0, 0);
+            for _ in 0..12 {
+                let s = generate(&SynthSpec { fps, noise, subsequences: 8 }, &model, &mut rng);
+                let a = detect_keys_in_positions(&s.times, &s.positions, &model, &DetectOptions::default());
+                let b = detect_keys_in_positions(&s.times, &s.positions, &model, &exhaustive);
+                fast.add(&score(&s.times, &s.keys, &a, 2));
+                full.add(&score(&s.times, &s.keys, &b, 2));
+                same += a.iter().filter(|k| b.contains(k)).count();
+                found += b.len();
+            }
+            let at = format!("{fps}/s noise {noise}");
+            assert!(fast.recall() >= full.recall() - 0.05, "{at}: recall {} vs {}", fast.recall(), full.recall());
+            assert!(
+                fast.precision() >= full.precision() - 0.05,
+                "{at}: precision {} vs {}",
+                fast.precision(),
+                full.precision()
+            );
+            assert!(same as f64 >= 0.8 * found as f64, "{at}: {same} of {found} key-frames the same");
+        }
     }
 }
