@@ -602,3 +602,78 @@ fn a_batch_takes_the_same_limit_flags_and_a_file_over_one_is_a_failed_entry() {
     let (code, err, _) = batch_with(&lib, &out, &["--max-frames", "3000", "--max-depth", "0"]);
     assert_eq!(code, 0, "{err}");
 }
+
+#[test]
+fn a_buffer_over_the_limit_is_refused_before_it_is_read_and_the_flag_raises_it() {
+    // declared larger than a GLB can hold (and than the file): the limit is said first
+    let c = edited(|j| j["buffers"][0]["byteLength"] = json!(5_000_000_000u64));
+    c.refused(
+        &[],
+        &["buffer 0 has a byteLength of 5000000000 bytes, more than the limit of 4294967296 (--max-buffer-bytes raises it)"],
+    );
+    let c = edited(|_| {});
+    c.refused(&["--max-buffer-bytes", "47"], &["buffer 0 has a byteLength of 48 bytes", "limit of 47"]);
+    assert_eq!(c.run(&["--max-buffer-bytes", "48"]).0, 0);
+}
+
+#[test]
+fn an_image_over_the_limit_is_refused_before_it_is_read_and_the_flag_raises_it() {
+    let mut j = gltf(&TIMES, "track.bin");
+    j["images"] = json!([{"uri": "wood.png"}]);
+    let c = Case::new(&j, &TIMES);
+    // a sparse file: its size is checked, its bytes are never read
+    let f = std::fs::File::create(c.asset().join("wood.png")).unwrap();
+    f.set_len((1 << 30) + 1).unwrap();
+    c.refused(
+        &[],
+        &["image 0: 'wood.png' is 1073741825 bytes, more than the limit of 1073741824 (--max-image-bytes raises it)"],
+    );
+    f.set_len(100).unwrap();
+    c.refused(&["--max-image-bytes", "99"], &["'wood.png' is 100 bytes", "limit of 99"]);
+    assert_eq!(c.run(&["--max-image-bytes", "100"]).0, 0);
+    let out = c.dir.path().join("out.gltf");
+    let o = run(&[c.input().as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref()]);
+    assert!(o.status.success(), "copied beside a .gltf: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Runs `ease-gltf <sub> <input> [extra]`; returns (exit code, stderr).
+fn subcommand(sub: &str, input: &Path, extra: &[&str]) -> (i32, String) {
+    let o = std::process::Command::new(common::bin()).arg(sub).arg(input).args(extra).output().unwrap();
+    (o.status.code().unwrap_or(-1), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+#[test]
+fn the_analysis_subcommands_and_preview_take_the_same_limits_and_frame_rule() {
+    let c = edited(|_| {});
+    let t = c.dir.path();
+    let html = t.join("p.html");
+    let svg = t.join("p.svg");
+    let html_args = ["-o", html.to_str().unwrap()];
+    let svg_args = ["-o", svg.to_str().unwrap()];
+    let cases: [(&str, &[&str]); 4] = [("analyze", &[]), ("chart", &[]), ("plot", &svg_args), ("preview", &html_args)];
+    for (sub, args) in cases {
+        let (code, err) = subcommand(sub, &c.input(), args);
+        assert_eq!(code, 0, "{sub}: {err}");
+        for (flag, line) in [
+            (
+                "--max-buffer-bytes",
+                "buffer 0 has a byteLength of 48 bytes, more than the limit of 10 (--max-buffer-bytes raises it)",
+            ),
+            ("--max-frames", "more than the limit of 10 frames per channel (--max-frames raises it)"),
+        ] {
+            let (code, err) = subcommand(sub, &c.input(), &[args, &[flag, "10"]].concat());
+            assert_eq!(code, 1, "{sub} {flag}: {err}");
+            assert_eq!(err.lines().count(), 1, "{sub}: {err}");
+            assert!(err.starts_with(&format!("error: {}: ", c.input().display())), "{sub}: {err}");
+            assert!(err.contains(line), "{sub} {flag}: {err}");
+        }
+    }
+    // a span that easing refuses is refused by the analysis too, before it is sampled
+    let times = [0.0, 1e9];
+    let c = Case::new(&gltf(&times, "track.bin"), &times);
+    for sub in ["analyze", "chart"] {
+        let (code, err) = subcommand(sub, &c.input(), &[]);
+        assert_eq!(code, 1, "{sub}: {err}");
+        assert!(err.contains("more than the limit of 1000000 frames per channel (--max-frames raises it)"), "{err}");
+    }
+}

@@ -192,11 +192,19 @@ pub struct AnalyzeOptions {
     pub fps: f64,
     pub selection: Selection,
     pub model: SpeedModel,
+    /// What the file may name and ask for, as when easing ([`crate::gltf::limits::Limits`]).
+    pub limits: crate::gltf::limits::Limits,
 }
 
 impl Default for AnalyzeOptions {
     fn default() -> Self {
-        AnalyzeOptions { keys: KeySpec::Auto, fps: 24.0, selection: Selection::default(), model: SpeedModel::default() }
+        AnalyzeOptions {
+            keys: KeySpec::Auto,
+            fps: 24.0,
+            selection: Selection::default(),
+            model: SpeedModel::default(),
+            limits: crate::gltf::limits::Limits::default(),
+        }
     }
 }
 
@@ -279,13 +287,17 @@ pub struct FileAnalysis {
 
 /// Analyzes every selected translation channel of the file at `path`.
 pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
-    let doc = crate::gltf::read::read(path).map_err(|m| crate::Error::file(path, m))?;
+    let doc = crate::gltf::read::read_limited(path, crate::gltf::read::FILE_BACKED_MIN, &opts.limits)
+        .map_err(|m| crate::Error::file(path, m))?;
     analyze_document(&doc, path, opts)
 }
 
 /// Analyzes a document read from `path` (for messages).
 pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
     let plan = crate::plan::plan(doc, &opts.selection, &crate::plan::Coherence::None, path)?;
+    // the rule easing applies, before any channel is sampled (analysis is in local space)
+    crate::pipeline::rate::check_frames(doc, &plan, opts.fps, 1, &opts.limits, false)
+        .map_err(|m| crate::Error::file(path, m))?;
     let recorded = keys::KeyFrames::recorded_in(doc);
     let mut channels = Vec::new();
     for t in &plan.tracks {

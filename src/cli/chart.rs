@@ -35,7 +35,8 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     let run = || -> Result<_, Error> {
         let opts =
             AnalyzeOptions { model: load_model(&cli.common.model, cli.common.spacing)?, ..cli.common.options()? };
-        let doc = ease_gltf::gltf::read::read(&cli.input).map_err(|m| Error::file(&cli.input, m))?;
+        let doc = ease_gltf::gltf::read::read_limited(&cli.input, ease_gltf::gltf::read::FILE_BACKED_MIN, &opts.limits)
+            .map_err(|m| Error::file(&cli.input, m))?;
         let analysis = analyze_document(&doc, &cli.input, &opts)?;
         Ok(chart_of(&analysis, &Names::of(&doc)))
     };

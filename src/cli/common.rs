@@ -40,6 +40,9 @@ pub struct Common {
 
     #[command(flatten)]
     pub spacing: SpacingFlag,
+
+    #[command(flatten)]
+    pub limits: LimitFlags,
 }
 
 impl Common {
@@ -55,6 +58,7 @@ impl Common {
                 path: self.path.choice(),
             },
             model: SpeedModel::default(),
+            limits: self.limits.limits(),
         })
     }
 }
@@ -74,6 +78,14 @@ pub struct LimitFlags {
     /// always refused).
     #[arg(long, value_name = "N", default_value_t = limits::MAX_DEPTH)]
     pub max_depth: u64,
+
+    /// Refuse a buffer whose byteLength is more than this many bytes (before it is read).
+    #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_BUFFER_BYTES)]
+    pub max_buffer_bytes: u64,
+
+    /// Refuse an external image file of more than this many bytes (before it is read).
+    #[arg(long, value_name = "BYTES", default_value_t = limits::MAX_IMAGE_BYTES)]
+    pub max_image_bytes: u64,
 }
 
 impl LimitFlags {
@@ -84,6 +96,8 @@ impl LimitFlags {
             max_frames: self.max_frames,
             max_accessor_bytes: self.max_accessor_bytes,
             max_depth: self.max_depth,
+            max_buffer_bytes: self.max_buffer_bytes,
+            max_image_bytes: self.max_image_bytes,
         }
     }
 }

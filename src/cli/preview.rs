@@ -5,6 +5,8 @@ use super::common::{load_model, parse_or_exit, Common};
 use clap::Parser;
 use ease_gltf::analysis::preview::{preview_html, Bounds, Side, MAX_CHANNELS, MAX_GLB_BYTES};
 use ease_gltf::analysis::{analyze_file, AnalyzeOptions};
+use ease_gltf::gltf::limits::Limits;
+use ease_gltf::gltf::read::{read_limited, FILE_BACKED_MIN};
 use ease_gltf::gltf::write::Container;
 use ease_gltf::{ease_file, Coherence, EaseOptions, Error};
 use std::path::{Path, PathBuf};
@@ -63,7 +65,7 @@ struct Cli {
 /// The file as GLB bytes: a .glb as it is, a .gltf (with its buffers and images) packed into
 /// one GLB in `dir`; refused when the file alone holds more than `max` bytes (checked before
 /// it is read).
-fn glb_bytes(path: &Path, dir: &Path, max: usize) -> Result<Vec<u8>, Error> {
+fn glb_bytes(path: &Path, dir: &Path, max: usize, limits: &Limits) -> Result<Vec<u8>, Error> {
     let too_large = |n: u64| Error::file(path, format!("too large to preview: {n} bytes, more than --max-bytes {max}"));
     let len = std::fs::metadata(path).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))?.len();
     if len > max as u64 {
@@ -74,7 +76,7 @@ fn glb_bytes(path: &Path, dir: &Path, max: usize) -> Result<Vec<u8>, Error> {
     if bytes.starts_with(b"glTF") {
         return Ok(bytes);
     }
-    let mut doc = ease_gltf::gltf::read::read(path).map_err(|m| Error::file(path, m))?;
+    let mut doc = read_limited(path, FILE_BACKED_MIN, limits).map_err(|m| Error::file(path, m))?;
     let packed = dir.join("input.glb");
     ease_gltf::gltf::write::write(&mut doc, &[], &packed, Container::Glb).map_err(|m| Error::file(path, m))?;
     let len = std::fs::metadata(&packed).map_err(|e| Error::file(path, ease_gltf::gltf::read::io_reason(&e)))?.len();
@@ -88,7 +90,7 @@ fn glb_bytes(path: &Path, dir: &Path, max: usize) -> Result<Vec<u8>, Error> {
 /// `max` animated nodes, in animation and channel order: analyzing every channel of a 10,000-node
 /// file costs ~5 ms each), and the number of animated translation channels there are.
 fn offered(path: &Path, opts: &AnalyzeOptions, max: usize) -> Result<(AnalyzeOptions, usize), Error> {
-    let doc = ease_gltf::gltf::read::read(path).map_err(|m| Error::file(path, m))?;
+    let doc = read_limited(path, FILE_BACKED_MIN, &opts.limits).map_err(|m| Error::file(path, m))?;
     let plan = ease_gltf::plan::plan(&doc, &opts.selection, &Coherence::None, path)?;
     let mut channels: Vec<(usize, usize, usize)> =
         plan.tracks.iter().flat_map(|t| t.channels.iter().map(|&(c, n)| (t.animation, c, n))).collect();
@@ -121,6 +123,7 @@ fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> 
         coherence: Coherence::from_flags(false, cli.driver.as_deref(), false).map_err(Error::Usage)?,
         model: opts.model.clone(),
         detail: Some(false),
+        limits: opts.limits.clone(),
         ..EaseOptions::default()
     })
 }
@@ -148,8 +151,10 @@ fn run(cli: &Cli) -> Result<(), Error> {
     if cli.eased.is_none() {
         second.file = format!("{} eased", first.file);
     }
-    let (glb1, glb2) =
-        (glb_bytes(&cli.input, dir.path(), cli.max_bytes)?, glb_bytes(&eased_path, dir.path(), cli.max_bytes)?);
+    let (glb1, glb2) = (
+        glb_bytes(&cli.input, dir.path(), cli.max_bytes, &opts.limits)?,
+        glb_bytes(&eased_path, dir.path(), cli.max_bytes, &opts.limits)?,
+    );
     let sides = [
         Side { label: "original", glb: &glb1, analysis: &first, channels: total1 },
         Side { label, glb: &glb2, analysis: &second, channels: total2 },

@@ -14,6 +14,10 @@
 //! - **Accessors without a bufferView** are zeros of the declared count (a 759-byte file may
 //!   declare 2^31 of them): the bytes they decode to are checked against
 //!   [`Limits::max_accessor_bytes`]. Accessors with a bufferView are bounded by their buffer.
+//! - **Buffers and images.** A buffer's declared `byteLength` (its GLB chunk, data URI or file)
+//!   is checked against [`Limits::max_buffer_bytes`] before it is read, and an external image's
+//!   file size against [`Limits::max_image_bytes`] (an output copies or embeds every byte of
+//!   both; images are read whole).
 
 use super::accessor::Layout;
 use std::path::{Component, Path, PathBuf};
@@ -33,6 +37,12 @@ pub struct Limits {
     /// Levels of the node hierarchy below a root (`--max-depth`). Default 10,000 (skeletons
     /// have tens to hundreds).
     pub max_depth: u64,
+    /// Bytes of one buffer, as its `byteLength` declares (`--max-buffer-bytes`). Default 4 GiB,
+    /// the most a GLB can hold.
+    pub max_buffer_bytes: u64,
+    /// Bytes of one external image file (`--max-image-bytes`). Default 1 GiB (a 16k × 16k RGBA
+    /// image uncompressed).
+    pub max_image_bytes: u64,
 }
 
 /// Default of [`Limits::max_frames`].
@@ -41,6 +51,10 @@ pub const MAX_FRAMES: u64 = 1_000_000;
 pub const MAX_ACCESSOR_BYTES: u64 = 1 << 30;
 /// Default of [`Limits::max_depth`].
 pub const MAX_DEPTH: u64 = 10_000;
+/// Default of [`Limits::max_buffer_bytes`].
+pub const MAX_BUFFER_BYTES: u64 = 1 << 32;
+/// Default of [`Limits::max_image_bytes`].
+pub const MAX_IMAGE_BYTES: u64 = 1 << 30;
 
 impl Default for Limits {
     fn default() -> Self {
@@ -49,6 +63,8 @@ impl Default for Limits {
             max_frames: MAX_FRAMES,
             max_accessor_bytes: MAX_ACCESSOR_BYTES,
             max_depth: MAX_DEPTH,
+            max_buffer_bytes: MAX_BUFFER_BYTES,
+            max_image_bytes: MAX_IMAGE_BYTES,
         }
     }
 }
@@ -131,6 +147,27 @@ pub fn check_zero_accessor(l: &Layout, index: usize, max_bytes: u64) -> Result<(
         return Err(format!(
             "accessor {index} has no bufferView and a count of {}: {bytes} bytes of values, more than the limit of {max_bytes} (--max-accessor-bytes raises it)",
             l.count
+        ));
+    }
+    Ok(())
+}
+
+/// Checks buffer `index`'s declared `byte_length` against the limit (before it is read).
+pub fn check_buffer(index: usize, byte_length: usize, max_bytes: u64) -> Result<(), String> {
+    if byte_length as u64 > max_bytes {
+        return Err(format!(
+            "buffer {index} has a byteLength of {byte_length} bytes, more than the limit of {max_bytes} (--max-buffer-bytes raises it)"
+        ));
+    }
+    Ok(())
+}
+
+/// Checks the size of image `index`'s file (`len` bytes, named `rel` in its URI) against the
+/// limit (before it is read).
+pub fn check_image(index: usize, rel: &str, len: u64, max_bytes: u64) -> Result<(), String> {
+    if len > max_bytes {
+        return Err(format!(
+            "image {index}: '{rel}' is {len} bytes, more than the limit of {max_bytes} (--max-image-bytes raises it)"
         ));
     }
     Ok(())

@@ -147,8 +147,8 @@ fn finish(
     let nodes = json.get("nodes").and_then(Value::as_array).map_or(&[][..], Vec::as_slice);
     super::scene::parents(nodes, limits.max_depth)?;
     let roots = limits::roots(base_dir, &limits.allow_roots);
-    let (buffers, sources) = load_buffers(&json, bin, base_dir, &roots, file_backed_min)?;
-    let images = resolve_images(&json, base_dir, &roots)?;
+    let (buffers, sources) = load_buffers(&json, bin, base_dir, &roots, file_backed_min, limits.max_buffer_bytes)?;
+    let images = resolve_images(&json, base_dir, &roots, limits.max_image_bytes)?;
     Ok(Document {
         json,
         buffers,
@@ -161,11 +161,12 @@ fn finish(
 }
 
 /// The file of every image with an external URI (by image index), checked as buffers' are
-/// ([`limits::resolve`]) so that a refused or missing image is the input's error.
+/// ([`limits::resolve`]) so that a refused, missing or too large image is the input's error.
 fn resolve_images(
     json: &Value,
     base_dir: &Path,
     roots: &[std::path::PathBuf],
+    max_bytes: u64,
 ) -> Result<HashMap<usize, std::path::PathBuf>, String> {
     let mut out = HashMap::new();
     for (i, img) in json.get("images").and_then(Value::as_array).into_iter().flatten().enumerate() {
@@ -173,7 +174,10 @@ fn resolve_images(
         if uri.starts_with("data:") {
             continue;
         }
-        out.insert(i, limits::resolve(base_dir, roots, uri).map_err(|e| format!("image {i}: {e}"))?);
+        let path = limits::resolve(base_dir, roots, uri).map_err(|e| format!("image {i}: {e}"))?;
+        let len = std::fs::metadata(&path).map_or(0, |m| m.len()); // unreadable: said when it is read
+        limits::check_image(i, &percent_decode(uri), len, max_bytes)?;
+        out.insert(i, path);
     }
     Ok(out)
 }
@@ -267,12 +271,14 @@ fn load_buffers(
     base_dir: &Path,
     roots: &[std::path::PathBuf],
     file_backed_min: usize,
+    max_bytes: u64,
 ) -> Result<Buffers, String> {
     let mut buffers = Vec::new();
     let mut sources = Vec::new();
     let list = json.get("buffers").and_then(Value::as_array).cloned().unwrap_or_default();
     for (i, b) in list.iter().enumerate() {
         let declared = get_usize(b, "byteLength").ok_or_else(|| format!("buffer {i} has no byteLength"))?;
+        limits::check_buffer(i, declared, max_bytes)?;
         let (bytes, source) = match b.get("uri").and_then(Value::as_str) {
             None if i == 0 => {
                 let chunk = bin.take().ok_or("buffer 0 has no uri and the file has no GLB BIN chunk")?;

@@ -184,7 +184,11 @@ fn place_images<E>(
                 super::limits::resolve(&doc.base_dir, &roots, &uri).map_err(|e| input(format!("image {i}: {e}")))?
             }
         };
+        let max = doc.limits.max_image_bytes;
         let read = || {
+            // checked when read too (an image resolved only now, or one that grew since)
+            let len = std::fs::metadata(&src).map_or(0, |m| m.len());
+            super::limits::check_image(i, &rel, len, max).map_err(input)?;
             super::read::read_regular(&src)
                 .map_err(|e| input(format!("image {i}: cannot read '{}': {}", src.display(), io_reason(&e))))
         };

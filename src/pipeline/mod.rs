@@ -13,7 +13,7 @@
 
 mod grids;
 mod hash;
-mod rate;
+pub(crate) mod rate;
 mod report;
 mod times;
 mod tracks;
