@@ -3,6 +3,37 @@
 //! Every file is first written to a temporary file beside its destination, flushed, then
 //! renamed over it; the .gltf (or .glb) itself is renamed last, so an interrupted run leaves
 //! either the old output or the new one, never a partial file.
+//!
+//! **A .glb** (or an embedded .gltf) is one file: its single rename is the commit, and a kill at
+//! any moment leaves the old file or the new one (plus, at worst, the hidden temporary sibling
+//! of [`Temp`], which `batch` removes).
+//!
+//! **A .gltf set** (.gltf + .bin files + copied images) is committed by [`commit_set`] through a
+//! journal `.NAME.ease-gltf-journal` beside the .gltf ([`journal_path`]), in these steps; what a
+//! SIGKILL after each leaves, and what the next run writing that output (single-file or
+//! `batch`, through [`recover`], before anything else) does:
+//!
+//! 1. the new files are written unnamed (or as hidden temporaries): killed here, the old set is
+//!    untouched, and there is no journal;
+//! 2. the journal (each destination, its backup name, whether it existed) is written to a
+//!    temporary, fsynced, renamed into place and its folder fsynced: killed before the rename,
+//!    no journal and the old set; after, recovery finds the journal and rolls back (nothing to
+//!    undo yet);
+//! 3. each existing destination gets a hard link under its backup name: killed here, the
+//!    destinations are still the old files; recovery puts each backup back (a no-op rename onto
+//!    the same file) and removes the backup names;
+//! 4. the new files are renamed into place, the .gltf last: killed between two renames, part of
+//!    the new set is in place; recovery renames each backup over its destination and removes
+//!    the destinations that did not exist before: the old set, whole;
+//! 5. the journal is removed, the commit point: killed before, recovery rolls back to the old
+//!    set (as in 4); after, the new set stands and there is nothing to recover;
+//! 6. the backup names are removed: a kill here leaves hidden `.NAME.ease-gltf-PID-N.tmp`
+//!    links of old files, which `batch` removes on its next run.
+//!
+//! A failure in step 4 (a folder in the way, an immutable file) rolls back in process the same
+//! way. Where hard links are not available, a replaced destination cannot be restored and keeps
+//! its new file. Paths that are not UTF-8 cannot be journaled: such a set is committed with the
+//! in-process rollback only.
 
 use super::document::{get_usize, Document, ViewBytes};
 use super::positioned::{write_all_at, Positioned};
@@ -103,6 +134,7 @@ pub fn write_with<R, E>(
     fill: impl FnOnce(&DeferredSink) -> Result<(DeferredBounds, R), E>,
 ) -> Result<(RepackStats, Vec<PathBuf>, R), WriteError<E>> {
     let output = WriteError::Output;
+    recover(path); // a run killed while committing this output left its journal
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut files = place_images(doc, path, &out_dir, container)?;
     let (stats, laid) =
@@ -629,6 +661,10 @@ fn commit<R, E>(
 /// (a folder of that name, an immutable file, a full directory), those already in place are
 /// put back as they were (the previous file restored from a hard link made before, or
 /// removed if there was none). A single file needs none of this: its rename is atomic.
+/// The module doc's steps 2-6: renames every finished file into place, the main file last, as
+/// one: when one cannot be (a folder of that name, an immutable file, a full directory), or the
+/// process is killed meanwhile, the previous set is put back ([`roll_back`]). A single file
+/// needs none of this: its rename is atomic.
 fn commit_set(temps: &mut [Temp]) -> Result<(), (PathBuf, std::io::Error)> {
     if let Some(t) = temps.iter().find(|t| t.dst.is_dir()) {
         return Err((t.dst.clone(), std::io::Error::other("a folder of that name is in the way")));
@@ -636,37 +672,105 @@ fn commit_set(temps: &mut [Temp]) -> Result<(), (PathBuf, std::io::Error)> {
     if temps.len() == 1 {
         return temps[0].commit().map_err(|e| (temps[0].dst.clone(), e));
     }
-    // the previous files, kept under hidden names until every new one is in place
-    let backups: Vec<Option<PathBuf>> = temps
+    let main = temps.last().expect("two files or more").dst.clone();
+    let entries: Vec<Entry> = temps
         .iter()
-        .map(|t| {
-            let b = temp_path(&t.dst);
-            (t.dst.is_file() && std::fs::hard_link(&t.dst, &b).is_ok()).then_some(b)
-        })
+        .map(|t| Entry { dst: t.dst.clone(), backup: temp_path(&t.dst), existed: t.dst.exists() })
         .collect();
-    let existed: Vec<bool> = temps.iter().map(|t| t.dst.exists()).collect();
+    let journal = write_journal(&main, &entries).map_err(|e| (main.clone(), e))?;
+    // the previous files, kept under hidden names until every new one is in place
+    for e in entries.iter().filter(|e| e.existed && e.dst.is_file()) {
+        let _ = std::fs::hard_link(&e.dst, &e.backup); // none on this file system: the new file stays
+    }
     let mut result = Ok(());
-    let mut done = 0;
-    for t in temps.iter_mut() {
+    for (k, t) in temps.iter_mut().enumerate() {
+        fault_point(k);
         if let Err(e) = t.commit() {
             result = Err((t.dst.clone(), e));
             break;
         }
-        done += 1;
     }
     if result.is_err() {
-        for (k, t) in temps[..done].iter().enumerate() {
-            match &backups[k] {
-                Some(b) => drop(std::fs::rename(b, &t.dst)),
-                None if !existed[k] => drop(std::fs::remove_file(&t.dst)),
-                None => {} // no hard link on this file system: the new file stays
-            }
-        }
+        roll_back(&entries);
     }
-    for b in backups.iter().flatten() {
-        let _ = std::fs::remove_file(b); // gone already when restored
+    if let Some(j) = journal {
+        let _ = std::fs::remove_file(j); // the commit point
+    }
+    for e in &entries {
+        let _ = std::fs::remove_file(&e.backup); // gone already when restored
     }
     result
+}
+
+/// Before the `k`-th rename of a set: a test-only fault point (`EASE_GLTF_TEST_ABORT_BEFORE`).
+#[cfg(test)]
+use tests::fault_point;
+#[cfg(not(test))]
+fn fault_point(_k: usize) {}
+
+/// One destination of a set being committed.
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Entry {
+    dst: PathBuf,
+    backup: PathBuf,
+    existed: bool,
+}
+
+/// `.NAME.ease-gltf-journal` beside the main file `main` of a set.
+pub fn journal_path(main: &Path) -> PathBuf {
+    let name = main.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    main.with_file_name(format!(".{name}.ease-gltf-journal"))
+}
+
+/// Writes the journal of a set durably (file and folder fsynced) before anything is renamed.
+/// `None` when a path is not UTF-8 (the set then has the in-process rollback only).
+fn write_journal(main: &Path, entries: &[Entry]) -> std::io::Result<Option<PathBuf>> {
+    if entries.iter().any(|e| e.dst.to_str().is_none() || e.backup.to_str().is_none()) {
+        return Ok(None);
+    }
+    let path = journal_path(main);
+    let text = serde_json::to_vec(entries).map_err(std::io::Error::from)?;
+    let tmp = temp_path(&path);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(&text)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, &path)
+    })();
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::File::open(dir)?.sync_all()?;
+    Ok(Some(path))
+}
+
+/// Puts a set's previous files back: each backup renamed over its destination (then its name
+/// removed: a rename onto the same file does nothing), each destination that did not exist
+/// removed.
+fn roll_back(entries: &[Entry]) {
+    for e in entries.iter().rev() {
+        if e.backup.is_file() {
+            let _ = std::fs::rename(&e.backup, &e.dst);
+            let _ = std::fs::remove_file(&e.backup);
+        } else if !e.existed {
+            let _ = std::fs::remove_file(&e.dst);
+        }
+    }
+}
+
+/// Repairs the output set `main` (its .gltf) if a run writing it was killed mid-commit: rolls it
+/// back to the previous set by its journal (module doc), then removes the journal. Returns
+/// whether there was one. Run before anything is written there.
+pub fn recover(main: &Path) -> bool {
+    let path = journal_path(main);
+    let Ok(bytes) = std::fs::read(&path) else { return false };
+    if let Ok(entries) = serde_json::from_slice::<Vec<Entry>>(&bytes) {
+        roll_back(&entries);
+    }
+    let _ = std::fs::remove_file(&path);
+    true
 }
 
 /// Byte length of the compact JSON.
@@ -745,6 +849,64 @@ fn temp_path(path: &Path) -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `EASE_GLTF_TEST_ABORT_BEFORE=K`: the process aborts before the K-th rename of a set
+    /// (a test-only fault point: a real kill mid-commit).
+    pub(super) fn fault_point(k: usize) {
+        if std::env::var("EASE_GLTF_TEST_ABORT_BEFORE").ok().and_then(|v| v.parse().ok()) == Some(k) {
+            std::process::abort();
+        }
+    }
+
+    /// The old set (a.gltf, a.bin; no a_1.bin) and a new one of three files, written unnamed.
+    fn a_set(dir: &Path) -> Vec<Temp> {
+        std::fs::write(dir.join("a.bin"), "old bin").unwrap();
+        std::fs::write(dir.join("a.gltf"), "old gltf").unwrap();
+        ["a.bin", "a_1.bin", "a.gltf"]
+            .iter()
+            .map(|n| {
+                let t = Temp::create(&dir.join(n)).unwrap();
+                write_all_at(&t.file, format!("new {n}").as_bytes(), 0).unwrap();
+                t
+            })
+            .collect()
+    }
+
+    /// Issue 17: a process killed between two renames of a set (a real abort, in a child
+    /// process running this test with the fault point set) leaves a journal; the next run
+    /// writing there puts the old set back, whole, and leaves no hidden file.
+    #[test]
+    fn a_set_killed_mid_commit_is_rolled_back_by_the_next_run() {
+        if let Some(dir) = std::env::var_os("EASE_GLTF_TEST_SET_DIR") {
+            let mut temps = a_set(Path::new(&dir));
+            let _ = commit_set(&mut temps);
+            unreachable!("the fault point aborts");
+        }
+        for k in 1..3 {
+            let d = tempfile::tempdir().unwrap();
+            let status = std::process::Command::new(std::env::current_exe().unwrap())
+                .args(["--exact", "gltf::write::tests::a_set_killed_mid_commit_is_rolled_back_by_the_next_run"])
+                .env("EASE_GLTF_TEST_SET_DIR", d.path())
+                .env("EASE_GLTF_TEST_ABORT_BEFORE", k.to_string())
+                .stderr(std::process::Stdio::null())
+                .status()
+                .unwrap();
+            assert!(!status.success(), "aborted");
+            let main = d.path().join("a.gltf");
+            assert!(journal_path(&main).exists(), "killed with its journal");
+            assert_eq!(std::fs::read(d.path().join("a.bin")).unwrap(), b"new a.bin", "part of the new set");
+            assert!(recover(&main));
+            assert_eq!(names(d.path()), ["a.bin", "a.gltf"], "{k}: no new file, backup or journal left");
+            assert_eq!(std::fs::read(d.path().join("a.bin")).unwrap(), b"old bin");
+            assert_eq!(std::fs::read(&main).unwrap(), b"old gltf");
+            assert!(!recover(&main), "nothing more to do");
+        }
+        // not killed: the new set, and nothing else
+        let d = tempfile::tempdir().unwrap();
+        commit_set(&mut a_set(d.path())).unwrap();
+        assert_eq!(names(d.path()), ["a.bin", "a.gltf", "a_1.bin"]);
+        assert_eq!(std::fs::read(d.path().join("a.gltf")).unwrap(), b"new a.gltf");
+    }
 
     /// Issue 17: when one file of a set cannot be put in place, the others are put back.
     #[cfg(target_os = "linux")]
