@@ -677,3 +677,49 @@ fn the_analysis_subcommands_and_preview_take_the_same_limits_and_frame_rule() {
         assert!(err.contains("more than the limit of 1000000 frames per channel (--max-frames raises it)"), "{err}");
     }
 }
+
+/// Every file's name below `dir`, recursively (hidden ones too), sorted.
+fn tree(dir: &Path) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.push(p.strip_prefix(dir).unwrap().display().to_string());
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+#[test]
+fn a_file_over_the_batch_time_limit_is_a_failed_entry_and_leaves_its_previous_output() {
+    let t = tempfile::tempdir().unwrap();
+    let lib = library(t.path());
+    // b/ is 11 hours long at 24 fps, 960,001 frames: within --max-frames, slow to bake
+    let long = [0.0, 20_000.0, 40_000.0];
+    std::fs::write(lib.join("b/long.bin"), track_bytes(&long)).unwrap();
+    std::fs::write(lib.join("b/scene.gltf"), serde_json::to_vec(&gltf(&long, "long.bin")).unwrap()).unwrap();
+    let out = t.path().join("out");
+    // each file in a child process, well within the limit: the outcomes are the in-process ones
+    let (code, err, lines) = batch_with(&lib, &out, &["--file-timeout", "600"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(lines.iter().all(|l| l["status"] == "eased" && l["channels"] == 1), "{lines:?}");
+    let before = tree(&out);
+    assert_eq!(before, ["a/scene.bin", "a/scene.gltf", "b/scene.bin", "b/scene.gltf"]);
+    let old = std::fs::read(out.join("b/scene.bin")).unwrap();
+    // changed, then given far less time than it needs
+    std::fs::write(lib.join("b/scene.gltf"), serde_json::to_vec(&gltf(&long, "long.bin")).unwrap()).unwrap();
+    let (code, err, lines) = batch_with(&lib, &out, &["--file-timeout", "0.05", "--accel", "0.2"]);
+    assert_eq!(code, 1, "{err}");
+    let b = lines.iter().find(|l| l["input"].as_str().unwrap().contains("/b/")).unwrap();
+    assert_eq!(b["status"], "failed");
+    let msg = b["error"].as_str().unwrap();
+    assert!(msg.ends_with("scene.gltf: took longer than --file-timeout 0.05 s"), "{msg}");
+    assert_eq!(tree(&out), before, "no partial output, no temporary file");
+    assert_eq!(std::fs::read(out.join("b/scene.bin")).unwrap(), old, "the previous output stands");
+}

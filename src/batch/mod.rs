@@ -13,6 +13,7 @@
 //! pass per group of nodes (the intermediate results in a temporary folder, the last pass
 //! writing the output).
 
+pub mod child;
 pub mod config;
 pub mod discover;
 pub mod outline;
@@ -29,7 +30,7 @@ pub use stamp::Stamp;
 use crate::gltf::read::io_reason;
 use crate::{ease_file, ease_read, Error, Report};
 use outline::Outline;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};
@@ -51,17 +52,23 @@ pub struct Batch {
     /// Bounds on what each file may ask for (`--max-frames` ...); its URIs may name files
     /// below the library's root.
     pub limits: crate::gltf::limits::Limits,
+    /// `--file-timeout`: each file eased in a child process ([`child`]).
+    pub child: Option<child::ChildRun>,
     /// Images being written beside .gltf outputs (two files may share one).
     locks: PathLocks,
 }
 
+/// The multi-pass folders' prefix, followed by the process id (removed after a killed child).
+pub const PASS_DIR_PREFIX: &str = "ease-gltf-batch-";
+
 /// The result for one file: one line of the JSON Lines report.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct FileOutcome {
     pub input: String,
     pub output: String,
     /// "eased", "skipped" (up to date), "excluded" (a config rule says `skip`), "failed".
-    pub status: &'static str,
+    #[serde(deserialize_with = "status_of")]
+    pub status: Static,
     /// The error (failed), or why nothing was done (skipped, excluded).
     pub error: Option<String>,
     pub reason: Option<String>,
@@ -84,11 +91,37 @@ pub struct FileOutcome {
     pub seconds: f64,
     pub input_sha256: Option<String>,
     pub options_sha256: Option<String>,
-    pub version: &'static str,
+    #[serde(deserialize_with = "version_of")]
+    pub version: Static,
+}
+
+/// A `&'static str` (named, so that serde's derive does not borrow it from the input).
+pub type Static = &'static str;
+
+impl FileOutcome {
+    /// The outcome a child process printed ([`child`]); `None` if it is not one.
+    pub fn from_json(v: &Value) -> Option<FileOutcome> {
+        serde_json::from_value(v.clone()).ok()
+    }
+}
+
+fn status_of<'de, D: serde::Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    let s = String::deserialize(d)?;
+    ["eased", "skipped", "excluded", "failed"]
+        .into_iter()
+        .find(|k| *k == s)
+        .ok_or_else(|| serde::de::Error::custom(format!("unknown status {s}")))
+}
+
+fn version_of<'de, D: serde::Deserializer<'de>>(d: D) -> Result<&'static str, D::Error> {
+    let s = String::deserialize(d)?;
+    (s == env!("CARGO_PKG_VERSION"))
+        .then_some(env!("CARGO_PKG_VERSION"))
+        .ok_or_else(|| serde::de::Error::custom(format!("another version {s}")))
 }
 
 /// Minimum, mean and maximum of some values.
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Stats {
     pub n: usize,
     pub min: f64,
@@ -104,7 +137,7 @@ impl Stats {
 
 /// Δ statistics of a file's retimed subsequences. Subsequences without a measure (still, or
 /// fewer than 3 samples) count in `unmeasured` only.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct DeltaStats {
     pub requested: Option<Stats>,
     pub measured: Option<Stats>,
@@ -193,7 +226,16 @@ fn node_ref(names: &[Option<&str>], i: usize) -> String {
 impl Batch {
     /// A batch with these command-line options and config.
     pub fn new(base: Settings, nodes: Option<NodePatterns>, config: Config, models: Models, force: bool) -> Self {
-        Batch { base, nodes, config, models, force, limits: Default::default(), locks: PathLocks::default() }
+        Batch {
+            base,
+            nodes,
+            config,
+            models,
+            force,
+            limits: Default::default(),
+            child: None,
+            locks: PathLocks::default(),
+        }
     }
 
     /// Checks every option set the batch can produce (the command line's, and each rule's laid
@@ -285,6 +327,15 @@ impl Batch {
             options_sha256: None,
             version: env!("CARGO_PKG_VERSION"),
         };
+        if let Some(child) = self.child.as_ref().filter(|_| job.unreadable.is_none()) {
+            let failed = |why: String| FileOutcome {
+                error: Some(format!("{}: {why}", job.input.display())),
+                exit_code: 1,
+                seconds: t0.elapsed().as_secs_f64(),
+                ..out.clone()
+            };
+            return child.run(job, failed);
+        }
         let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.process_inner(job, &mut out)));
         match result {
             Ok(Ok(())) => {}
@@ -377,7 +428,7 @@ impl Batch {
         let temp = if last > 0 {
             Some(
                 tempfile::Builder::new()
-                    .prefix("ease-gltf-batch-")
+                    .prefix(&format!("{PASS_DIR_PREFIX}{}-", std::process::id()))
                     .tempdir()
                     .map_err(|e| Error::file(&job.output, format!("cannot make a temporary folder: {e}")))?,
             )

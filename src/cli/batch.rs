@@ -3,6 +3,7 @@
 
 use super::common::{LimitFlags, PathArg, SpaceArg, WarpArg};
 use clap::Parser;
+use ease_gltf::batch::child::ChildRun;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
 use ease_gltf::{Error, KeySpec};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
@@ -124,6 +125,24 @@ struct Cli {
     /// No progress bar and no summary; failures are still printed.
     #[arg(short, long)]
     quiet: bool,
+
+    /// Give each file at most this many seconds (wall time): each file is then eased in a
+    /// process of its own, killed past the limit, and a file that takes longer, or whose
+    /// process aborts (out of memory, a crash), is a failed entry ("took longer than
+    /// --file-timeout 30 s") while the batch goes on; a killed file leaves its previous output,
+    /// no part of a new one. Costs one process start per file (see docs/CLI.md).
+    #[arg(long, value_name = "SECONDS")]
+    file_timeout: Option<f64>,
+
+    /// (internal) The one job a --file-timeout child eases.
+    #[arg(long, hide = true, requires_all = ["child_output", "child_root", "child_rel"])]
+    child_input: Option<PathBuf>,
+    #[arg(long, hide = true)]
+    child_output: Option<PathBuf>,
+    #[arg(long, hide = true)]
+    child_root: Option<PathBuf>,
+    #[arg(long, hide = true)]
+    child_rel: Option<String>,
 }
 
 fn keys(text: &str) -> Result<KeySpec, Error> {
@@ -227,10 +246,12 @@ fn summary(outcomes: &[FileOutcome], total: usize, elapsed: f64, jobs: usize, st
 }
 
 /// Removes temporary files a killed run left beside this run's outputs (`.NAME.ease-gltf-PID-N.tmp`
-/// for an output NAME or its `.bin` files); only this run (this shard) writes those outputs.
+/// for an output NAME or its `.bin` files), after rolling back a set it was committing (its
+/// backups are such files); only this run (this shard) writes those outputs.
 fn remove_leftovers(jobs: &[Job]) -> usize {
     let mut by_dir: std::collections::HashMap<&Path, Vec<String>> = Default::default();
     for j in jobs {
+        ease_gltf::gltf::write::recover(&j.output);
         let dir = j.output.parent().unwrap_or(Path::new(""));
         let name = j.output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
         let stem = j.output.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
@@ -269,11 +290,11 @@ fn remove_leftovers(jobs: &[Job]) -> usize {
 
 /// Runs the batch command on the process arguments (`ease-gltf batch ...`).
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
-    let cli: Cli = match super::common::parse_or_exit(args) {
+    let cli: Cli = match super::common::parse_or_exit(args.clone()) {
         Ok(c) => c,
         Err(code) => return code,
     };
-    match run(&cli) {
+    match run(&cli, &args) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e}");
@@ -282,8 +303,37 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     }
 }
 
-fn run(cli: &Cli) -> Result<ExitCode, Error> {
-    let batch = batch(cli)?;
+/// Eases the one job a `--file-timeout` parent gave and prints its outcome as one JSON line.
+fn run_child(batch: &Batch, cli: &Cli, input: &Path) -> ExitCode {
+    let job = Job {
+        input: input.to_path_buf(),
+        rel: cli.child_rel.clone().unwrap_or_default(),
+        output: cli.child_output.clone().unwrap_or_default(),
+        root: cli.child_root.clone().unwrap_or_default(),
+        unreadable: None,
+    };
+    println!("{}", report_line(&batch.process(&job)));
+    ExitCode::SUCCESS
+}
+
+/// The `--file-timeout` children: the binary with this batch's arguments (`args`, the process's).
+fn child_run(cli: &Cli, args: &[std::ffi::OsString]) -> Result<Option<ChildRun>, Error> {
+    let Some(s) = cli.file_timeout else { return Ok(None) };
+    let timeout = Duration::try_from_secs_f64(s)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .ok_or_else(|| Error::Usage(format!("--file-timeout {s}: must be a positive number of seconds")))?;
+    let exe =
+        std::env::current_exe().map_err(|e| Error::Usage(format!("--file-timeout: cannot find the binary: {e}")))?;
+    Ok(Some(ChildRun { exe, args: args.iter().skip(1).cloned().collect(), timeout }))
+}
+
+fn run(cli: &Cli, args: &[std::ffi::OsString]) -> Result<ExitCode, Error> {
+    let mut batch = batch(cli)?;
+    if let Some(input) = &cli.child_input {
+        return Ok(run_child(&batch, cli, input));
+    }
+    batch.child = child_run(cli, args)?;
     let mut jobs = discover(&cli.inputs, &cli.output)?;
     let found = jobs.len();
     if let Some(shard) = cli.shard {
