@@ -228,10 +228,11 @@ pub fn plan(doc: &Document, sel: &Selection, coherence: &Coherence, file: &std::
         None => None,
         Some(list) => {
             let nodes = NameList::of(doc, "nodes");
+            // a node the file lacks is the file's property, as for --driver (exit 1)
             let find = |n: &String| {
-                nodes.find(n).ok_or_else(|| {
-                    Error::Usage(format!("{}: no node '{n}' (nodes: {})", file.display(), nodes.listing()))
-                })
+                nodes
+                    .find(n)
+                    .ok_or_else(|| Error::file(file, format!("--nodes: no node '{n}' (nodes: {})", nodes.listing())))
             };
             Some(list.iter().map(find).collect::<Result<_, _>>()?)
         }

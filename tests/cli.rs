@@ -456,8 +456,11 @@ fn per_subsequence_accels_and_selection() {
         "--nodes".as_ref(),
         "Nobody".as_ref(),
     ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("no node 'Nobody'"));
+    // the file's property, as for --driver: exit 1, one line naming the file
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.starts_with(&format!("error: {}: --nodes: no node 'Nobody' (nodes: ", input.display())), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(!dir.path().join("x.glb").exists());
 }
 
