@@ -1,7 +1,7 @@
 //! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
 //! progress bar, JSON Lines report, summary, exit code).
 
-use super::common::{LimitFlags, PathArg, SpaceArg, WarpArg};
+use super::common::{AccelFlags, CoherenceFlags, LimitFlags, PathArg};
 use clap::Parser;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
 use ease_gltf::{Error, KeySpec};
@@ -36,13 +36,8 @@ struct Cli {
     #[arg(short, long, value_name = "OUT_DIR")]
     output: PathBuf,
 
-    /// Δ of every subsequence (see `ease-gltf --help`); default 0.
-    #[arg(long, allow_negative_numbers = true)]
-    accel: Option<f64>,
-
-    /// One Δ per subsequence, comma-separated; the count must match every retimed channel.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    accels: Option<Vec<f64>>,
+    #[command(flatten)]
+    ease: AccelFlags,
 
     /// Speed key-frames: `input`, times in seconds (comma-separated), or @FILE holding the times
     /// (separated by commas, spaces or new lines).
@@ -72,17 +67,8 @@ struct Cli {
     #[arg(long, value_enum)]
     path: Option<PathArg>,
 
-    /// What follows an eased translation: `node` or `none` (see `ease-gltf --help`).
-    #[arg(long, value_enum)]
-    warp: Option<WarpArg>,
-
-    /// Retime each whole animation from this node's trajectory (see `ease-gltf --help`).
-    #[arg(long, value_name = "NODE")]
-    driver: Option<String>,
-
-    /// Where the driver's trajectory is measured: `local` or `world` (needs --driver).
-    #[arg(long, value_enum)]
-    space: Option<SpaceArg>,
+    #[command(flatten)]
+    coherence: CoherenceFlags,
 
     /// Coefficient table (JSON, as for the single-file command).
     #[arg(long)]
@@ -145,17 +131,17 @@ fn batch(cli: &Cli) -> Result<Batch, Error> {
         models.load(m)?;
     }
     let base = Settings {
-        accel: cli.accel,
-        accels: cli.accels.clone(),
+        accel: Some(cli.ease.accel),
+        accels: cli.ease.accels.clone(),
         keys: cli.keys.as_deref().map(keys).transpose()?,
         fps: cli.fps,
         on: cli.on,
         animation: cli.animation.clone(),
         model: cli.model.clone(),
         embed: cli.embed.then_some(true),
-        warp_none: cli.warp.map(|w| w == WarpArg::None),
-        driver: cli.driver.clone(),
-        world: cli.space.map(|s| s == SpaceArg::World),
+        warp_none: Some(cli.coherence.warp_none()),
+        driver: cli.coherence.driver.clone(),
+        world: Some(cli.coherence.world()),
         skip: None,
         path: cli.path.map(PathArg::choice),
     };

@@ -1,4 +1,6 @@
-//! Flags shared by the analysis subcommands (analyze, chart, plot).
+//! Flags shared by subcommands: the analysis ones (analyze, chart, plot, preview), and the
+//! easing flags of the single-file command that batch and preview take too (each documented
+//! once, here).
 
 use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
@@ -6,7 +8,7 @@ use ease_gltf::gltf::limits::{self, Limits};
 use ease_gltf::model::Spacing;
 use ease_gltf::options::check_fps;
 use ease_gltf::plan::{PathChoice, Selection};
-use ease_gltf::{Error, KeySpec, SpeedModel};
+use ease_gltf::{Coherence, Error, KeySpec, SpeedModel};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -56,6 +58,64 @@ impl Common {
             },
             model: SpeedModel::default(),
         })
+    }
+}
+
+/// Δ for every subsequence or one per subsequence: the single-file command's, batch's and
+/// preview's.
+#[derive(Args, Debug, Clone)]
+pub struct AccelFlags {
+    /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
+    /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
+    /// [-0.682, 0.693]. The Δ measured in the result is the Δ asked for (see --spacing); the
+    /// report shows both.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub accel: f64,
+
+    /// One Δ per subsequence, in time order, comma-separated (e.g. 0.3,-0.2); its count must match
+    /// the subsequences of every retimed channel. Overrides --accel.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub accels: Option<Vec<f64>>,
+}
+
+/// What follows the eased path (--warp, --driver, --space): the single-file command's, batch's
+/// and preview's.
+#[derive(Args, Debug, Clone)]
+pub struct CoherenceFlags {
+    /// What follows an eased translation: `node` (its node's rotation, scale and morph weights
+    /// are resampled through the time warp τ, so they stay in step with the position) or `none`
+    /// (the translation alone).
+    #[arg(long, value_enum, default_value_t = WarpArg::Node)]
+    pub warp: WarpArg,
+
+    /// Retime the whole animation from one node's trajectory (a character's root or hips,
+    /// name or index): its translation is eased and every channel of the animation (all
+    /// nodes, all paths, morph weights, KHR_animation_pointer) follows its τ. STEP channels
+    /// stay STEP, their keys moved through τ.
+    #[arg(long, value_name = "NODE")]
+    pub driver: Option<String>,
+
+    /// Where the driver's trajectory is measured: `local` (its translation channel) or
+    /// `world` (its world position, with every ancestor's animation composed: for hands,
+    /// feet, a head). Needs --driver.
+    #[arg(long, value_enum, default_value_t = SpaceArg::Local)]
+    pub space: SpaceArg,
+}
+
+impl CoherenceFlags {
+    /// `--warp none`.
+    pub fn warp_none(&self) -> bool {
+        self.warp == WarpArg::None
+    }
+
+    /// `--space world`.
+    pub fn world(&self) -> bool {
+        self.space == SpaceArg::World
+    }
+
+    /// The coherence these flags ask for (a usage error for contradictory ones).
+    pub fn coherence(&self) -> Result<Coherence, Error> {
+        Coherence::from_flags(self.warp_none(), self.driver.as_deref(), self.world()).map_err(Error::Usage)
     }
 }
 

@@ -1,10 +1,10 @@
 //! `ease-gltf INPUT -o OUTPUT`: ease one file (flags → options → report / exit code).
 
-use super::common::{load_model, LimitFlags, PathArg, SpaceArg, SpacingFlag, WarpArg};
+use super::common::{load_model, AccelFlags, CoherenceFlags, LimitFlags, PathArg, SpacingFlag};
 use clap::Parser;
 use ease_gltf::gltf::limits::Limits;
 use ease_gltf::plan::Selection;
-use ease_gltf::{ease_file, Coherence, EaseOptions, Error, KeySpec};
+use ease_gltf::{ease_file, EaseOptions, Error, KeySpec};
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,17 +36,8 @@ struct Cli {
     #[arg(short, long)]
     output: PathBuf,
 
-    /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
-    /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
-    /// [-0.682, 0.693]. The Δ measured in the result is the Δ asked for (see --spacing); the
-    /// report shows both.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    accel: f64,
-
-    /// One Δ per subsequence, in time order, comma-separated (e.g. 0.3,-0.2); its count must match
-    /// the subsequences of every retimed channel. Overrides --accel.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    accels: Option<Vec<f64>>,
+    #[command(flatten)]
+    ease: AccelFlags,
 
     /// Speed key-frames: `auto` (those an earlier easing recorded in the file, else found in the
     /// motion of channels whose keys are one frame apart, as in a baked animation, else every
@@ -87,24 +78,8 @@ struct Cli {
     #[arg(long, value_enum, default_value_t = PathArg::Auto)]
     path: PathArg,
 
-    /// What follows an eased translation: `node` (its node's rotation, scale and morph weights
-    /// are resampled through the time warp τ, so they stay in step with the position) or `none`
-    /// (the translation alone).
-    #[arg(long, value_enum, default_value_t = WarpArg::Node)]
-    warp: WarpArg,
-
-    /// Retime the whole animation from one node's trajectory (a character's root or hips,
-    /// name or index): its translation is eased and every channel of the animation (all
-    /// nodes, all paths, morph weights, KHR_animation_pointer) follows its τ. STEP channels
-    /// stay STEP, their keys moved through τ.
-    #[arg(long, value_name = "NODE")]
-    driver: Option<String>,
-
-    /// Where the driver's trajectory is measured: `local` (its translation channel) or
-    /// `world` (its world position, with every ancestor's animation composed: for hands,
-    /// feet, a head). Needs --driver.
-    #[arg(long, value_enum, default_value_t = SpaceArg::Local)]
-    space: SpaceArg,
+    #[command(flatten)]
+    coherence: CoherenceFlags,
 
     /// Coefficient table (JSON, in the form of the built-in one: 4 rows of polynomial
     /// coefficients d1..d4, optional thresholds).
@@ -147,11 +122,6 @@ struct Cli {
     quiet: bool,
 }
 
-fn coherence(cli: &Cli) -> Result<Coherence, Error> {
-    Coherence::from_flags(cli.warp == WarpArg::None, cli.driver.as_deref(), cli.space == SpaceArg::World)
-        .map_err(Error::Usage)
-}
-
 fn limits(cli: &Cli) -> Result<Limits, Error> {
     for dir in &cli.allow_root {
         if !dir.is_dir() {
@@ -176,13 +146,13 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
         }
     };
     Ok(EaseOptions {
-        accel: cli.accel,
-        accels: cli.accels.clone(),
+        accel: cli.ease.accel,
+        accels: cli.ease.accels.clone(),
         keys: KeySpec::parse(&cli.keys).map_err(Error::Usage)?,
         fps: cli.fps,
         on: cli.on,
         selection: Selection { nodes: cli.nodes.clone(), animation: cli.animation.clone(), path: cli.path.choice() },
-        coherence: coherence(cli)?,
+        coherence: cli.coherence.coherence()?,
         model,
         embed: cli.embed,
         in_place: cli.in_place,

@@ -1,7 +1,7 @@
 //! `ease-gltf preview IN [OUT] -o preview.html`: the original and the eased animation side by
 //! side in one self-contained page (the page itself: `analysis::preview`).
 
-use super::common::{load_model, parse_or_exit, Common};
+use super::common::{load_model, parse_or_exit, AccelFlags, CoherenceFlags, Common};
 use clap::Parser;
 use ease_gltf::analysis::preview::{preview_html, Bounds, Side, MAX_CHANNELS, MAX_GLB_BYTES};
 use ease_gltf::analysis::{analyze_file, AnalyzeOptions};
@@ -14,8 +14,8 @@ use std::process::ExitCode;
 ///
 /// One self-contained .html file that works from file:// with no network: three.js (MIT,
 /// bundled) plays the original (IN) and the eased animation (OUT, or IN eased here with
-/// --accel/--accels and the shared flags) side by side in sync, with their meshes, skins and
-/// materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
+/// --accel/--accels, --warp/--driver/--space and the shared flags) side by side in sync, with
+/// their meshes, skins and materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
 /// menu, onion-skin ghosts at every frame, its path with the key poses marked, and under each
 /// view the speed graph and the spacing chart with the measured Δ per subsequence (the
 /// analysis `analyze` prints). The files are embedded as GLB, bounded by --max-bytes (refused
@@ -34,18 +34,11 @@ struct Cli {
     #[arg(short, long)]
     output: PathBuf,
 
-    /// Δ for easing IN when no OUT is given (as the single-file command's --accel).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    accel: f64,
+    #[command(flatten)]
+    ease: AccelFlags,
 
-    /// One Δ per subsequence for easing IN when no OUT is given (as the single-file command's).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    accels: Option<Vec<f64>>,
-
-    /// Retime the whole animation from this node's trajectory when easing IN (as the
-    /// single-file command's --driver).
-    #[arg(long, value_name = "NODE")]
-    driver: Option<String>,
+    #[command(flatten)]
+    coherence: CoherenceFlags,
 
     /// Refuse files whose GLBs together exceed this many bytes (the page embeds them).
     #[arg(long, value_name = "BYTES", default_value_t = MAX_GLB_BYTES)]
@@ -113,12 +106,12 @@ fn offered(path: &Path, opts: &AnalyzeOptions, max: usize) -> Result<(AnalyzeOpt
 
 fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> {
     Ok(EaseOptions {
-        accel: cli.accel,
-        accels: cli.accels.clone(),
+        accel: cli.ease.accel,
+        accels: cli.ease.accels.clone(),
         keys: opts.keys.clone(),
         fps: Some(opts.fps),
         selection: opts.selection.clone(),
-        coherence: Coherence::from_flags(false, cli.driver.as_deref(), false).map_err(Error::Usage)?,
+        coherence: cli.coherence.coherence()?,
         model: opts.model.clone(),
         detail: Some(false),
         ..EaseOptions::default()
