@@ -1,7 +1,9 @@
 //! `ease-gltf preview` in a real browser: Debian's Chromium, driven by playwright-core
 //! (tests/preview/check.mjs), opens the page offline and reads the scene back. The positions it
-//! reads are compared with the files as the independent `gltf` crate reads them. Screenshots
-//! are kept in target/preview-artifacts/.
+//! reads are compared with the files as the independent `gltf` crate reads them, and where the
+//! page draws the node (a picking render: that node alone, flat magenta) with where the file
+//! puts it, projected through the page's camera. Screenshots and picking renders are kept in
+//! target/preview-artifacts/.
 
 mod common;
 
@@ -141,6 +143,93 @@ fn check_page(html: &Path, shot: &Path, files: [&Path; 2], mid: usize, select: &
     v
 }
 
+/// The world matrix of `node`'s parent in `file`, from the nodes' static transforms (column-major),
+/// asserting that no ancestor is animated in `anim` (so the file's translation alone places it).
+fn parent_world(file: &Path, anim: usize, node: usize) -> [f64; 16] {
+    let doc = gltf::Gltf::open(file).unwrap();
+    let parent_of = |n: usize| doc.nodes().find(|p| p.children().any(|c| c.index() == n));
+    let animated: Vec<usize> =
+        doc.animations().nth(anim).unwrap().channels().map(|c| c.target().node().index()).collect();
+    let mut m = [1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+    let mut up = parent_of(node);
+    while let Some(p) = up {
+        assert!(!animated.contains(&p.index()), "node {node}: its ancestor {} is animated", p.index());
+        let a = p.transform().matrix();
+        let pm: Vec<f64> = a.iter().flatten().map(|&x| x as f64).collect();
+        m = mul(&pm, &m);
+        up = parent_of(p.index());
+    }
+    m
+}
+
+/// Column-major 4 × 4 product a · b.
+fn mul(a: &[f64], b: &[f64]) -> [f64; 16] {
+    let mut m = [0.0; 16];
+    for c in 0..4 {
+        for r in 0..4 {
+            m[c * 4 + r] = (0..4).map(|k| a[k * 4 + r] * b[c * 4 + k]).sum();
+        }
+    }
+    m
+}
+
+/// Column-major m · (p, 1).
+fn apply(m: &[f64], p: [f64; 3]) -> [f64; 4] {
+    let mut v = [0.0; 4];
+    for (r, out) in v.iter_mut().enumerate() {
+        *out = m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r];
+    }
+    v
+}
+
+/// The centroid (pixel centres at i + 0.5) of the magenta pixels of a picking render, weighted
+/// by coverage (the edges are antialiased on black), and how many pixels it covers.
+fn drawn_centroid(png: &Path) -> ([f64; 2], f64) {
+    let bytes = std::fs::read(png).unwrap();
+    let img = resvg::tiny_skia::Pixmap::decode_png(&bytes).unwrap_or_else(|e| panic!("{}: {e}", png.display()));
+    let (w, mut sum, mut sx, mut sy) = (img.width() as usize, 0.0, 0.0, 0.0);
+    for (i, p) in img.pixels().iter().enumerate() {
+        assert!(p.green() < 8, "{}: a pixel that is not magenta on black: {p:?}", png.display());
+        let a = p.red() as f64 / 255.0;
+        sum += a;
+        sx += a * ((i % w) as f64 + 0.5);
+        sy += a * ((i / w) as f64 + 0.5);
+    }
+    assert!(sum > 20.0, "{}: the node is not drawn ({sum} pixels)", png.display());
+    ([sx / sum, sy / sum], sum)
+}
+
+/// At the frame the picking renders were made, each side's node is drawn where its file puts it:
+/// the file's translation (`gltf` crate) through the page's own camera matrices, against the
+/// centroid of the node's pixels, within a pixel. Returns the distances (px) and how far apart
+/// the two files put the node there (px).
+fn assert_drawn_where_files_say(v: &Value, files: [&Path; 2]) -> ([f64; 2], f64) {
+    let (anim, node) = (v["info"]["anim"].as_u64().unwrap() as usize, v["info"]["node"].as_u64().unwrap() as usize);
+    let k = v["pick"]["frame"].as_u64().unwrap() as usize;
+    let mut wanted = [[0.0; 2]; 2];
+    let d = [0, 1].map(|side| {
+        let pick = &v["pick"]["sides"][side];
+        let nums =
+            |key: &str| -> Vec<f64> { pick[key].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+        let (times, values, interp) = read_translation(files[side], anim, node);
+        let local = eval(&times, &values, interp, k as f64 / FPS);
+        let world = apply(&parent_world(files[side], anim, node), local);
+        let clip = apply(&mul(&nums("projection"), &nums("view")), [world[0], world[1], world[2]]);
+        let (w, h) = (pick["width"].as_f64().unwrap(), pick["height"].as_f64().unwrap());
+        let want = [(clip[0] / clip[3] + 1.0) / 2.0 * w, (1.0 - clip[1] / clip[3]) / 2.0 * h];
+        wanted[side] = want;
+        let png = PathBuf::from(pick["file"].as_str().unwrap());
+        let (got, pixels) = drawn_centroid(&png);
+        let d = (got[0] - want[0]).hypot(got[1] - want[1]);
+        assert!(
+            d <= 1.0,
+            "side {side} frame {k}: drawn at {got:?} ({pixels:.0} px), the file says {want:?}: {d:.2} px apart"
+        );
+        d
+    });
+    (d, (wanted[0][0] - wanted[1][0]).hypot(wanted[0][1] - wanted[1][1]))
+}
+
 #[test]
 fn the_bouncing_ball_plays_where_the_files_say() {
     let dir = tempfile::tempdir().unwrap();
@@ -151,6 +240,13 @@ fn the_bouncing_ball_plays_where_the_files_say() {
     let in_memory = dir.path().join("ball.html");
     page(&ball, None, &in_memory, &["--accel", "0.3"]);
     let v = check_page(&in_memory, &artifacts().join("bouncing_ball.png"), [&ball, &eased], 30, "");
+    let (d, apart) = assert_drawn_where_files_say(&v, [&ball, &eased]);
+    eprintln!(
+        "bouncing ball, frame 30: drawn {:.3} / {:.3} px from the files' positions, {apart:.1} px apart",
+        d[0], d[1]
+    );
+    assert!(apart > 3.0, "at frame 30 the easing moves the ball {apart} px: the check would not tell them apart");
+    assert_eq!(v["ghosts"][1]["mesh"].as_u64(), v["info"]["frames"].as_u64(), "a mesh ghost at every frame");
     let given = dir.path().join("given.html");
     page(&ball, Some(&eased), &given, &[]);
     let w = check_page(&given, &dir.path().join("given.png"), [&ball, &eased], 30, "");
@@ -165,7 +261,30 @@ fn a_character_plays_where_the_files_say() {
     ease(&man, &eased, &["--accel", "-0.3", "--fps", "24"]);
     let html = dir.path().join("man.html");
     page(&man, None, &html, &["--accel", "-0.3"]);
-    check_page(&html, &artifacts().join("CesiumMan.png"), [&man, &eased], 20, "");
+    let v = check_page(&html, &artifacts().join("CesiumMan.png"), [&man, &eased], 20, "");
+    // onion skins of the character: its skeleton at every frame, its skin at the key poses
+    for side in 0..2 {
+        let g = &v["ghosts"][side];
+        assert_eq!(g["skeleton"].as_u64(), v["info"]["frames"].as_u64(), "side {side}: skeleton ghosts {g}");
+        assert!(g["skin"].as_u64().unwrap() >= 3, "side {side}: skinned-mesh ghosts at the key poses {g}");
+    }
+}
+
+#[test]
+fn a_skinned_fox_gets_onion_skins() {
+    let dir = tempfile::tempdir().unwrap();
+    let fox = repo().join("tests/corpus/Fox.glb");
+    let eased = dir.path().join("eased.glb");
+    ease(&fox, &eased, &["--accel", "-0.3", "--fps", "24"]);
+    let html = dir.path().join("fox.html");
+    page(&fox, None, &html, &["--accel", "-0.3"]);
+    // its hips (node 4, the one translated) in "Survey"
+    let v = check_page(&html, &artifacts().join("Fox.png"), [&fox, &eased], 20, "0:4");
+    for side in 0..2 {
+        let g = &v["ghosts"][side];
+        assert_eq!(g["skeleton"].as_u64(), v["info"]["frames"].as_u64(), "side {side}: skeleton ghosts {g}");
+        assert!(g["skin"].as_u64().unwrap() >= 3, "side {side}: skinned-mesh ghosts at the key poses {g}");
+    }
 }
 
 #[test]
@@ -177,7 +296,13 @@ fn the_menus_choose_the_animation_and_the_node() {
     let html = dir.path().join("two.html");
     page(&two, None, &html, &["--accel", "0.25"]);
     // animation 1 ("Jump"), its second animated node ("B", node 1)
-    let v = check_page(&html, &dir.path().join("two.png"), [&two, &eased], 9, "1:1");
+    let v = check_page(&html, &artifacts().join("two_animations.png"), [&two, &eased], 9, "1:1");
+    let (d, apart) = assert_drawn_where_files_say(&v, [&two, &eased]);
+    eprintln!(
+        "two_animations Jump/B, frame 9: drawn {:.3} / {:.3} px from the files' positions, {apart:.1} px apart",
+        d[0], d[1]
+    );
+    assert!(apart > 3.0, "at frame 9 the easing moves B {apart} px: the check would not tell them apart");
     assert_eq!((v["info"]["anim"].as_u64(), v["info"]["node"].as_u64()), (Some(1), Some(1)));
     assert_eq!(v["info"]["frames"].as_u64(), Some(37), "Jump lasts 1.5 s: 37 frames at 24 fps");
 }

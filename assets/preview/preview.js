@@ -138,13 +138,112 @@ function channel(s) {
   return s.d.channels.find((c) => c.animation === state.anim && c.node === state.node) || null;
 }
 
-// Ghosts at every frame: translucent copies of the node's own meshes (skinned meshes need the
-// whole skeleton, so they get dots), placed by the node's world matrix at that frame.
+// Ghosts at every frame: translucent copies of the node's own meshes, placed by the node's world
+// matrix at that frame. A skinned character gets onion skins of its own: its skeleton as lines at
+// every frame (coloured from the first frame to the last) and its skinned meshes, deformed on
+// the CPU (SkinnedMesh.boneTransform), at the key poses; both within fixed budgets.
 const MAX_MESH_GHOSTS = 240;
+const MAX_BONE_SEGMENTS = 60000; // skeleton lines over all frames; beyond, every n-th frame
+const MAX_SKIN_VERTICES = 300000; // skinned-mesh ghosts over all key poses; beyond, fewer poses
+
+function isAncestor(a, b) {
+  for (let o = b; o; o = o.parent) if (o === a) return true;
+  return false;
+}
+
+// The skinned meshes the node moves or belongs to: it is one of their joints, an ancestor of
+// one (an armature root), or of the mesh itself.
+function skinsOf(s, node) {
+  const skins = [];
+  s.root.traverse((o) => {
+    if (!o.isSkinnedMesh) return;
+    const bones = o.skeleton.bones;
+    if (isAncestor(node, o) || bones.includes(node) || bones.some((b) => isAncestor(node, b))) skins.push(o);
+  });
+  return skins;
+}
+
+// Frames 0, n, 2n, ... (and the last) such that `per` items each fit in `budget`.
+function strideFrames(frames, per, budget) {
+  const n = Math.max(1, Math.ceil((frames * per) / budget));
+  const list = [];
+  for (let f = 0; f < frames; f += n) list.push(f);
+  if (list[list.length - 1] !== frames - 1) list.push(frames - 1);
+  return { list, n };
+}
+
+function skeletonGhosts(s, skins) {
+  const bones = [...new Set(skins.flatMap((m) => m.skeleton.bones))];
+  const set = new Set(bones);
+  const linked = bones.filter((b) => b.parent && set.has(b.parent));
+  if (!linked.length) return;
+  const { list, n } = strideFrames(state.frames, linked.length, MAX_BONE_SEGMENTS);
+  if (n > 1) s.notes.push(`skeleton ghosts every ${n} frames`);
+  const pos = new Float32Array(list.length * linked.length * 6);
+  const col = new Float32Array(pos.length);
+  const c = new THREE.Color(), a = new THREE.Vector3(), b = new THREE.Vector3();
+  let i = 0;
+  list.forEach((f, j) => {
+    pose(s, f / FPS);
+    for (const bone of bones) bone.updateWorldMatrix(true, false);
+    c.setHSL(0.6 - 0.45 * (j / Math.max(1, list.length - 1)), 0.9, 0.6);
+    for (const bone of linked) {
+      a.setFromMatrixPosition(bone.parent.matrixWorld);
+      b.setFromMatrixPosition(bone.matrixWorld);
+      pos.set([a.x, a.y, a.z, b.x, b.y, b.z], i);
+      col.set([c.r, c.g, c.b, c.r, c.g, c.b], i);
+      i += 6;
+    }
+  });
+  const g = new THREE.BufferGeometry();
+  g.setAttribute('position', new THREE.BufferAttribute(pos, 3));
+  g.setAttribute('color', new THREE.BufferAttribute(col, 3));
+  const m = new THREE.LineBasicMaterial({ vertexColors: true, depthTest: false, transparent: true, opacity: 0.45 });
+  const lines = new THREE.LineSegments(g, m);
+  lines.name = 'skeleton ghosts';
+  s.overlay.add(lines);
+  s.ghostCount.skeleton = list.length;
+}
+
+function skinGhosts(s, skins, times) {
+  const verts = skins.reduce((n, m) => n + m.geometry.attributes.position.count, 0);
+  if (!verts || !times.length) return;
+  const step = Math.max(1, Math.ceil((times.length * verts) / MAX_SKIN_VERTICES));
+  if (step > 1) s.notes.push(`skinned-mesh ghosts at every ${step}th key pose`);
+  const chosen = times.filter((_, i) => i % step === 0);
+  const v = new THREE.Vector3();
+  chosen.forEach((t, j) => {
+    pose(s, t);
+    const hue = 0.6 - 0.45 * (j / Math.max(1, chosen.length - 1));
+    const mat = new THREE.MeshBasicMaterial({ color: new THREE.Color().setHSL(hue, 0.8, 0.6), transparent: true, opacity: 0.16, depthWrite: false });
+    for (const m of skins) {
+      // updateMatrixWorld also refreshes bindMatrixInverse (bindMode 'attached'), as drawing does
+      m.updateWorldMatrix(true, false);
+      m.updateMatrixWorld(true);
+      for (const bone of m.skeleton.bones) bone.updateWorldMatrix(true, false);
+      const src = m.geometry.attributes.position;
+      const out = new Float32Array(src.count * 3);
+      for (let k = 0; k < src.count; k++) {
+        m.boneTransform(k, v.fromBufferAttribute(src, k)).applyMatrix4(m.matrixWorld);
+        out[3 * k] = v.x; out[3 * k + 1] = v.y; out[3 * k + 2] = v.z;
+      }
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.BufferAttribute(out, 3));
+      if (m.geometry.index) g.setIndex(m.geometry.index);
+      g.groups = m.geometry.groups;
+      const ghost = new THREE.Mesh(g, mat);
+      ghost.name = 'skin ghost';
+      s.overlay.add(ghost);
+    }
+  });
+  s.ghostCount.skin = chosen.length;
+}
 
 function buildOverlay(s) {
   s.overlay.clear();
   s.track = [];
+  s.notes = [];
+  s.ghostCount = { mesh: 0, skeleton: 0, skin: 0 };
   const node = s.nodes.get(state.node);
   if (!node) return;
   const meshes = [];
@@ -169,8 +268,10 @@ function buildOverlay(s) {
         const g = new THREE.Mesh(m.geometry, ghostMat);
         g.matrixAutoUpdate = false;
         g.matrix.copy(m.matrixWorld);
+        g.name = 'mesh ghost';
         s.overlay.add(g);
       }
+      s.ghostCount.mesh++;
     }
     const d = new THREE.Mesh(dot, dotMat);
     d.position.copy(p);
@@ -179,6 +280,11 @@ function buildOverlay(s) {
   }
   s.overlay.add(new THREE.Line(new THREE.BufferGeometry().setFromPoints(points), new THREE.LineBasicMaterial({ color: 0xffffff, depthTest: false, transparent: true })));
   const c = channel(s);
+  const skins = skinsOf(s, node);
+  if (skins.length) {
+    skeletonGhosts(s, skins);
+    skinGhosts(s, skins, c ? c.key_frames : []);
+  }
   const key = new THREE.SphereGeometry(1, 12, 8);
   const keyMat = new THREE.MeshBasicMaterial({ color: 0xffc040, depthTest: false, transparent: true });
   for (const t of c ? c.key_frames : []) {
@@ -227,14 +333,15 @@ function chooseNode(n) {
 function describeDeltas(s) {
   const c = channel(s);
   if (!c) {
-    s.deltas.textContent = 'no analyzed translation of this node here';
+    s.deltas.textContent = 'no analyzed translation of this node here' + (s.notes.length ? `\nghosts: ${s.notes.join('; ')}` : '');
     return;
   }
   const rows = c.subsequences.map((q) => {
     const d = q.measured_accel === null ? '   -  ' : (q.measured_accel >= 0 ? '+' : '') + q.measured_accel.toFixed(3);
     return `${q.start.toFixed(3)}–${q.end.toFixed(3)} s  ${q.frames.toFixed(1)} frames  Δ ${d}  ${q.category}`;
   });
-  s.deltas.textContent = `key-frames: ${c.keys_from}\n` + rows.join('\n');
+  const ghosts = s.notes.length ? `\nghosts: ${s.notes.join('; ')}` : '';
+  s.deltas.textContent = `key-frames: ${c.keys_from}\n` + rows.join('\n') + ghosts;
 }
 
 // ---- charts: speed over time (key-frames as lines, Δ per subsequence) and the spacing chart --
@@ -362,6 +469,32 @@ window.preview = {
     const s = sides[i];
     const p = s.nodes.get(n).getWorldPosition(new THREE.Vector3()).project(s.camera);
     return [((p.x + 1) / 2) * s.renderer.domElement.width, ((1 - p.y) / 2) * s.renderer.domElement.height];
+  },
+  // What the overlay holds on side i: ghost counts by kind.
+  ghosts: (i) => ({ ...sides[i].ghostCount }),
+  // The picking render of side i: only node n's own meshes, flat magenta on black, nothing else
+  // drawn (no ghosts, no ground, no lights); the canvas as a PNG data URL, with the camera's
+  // matrices (column-major) and the canvas size, so that a test can project the file's position
+  // itself and find where the node is drawn. The view is redrawn as it was afterwards.
+  pick(i, n) {
+    const s = sides[i], node = s.nodes.get(n);
+    const own = new Set();
+    node.traverse((o) => { if (o.isMesh && (o === node || o.parent === node)) own.add(o); });
+    const hidden = [];
+    s.scene.traverse((o) => {
+      if ((o.isMesh || o.isLine || o.isPoints || o.isSprite) && !own.has(o) && o.visible) { o.visible = false; hidden.push(o); }
+    });
+    const background = s.scene.background;
+    s.scene.background = new THREE.Color(0x000000);
+    s.scene.overrideMaterial = new THREE.MeshBasicMaterial({ color: 0xff00ff });
+    s.renderer.render(s.scene, s.camera);
+    const png = s.renderer.domElement.toDataURL('image/png');
+    s.scene.overrideMaterial = null;
+    s.scene.background = background;
+    hidden.forEach((o) => { o.visible = true; });
+    s.renderer.render(s.scene, s.camera);
+    const c = s.renderer.domElement;
+    return { png, width: c.width, height: c.height, projection: s.camera.projectionMatrix.toArray(), view: s.camera.matrixWorldInverse.toArray() };
   },
   actionTimes: () => sides.map((s) => (s.action ? s.action.time : null)),
 };

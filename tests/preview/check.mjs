@@ -1,12 +1,13 @@
 // Drives the system Chromium (Debian's package, through playwright-core) over one page written
 // by `ease-gltf preview`, offline, and prints what it saw as one JSON line; tests/preview.rs
-// compares that with the files. Usage: node check.mjs PAGE.html SCREENSHOT.png FRAME...
+// compares that with the files (and the picking renders with the files' positions). Usage: node check.mjs PAGE.html SCREENSHOT.png FRAME...
 // EASE_GLTF_PREVIEW_SELECT=ANIM:NODE first picks an animation and a node in the menus.
 //
 // Every wait below is bounded by the page reaching a state (ready, a frame advanced), never by
 // elapsed time; the timeouts only keep a broken page from hanging the test.
 import { chromium } from 'playwright-core';
 import { pathToFileURL } from 'node:url';
+import { writeFileSync } from 'node:fs';
 
 const [page, shot, ...frameArgs] = process.argv.slice(2);
 const executablePath = process.env.EASE_GLTF_CHROMIUM || '/usr/bin/chromium';
@@ -70,6 +71,19 @@ if (info.ready) {
   const mid = Math.floor((info.frames - 1) / 2);
   await p.$eval('#scrub', (e, k) => { e.value = k; e.dispatchEvent(new Event('input')); }, mid);
   await p.screenshot({ path: shot, fullPage: true });
+  out.ghosts = await p.evaluate(() => [window.preview.ghosts(0), window.preview.ghosts(1)]);
+  // the picking renders at the last frame asked: only the chosen node, flat magenta, one PNG per
+  // side beside the screenshot (SHOT.pick0.png, SHOT.pick1.png), and the cameras that drew them
+  const k = Number(frameArgs[frameArgs.length - 1]);
+  await p.$eval('#scrub', (e, k) => { e.value = k; e.dispatchEvent(new Event('input')); }, k);
+  out.pick = { frame: await p.evaluate(() => window.preview.state.frame), sides: [] };
+  for (const side of [0, 1]) {
+    const r = await p.evaluate((i) => window.preview.pick(i, window.preview.state.node), side);
+    const file = shot.replace(/\.png$/, '') + `.pick${side}.png`;
+    writeFileSync(file, Buffer.from(r.png.split(',')[1], 'base64'));
+    delete r.png;
+    out.pick.sides.push({ file, ...r });
+  }
 }
 out.requests = requests.filter((r) => r !== url);
 out.errors = errors;
