@@ -329,3 +329,75 @@ fn a_page_too_large_is_refused_and_a_subset_is_stated() {
     let out = Command::new(bin()).args(["preview".as_ref(), two.as_os_str(), "-o".as_ref(), "p.svg".as_ref()]).output();
     assert_eq!(out.unwrap().status.code(), Some(2));
 }
+
+#[test]
+fn a_batch_report_page_lists_every_file_and_links_its_preview() {
+    let dir = tempfile::tempdir().unwrap();
+    let lib = dir.path().join("lib");
+    std::fs::create_dir_all(lib.join("sub")).unwrap();
+    for (from, to) in [
+        ("bouncing_ball.glb", "bouncing_ball.glb"),
+        ("two_animations.glb", "two_animations.glb"),
+        ("hierarchy.glb", "sub/with space.glb"),
+        ("bad/truncated.glb", "sub/truncated.glb"),
+    ] {
+        std::fs::copy(fixture(from), lib.join(to)).unwrap();
+    }
+    let (out, report, previews) = (dir.path().join("out"), dir.path().join("r/report.html"), dir.path().join("r/p"));
+    let run = Command::new(bin())
+        .arg("batch")
+        .arg(&lib)
+        .arg("-o")
+        .arg(&out)
+        .args(["--accel", "0.3", "-q", "--report-html"])
+        .arg(&report)
+        .arg("--previews")
+        .arg(&previews)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(1), "one file fails: {}", String::from_utf8_lossy(&run.stderr));
+    let shot = artifacts().join("batch_report.png");
+    let script = repo().join("tests/preview/report.mjs");
+    let seen = Command::new("node").arg(&script).arg(&report).arg(&shot).env("EASE_GLTF_CHROMIUM", chromium()).output();
+    let seen = seen.expect("node must be installed");
+    assert!(seen.status.success(), "report.mjs failed: {}", String::from_utf8_lossy(&seen.stderr));
+    let v: Value = serde_json::from_slice(&seen.stdout).unwrap();
+    assert_eq!(v["errors"], serde_json::json!([]), "console errors");
+    assert_eq!(v["requests"], serde_json::json!([]), "requests left the page");
+    let rows = v["rows"].as_array().unwrap();
+    let name = |r: &Value| r["file"].as_str().unwrap().rsplit('/').next().unwrap().to_string();
+    let names: Vec<String> = rows.iter().map(name).collect();
+    assert_eq!(
+        names,
+        ["bouncing_ball.glb", "truncated.glb", "with space.glb", "two_animations.glb"],
+        "one row per file"
+    );
+    for r in rows {
+        if name(r) == "truncated.glb" {
+            assert_eq!(r["status"], "failed");
+            assert!(r["error"].as_str().unwrap().contains("truncated GLB"), "{r}");
+            assert_eq!(r["link"], Value::Null, "no preview of a failed file");
+        } else {
+            assert_eq!(r["status"], "eased", "{r}");
+            assert_eq!((r["error"].as_str(), r["requested"].as_str()), (Some(""), Some("+0.300 / +0.300 / +0.300")));
+            assert_eq!(r["measured"], "+0.300 / +0.300 / +0.300", "{r}");
+            assert_eq!(r["exists"], true, "the preview link resolves to a file: {r}");
+        }
+    }
+    assert_eq!(v["failed"].as_array().unwrap().len(), 1, "the status filter");
+    assert_eq!(v["filtered"].as_array().unwrap().iter().map(name).collect::<Vec<_>>(), ["two_animations.glb"]);
+    let mut desc = names.clone();
+    desc.reverse();
+    assert_eq!(
+        v["descending"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_str().unwrap().rsplit('/').next().unwrap().to_string())
+            .collect::<Vec<_>>(),
+        desc
+    );
+    assert_eq!(v["previewReady"], true, "the first preview link opens a working page");
+    let png = std::fs::read(&shot).unwrap();
+    assert!(png.starts_with(b"\x89PNG"), "screenshot {}", shot.display());
+}

@@ -87,6 +87,17 @@ struct Cli {
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
 
+    /// Write one self-contained HTML page of the run (no network): every file with its status,
+    /// error and Δ statistics, in a table to sort and filter.
+    #[arg(long, value_name = "FILE")]
+    report_html: Option<PathBuf>,
+
+    /// With --report-html: write a preview page (as `ease-gltf preview OUT_FILE's input and
+    /// OUT_FILE`) of every eased or up-to-date file below DIR (at its path, .html added), linked
+    /// from the report.
+    #[arg(long, value_name = "DIR", requires = "report_html")]
+    previews: Option<PathBuf>,
+
     #[command(flatten)]
     limits: LimitFlags,
 
@@ -253,6 +264,62 @@ fn remove_leftovers(jobs: &[Job]) -> usize {
     removed
 }
 
+/// The preview page of one outcome (an output there is, eased now or up to date), or why not.
+fn preview(cli: &Cli, dir: &Path, rel: &str, o: &FileOutcome) -> Result<PathBuf, String> {
+    let html = super::batch_report::preview_path(dir, rel);
+    if let Some(d) = html.parent() {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let opts = ease_gltf::analysis::AnalyzeOptions {
+        keys: KeySpec::Auto,
+        fps: cli.fps.unwrap_or(24.0),
+        selection: Default::default(),
+        model: Default::default(),
+    };
+    let tmp = tempfile::tempdir().map_err(|e| format!("no temporary folder: {e}"))?;
+    let bounds = ease_gltf::analysis::preview::Bounds::default();
+    super::preview::write_page(Path::new(&o.input), Path::new(&o.output), "eased", &html, &opts, bounds, tmp.path())
+        .map_err(|e| e.to_string())?;
+    Ok(html)
+}
+
+/// `--report-html` (and `--previews`): the page of this run's outcomes.
+fn write_report_html(
+    cli: &Cli,
+    html: &Path,
+    jobs: &[Job],
+    outcomes: &[FileOutcome],
+    summary: &str,
+) -> Result<(), Error> {
+    let rel: std::collections::HashMap<String, &str> =
+        jobs.iter().map(|j| (j.input.display().to_string(), j.rel.as_str())).collect();
+    let page_dir = html.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut sorted: Vec<&FileOutcome> = outcomes.iter().collect();
+    sorted.sort_by(|a, b| a.input.cmp(&b.input));
+    let rows: Vec<super::batch_report::Row> = sorted
+        .into_iter()
+        .map(|o| {
+            let made = match (&cli.previews, rel.get(&o.input)) {
+                (Some(dir), Some(rel)) if o.status == "eased" || o.status == "skipped" => {
+                    Some(preview(cli, dir, rel, o))
+                }
+                _ => None,
+            };
+            let (preview, preview_error) = match made {
+                Some(Ok(p)) => (Some(super::batch_report::relative(page_dir, &p)), None),
+                Some(Err(e)) => (None, Some(format!("no preview: {e}"))),
+                None => (None, None),
+            };
+            super::batch_report::Row { outcome: o, preview, preview_error }
+        })
+        .collect();
+    let page = super::batch_report::report_html(&rows, summary.trim_end());
+    std::fs::create_dir_all(page_dir)
+        .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))?;
+    ease_gltf::gltf::write::write_file(html, page.as_bytes())
+        .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))
+}
+
 /// Runs the batch command on the process arguments (`ease-gltf batch ...`).
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     let cli: Cli = match super::common::parse_or_exit(args) {
@@ -353,6 +420,9 @@ fn run(cli: &Cli) -> Result<ExitCode, Error> {
             "{}",
             text.lines().filter(|l| l.starts_with("interrupted")).map(|l| format!("{l}\n")).collect::<String>()
         );
+    }
+    if let Some(html) = &cli.report_html {
+        write_report_html(cli, html, &jobs, &outcomes, &text)?;
     }
     Ok(if stopped {
         ExitCode::from(130)

@@ -3,6 +3,7 @@
 
 pub mod analyze;
 pub mod batch;
+mod batch_report;
 pub mod chart;
 mod common;
 pub mod ease;

@@ -129,29 +129,46 @@ fn run(cli: &Cli) -> Result<(), Error> {
         None => {
             let p = dir.path().join("eased.glb");
             ease_file(&cli.input, &p, &ease_options(cli, &opts)?)?;
-            (p, "eased (in memory)")
+            (p, IN_MEMORY)
         }
     };
+    let bounds = Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels };
+    write_page(&cli.input, &eased_path, label, &cli.output, &opts, bounds, dir.path())
+}
+
+/// Writes the page of `input` against `eased` (a file written already) to `html`, the eased side
+/// labelled `label` ("eased (in memory)": named after IN); `dir` takes a packed .gltf. Shared
+/// with `batch --previews`.
+pub fn write_page(
+    input: &Path,
+    eased: &Path,
+    label: &str,
+    html: &Path,
+    opts: &AnalyzeOptions,
+    bounds: Bounds,
+    dir: &Path,
+) -> Result<(), Error> {
     let analyze = |p: &Path| -> Result<_, Error> {
-        let (o, total) = offered(p, &opts, cli.max_channels)?;
+        let (o, total) = offered(p, opts, bounds.channels)?;
         Ok((analyze_file(p, &o)?, total))
     };
-    let (first, total1) = analyze(&cli.input)?;
-    let (mut second, total2) = analyze(&eased_path)?;
-    if cli.eased.is_none() {
+    let (first, total1) = analyze(input)?;
+    let (mut second, total2) = analyze(eased)?;
+    if label == IN_MEMORY {
         second.file = format!("{} eased", first.file);
     }
-    let (glb1, glb2) =
-        (glb_bytes(&cli.input, dir.path(), cli.max_bytes)?, glb_bytes(&eased_path, dir.path(), cli.max_bytes)?);
+    let (glb1, glb2) = (glb_bytes(input, dir, bounds.glb_bytes)?, glb_bytes(eased, dir, bounds.glb_bytes)?);
     let sides = [
         Side { label: "original", glb: &glb1, analysis: &first, channels: total1 },
         Side { label, glb: &glb2, analysis: &second, channels: total2 },
     ];
-    let html = preview_html(&sides, opts.fps, Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels })
-        .map_err(|m| Error::file(&cli.input, m))?;
-    ease_gltf::gltf::write::write_file(&cli.output, html.as_bytes())
-        .map_err(|e| Error::file(&cli.output, ease_gltf::gltf::read::io_reason(&e)))
+    let page = preview_html(&sides, opts.fps, bounds).map_err(|m| Error::file(input, m))?;
+    ease_gltf::gltf::write::write_file(html, page.as_bytes())
+        .map_err(|e| Error::file(html, ease_gltf::gltf::read::io_reason(&e)))
 }
+
+/// The eased side's label when IN was eased here.
+const IN_MEMORY: &str = "eased (in memory)";
 
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     let cli: Cli = match parse_or_exit(args) {
