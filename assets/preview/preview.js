@@ -82,7 +82,8 @@ function makeSide(d, gltf) {
   const sun = new THREE.DirectionalLight(0xffffff, 0.8);
   sun.position.set(3, 10, 6);
   scene.add(sun);
-  const root = gltf.scene || gltf.scenes[0];
+  // a file without scenes still loads (its animations then move nothing that is drawn)
+  const root = gltf.scene || gltf.scenes[0] || new THREE.Group();
   scene.add(root);
   const overlay = new THREE.Group(); // ghosts, path, key poses of the chosen node
   scene.add(overlay);

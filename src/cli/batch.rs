@@ -283,36 +283,45 @@ fn preview(cli: &Cli, dir: &Path, rel: &str, o: &FileOutcome) -> Result<PathBuf,
     Ok(html)
 }
 
-/// `--report-html` (and `--previews`): the page of this run's outcomes.
+/// `--report-html` (and `--previews`): the page of this run's outcomes. The previews are made
+/// `threads` at a time (each holds its two files in memory).
 fn write_report_html(
     cli: &Cli,
     html: &Path,
     jobs: &[Job],
     outcomes: &[FileOutcome],
     summary: &str,
+    threads: usize,
 ) -> Result<(), Error> {
+    use rayon::prelude::*;
     let rel: std::collections::HashMap<String, &str> =
         jobs.iter().map(|j| (j.input.display().to_string(), j.rel.as_str())).collect();
     let page_dir = html.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut sorted: Vec<&FileOutcome> = outcomes.iter().collect();
     sorted.sort_by(|a, b| a.input.cmp(&b.input));
-    let rows: Vec<super::batch_report::Row> = sorted
-        .into_iter()
-        .map(|o| {
-            let made = match (&cli.previews, rel.get(&o.input)) {
-                (Some(dir), Some(rel)) if o.status == "eased" || o.status == "skipped" => {
-                    Some(preview(cli, dir, rel, o))
-                }
-                _ => None,
-            };
-            let (preview, preview_error) = match made {
-                Some(Ok(p)) => (Some(super::batch_report::relative(page_dir, &p)), None),
-                Some(Err(e)) => (None, Some(format!("no preview: {e}"))),
-                None => (None, None),
-            };
-            super::batch_report::Row { outcome: o, preview, preview_error }
-        })
-        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))?;
+    let rows: Vec<super::batch_report::Row> = pool.install(|| {
+        sorted
+            .into_par_iter()
+            .map(|o| {
+                let made = match (&cli.previews, rel.get(&o.input)) {
+                    (Some(dir), Some(rel)) if o.status == "eased" || o.status == "skipped" => {
+                        Some(preview(cli, dir, rel, o))
+                    }
+                    _ => None,
+                };
+                let (preview, preview_error) = match made {
+                    Some(Ok(p)) => (Some(super::batch_report::relative(page_dir, &p)), None),
+                    Some(Err(e)) => (None, Some(format!("no preview: {e}"))),
+                    None => (None, None),
+                };
+                super::batch_report::Row { outcome: o, preview, preview_error }
+            })
+            .collect()
+    });
     let page = super::batch_report::report_html(&rows, summary.trim_end());
     std::fs::create_dir_all(page_dir)
         .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))?;
@@ -422,7 +431,7 @@ fn run(cli: &Cli) -> Result<ExitCode, Error> {
         );
     }
     if let Some(html) = &cli.report_html {
-        write_report_html(cli, html, &jobs, &outcomes, &text)?;
+        write_report_html(cli, html, &jobs, &outcomes, &text, threads)?;
     }
     Ok(if stopped {
         ExitCode::from(130)
