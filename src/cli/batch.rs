@@ -1,7 +1,7 @@
 //! `ease-gltf batch IN... -o OUT_DIR`: ease a library of files in parallel (flags → batch →
 //! progress bar, JSON Lines report, summary, exit code).
 
-use super::common::{LimitFlags, PathArg, SpaceArg, WarpArg};
+use super::common::{AccelFlags, CoherenceFlags, LimitFlags, PathArg};
 use clap::Parser;
 use ease_gltf::batch::child::ChildRun;
 use ease_gltf::batch::{discover, Batch, Config, FileOutcome, Job, Models, NodePatterns, Settings, Shard};
@@ -37,13 +37,8 @@ struct Cli {
     #[arg(short, long, value_name = "OUT_DIR")]
     output: PathBuf,
 
-    /// Δ of every subsequence (see `ease-gltf --help`); default 0.
-    #[arg(long, allow_negative_numbers = true)]
-    accel: Option<f64>,
-
-    /// One Δ per subsequence, comma-separated; the count must match every retimed channel.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    accels: Option<Vec<f64>>,
+    #[command(flatten)]
+    ease: AccelFlags,
 
     /// Speed key-frames: `input`, times in seconds (comma-separated), or @FILE holding the times
     /// (separated by commas, spaces or new lines).
@@ -73,17 +68,8 @@ struct Cli {
     #[arg(long, value_enum)]
     path: Option<PathArg>,
 
-    /// What follows an eased translation: `node` or `none` (see `ease-gltf --help`).
-    #[arg(long, value_enum)]
-    warp: Option<WarpArg>,
-
-    /// Retime each whole animation from this node's trajectory (see `ease-gltf --help`).
-    #[arg(long, value_name = "NODE")]
-    driver: Option<String>,
-
-    /// Where the driver's trajectory is measured: `local` or `world` (needs --driver).
-    #[arg(long, value_enum)]
-    space: Option<SpaceArg>,
+    #[command(flatten)]
+    coherence: CoherenceFlags,
 
     /// Coefficient table (JSON, as for the single-file command).
     #[arg(long)]
@@ -101,6 +87,17 @@ struct Cli {
     /// sizes, time).
     #[arg(long, value_name = "FILE")]
     report: Option<PathBuf>,
+
+    /// Write one self-contained HTML page of the run (no network): every file with its status,
+    /// error and Δ statistics, in a table to sort and filter.
+    #[arg(long, value_name = "FILE")]
+    report_html: Option<PathBuf>,
+
+    /// With --report-html: write a preview page (as `ease-gltf preview OUT_FILE's input and
+    /// OUT_FILE`) of every eased or up-to-date file below DIR (at its path, .html added), linked
+    /// from the report.
+    #[arg(long, value_name = "DIR", requires = "report_html")]
+    previews: Option<PathBuf>,
 
     #[command(flatten)]
     limits: LimitFlags,
@@ -164,17 +161,17 @@ fn batch(cli: &Cli) -> Result<Batch, Error> {
         models.load(m)?;
     }
     let base = Settings {
-        accel: cli.accel,
-        accels: cli.accels.clone(),
+        accel: Some(cli.ease.accel),
+        accels: cli.ease.accels.clone(),
         keys: cli.keys.as_deref().map(keys).transpose()?,
         fps: cli.fps,
         on: cli.on,
         animation: cli.animation.clone(),
         model: cli.model.clone(),
         embed: cli.embed.then_some(true),
-        warp_none: cli.warp.map(|w| w == WarpArg::None),
-        driver: cli.driver.clone(),
-        world: cli.space.map(|s| s == SpaceArg::World),
+        warp_none: Some(cli.coherence.warp_none()),
+        driver: cli.coherence.driver.clone(),
+        world: Some(cli.coherence.world()),
         skip: None,
         path: cli.path.map(PathArg::choice),
     };
@@ -286,6 +283,72 @@ fn remove_leftovers(jobs: &[Job]) -> usize {
         }
     }
     removed
+}
+
+/// The preview page of one outcome (an output there is, eased now or up to date), or why not.
+fn preview(cli: &Cli, dir: &Path, rel: &str, o: &FileOutcome) -> Result<PathBuf, String> {
+    let html = super::batch_report::preview_path(dir, rel);
+    if let Some(d) = html.parent() {
+        std::fs::create_dir_all(d).map_err(|e| format!("{}: {e}", d.display()))?;
+    }
+    let opts = ease_gltf::analysis::AnalyzeOptions {
+        keys: KeySpec::Auto,
+        fps: cli.fps.unwrap_or(24.0),
+        selection: Default::default(),
+        model: Default::default(),
+        limits: cli.limits.limits(),
+    };
+    let tmp = tempfile::tempdir().map_err(|e| format!("no temporary folder: {e}"))?;
+    let bounds = ease_gltf::analysis::preview::Bounds::default();
+    super::preview::write_page(Path::new(&o.input), Path::new(&o.output), "eased", &html, &opts, bounds, tmp.path())
+        .map_err(|e| e.to_string())?;
+    Ok(html)
+}
+
+/// `--report-html` (and `--previews`): the page of this run's outcomes. The previews are made
+/// `threads` at a time (each holds its two files in memory).
+fn write_report_html(
+    cli: &Cli,
+    html: &Path,
+    jobs: &[Job],
+    outcomes: &[FileOutcome],
+    summary: &str,
+    threads: usize,
+) -> Result<(), Error> {
+    use rayon::prelude::*;
+    let rel: std::collections::HashMap<String, &str> =
+        jobs.iter().map(|j| (j.input.display().to_string(), j.rel.as_str())).collect();
+    let page_dir = html.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let mut sorted: Vec<&FileOutcome> = outcomes.iter().collect();
+    sorted.sort_by(|a, b| a.input.cmp(&b.input));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| Error::Usage(format!("cannot start {threads} threads: {e}")))?;
+    let rows: Vec<super::batch_report::Row> = pool.install(|| {
+        sorted
+            .into_par_iter()
+            .map(|o| {
+                let made = match (&cli.previews, rel.get(&o.input)) {
+                    (Some(dir), Some(rel)) if o.status == "eased" || o.status == "skipped" => {
+                        Some(preview(cli, dir, rel, o))
+                    }
+                    _ => None,
+                };
+                let (preview, preview_error) = match made {
+                    Some(Ok(p)) => (Some(super::batch_report::relative(page_dir, &p)), None),
+                    Some(Err(e)) => (None, Some(format!("no preview: {e}"))),
+                    None => (None, None),
+                };
+                super::batch_report::Row { outcome: o, preview, preview_error }
+            })
+            .collect()
+    });
+    let page = super::batch_report::report_html(&rows, summary.trim_end());
+    std::fs::create_dir_all(page_dir)
+        .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))?;
+    ease_gltf::gltf::write::write_file(html, page.as_bytes())
+        .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))
 }
 
 /// Runs the batch command on the process arguments (`ease-gltf batch ...`).
@@ -417,6 +480,9 @@ fn run(cli: &Cli, args: &[std::ffi::OsString]) -> Result<ExitCode, Error> {
             "{}",
             text.lines().filter(|l| l.starts_with("interrupted")).map(|l| format!("{l}\n")).collect::<String>()
         );
+    }
+    if let Some(html) = &cli.report_html {
+        write_report_html(cli, html, &jobs, &outcomes, &text, threads)?;
     }
     Ok(if stopped {
         ExitCode::from(130)

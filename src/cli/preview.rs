@@ -1,7 +1,7 @@
 //! `ease-gltf preview IN [OUT] -o preview.html`: the original and the eased animation side by
 //! side in one self-contained page (the page itself: `analysis::preview`).
 
-use super::common::{load_model, parse_or_exit, Common};
+use super::common::{load_model, parse_or_exit, AccelFlags, CoherenceFlags, Common};
 use clap::Parser;
 use ease_gltf::analysis::preview::{preview_html, Bounds, Side, MAX_CHANNELS, MAX_GLB_BYTES};
 use ease_gltf::analysis::{analyze_file, AnalyzeOptions};
@@ -16,8 +16,8 @@ use std::process::ExitCode;
 ///
 /// One self-contained .html file that works from file:// with no network: three.js (MIT,
 /// bundled) plays the original (IN) and the eased animation (OUT, or IN eased here with
-/// --accel/--accels and the shared flags) side by side in sync, with their meshes, skins and
-/// materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
+/// --accel/--accels, --warp/--driver/--space and the shared flags) side by side in sync, with
+/// their meshes, skins and materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
 /// menu, onion-skin ghosts at every frame, its path with the key poses marked, and under each
 /// view the speed graph and the spacing chart with the measured Δ per subsequence (the
 /// analysis `analyze` prints). The files are embedded as GLB, bounded by --max-bytes (refused
@@ -36,18 +36,11 @@ struct Cli {
     #[arg(short, long)]
     output: PathBuf,
 
-    /// Δ for easing IN when no OUT is given (as the single-file command's --accel).
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
-    accel: f64,
+    #[command(flatten)]
+    ease: AccelFlags,
 
-    /// One Δ per subsequence for easing IN when no OUT is given (as the single-file command's).
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-    accels: Option<Vec<f64>>,
-
-    /// Retime the whole animation from this node's trajectory when easing IN (as the
-    /// single-file command's --driver).
-    #[arg(long, value_name = "NODE")]
-    driver: Option<String>,
+    #[command(flatten)]
+    coherence: CoherenceFlags,
 
     /// Refuse files whose GLBs together exceed this many bytes (the page embeds them).
     #[arg(long, value_name = "BYTES", default_value_t = MAX_GLB_BYTES)]
@@ -115,12 +108,12 @@ fn offered(path: &Path, opts: &AnalyzeOptions, max: usize) -> Result<(AnalyzeOpt
 
 fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> {
     Ok(EaseOptions {
-        accel: cli.accel,
-        accels: cli.accels.clone(),
+        accel: cli.ease.accel,
+        accels: cli.ease.accels.clone(),
         keys: opts.keys.clone(),
         fps: Some(opts.fps),
         selection: opts.selection.clone(),
-        coherence: Coherence::from_flags(false, cli.driver.as_deref(), false).map_err(Error::Usage)?,
+        coherence: cli.coherence.coherence()?,
         model: opts.model.clone(),
         detail: Some(false),
         limits: opts.limits.clone(),
@@ -139,31 +132,47 @@ fn run(cli: &Cli) -> Result<(), Error> {
         None => {
             let p = dir.path().join("eased.glb");
             ease_file(&cli.input, &p, &ease_options(cli, &opts)?)?;
-            (p, "eased (in memory)")
+            (p, IN_MEMORY)
         }
     };
+    let bounds = Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels };
+    write_page(&cli.input, &eased_path, label, &cli.output, &opts, bounds, dir.path())
+}
+
+/// Writes the page of `input` against `eased` (a file written already) to `html`, the eased side
+/// labelled `label` ("eased (in memory)": named after IN); `dir` takes a packed .gltf. Shared
+/// with `batch --previews`.
+pub fn write_page(
+    input: &Path,
+    eased: &Path,
+    label: &str,
+    html: &Path,
+    opts: &AnalyzeOptions,
+    bounds: Bounds,
+    dir: &Path,
+) -> Result<(), Error> {
     let analyze = |p: &Path| -> Result<_, Error> {
-        let (o, total) = offered(p, &opts, cli.max_channels)?;
+        let (o, total) = offered(p, opts, bounds.channels)?;
         Ok((analyze_file(p, &o)?, total))
     };
-    let (first, total1) = analyze(&cli.input)?;
-    let (mut second, total2) = analyze(&eased_path)?;
-    if cli.eased.is_none() {
+    let (first, total1) = analyze(input)?;
+    let (mut second, total2) = analyze(eased)?;
+    if label == IN_MEMORY {
         second.file = format!("{} eased", first.file);
     }
-    let (glb1, glb2) = (
-        glb_bytes(&cli.input, dir.path(), cli.max_bytes, &opts.limits)?,
-        glb_bytes(&eased_path, dir.path(), cli.max_bytes, &opts.limits)?,
-    );
+    let (glb1, glb2) =
+        (glb_bytes(input, dir, bounds.glb_bytes, &opts.limits)?, glb_bytes(eased, dir, bounds.glb_bytes, &opts.limits)?);
     let sides = [
         Side { label: "original", glb: &glb1, analysis: &first, channels: total1 },
         Side { label, glb: &glb2, analysis: &second, channels: total2 },
     ];
-    let html = preview_html(&sides, opts.fps, Bounds { glb_bytes: cli.max_bytes, channels: cli.max_channels })
-        .map_err(|m| Error::file(&cli.input, m))?;
-    ease_gltf::gltf::write::write_file(&cli.output, html.as_bytes())
-        .map_err(|e| Error::file(&cli.output, ease_gltf::gltf::read::io_reason(&e)))
+    let page = preview_html(&sides, opts.fps, bounds).map_err(|m| Error::file(input, m))?;
+    ease_gltf::gltf::write::write_file(html, page.as_bytes())
+        .map_err(|e| Error::file(html, ease_gltf::gltf::read::io_reason(&e)))
 }
+
+/// The eased side's label when IN was eased here.
+const IN_MEMORY: &str = "eased (in memory)";
 
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     let cli: Cli = match parse_or_exit(args) {
