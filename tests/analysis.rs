@@ -104,6 +104,88 @@ fn analyze_and_auto_ease_the_corpus_characters() {
     assert_valid(&outs);
 }
 
+/// Files of `tests/corpus` with baked channels (keys one frame apart).
+const BAKED_CORPUS: [&str; 13] = [
+    "AnimatedMorphCube.gltf",
+    "AnimatedMorphSphere.gltf",
+    "CesiumMan.glb",
+    "CesiumMilkTruck.gltf",
+    "Fox.glb",
+    "MorphStressTest.gltf",
+    "RiggedSimple.gltf",
+    "RobotExpressive.glb",
+    "animated_camera_and_light.glb",
+    "bevy-animations.gltf",
+    "buntective.glb",
+    "greenman.glb",
+    "robot.glb",
+];
+
+/// `analyze` of an eased file reads it as the easing run wrote it: for every retimed channel of
+/// the baked corpus at Δ ±0.3, the key-frames it takes (recorded) are the run's and its measured
+/// Δ is the report's `measured_accel` on every subsequence (both are Eq. 1-2 on the written f32
+/// samples, with the same grid weights; they agree to 1e-10 here).
+///
+/// Where the written Δ is not the Δ asked, that is the written motion, not a misreading: CesiumMan's
+/// Skeleton_torso_joint_1 at -0.3 measures -0.546 on 1.250-1.500 s in both, because its input z
+/// rises to 0.71101 at 1.458 s and comes back to 0.71 at 1.5 s (a reversal inside the last frame,
+/// no key-frame there): the calibrated spacing puts the steps' arc lengths at Δ -0.3 along the
+/// path, but the last step's chord (0.00092) is far shorter than its arc.
+#[test]
+fn analyze_measures_the_eased_corpus_as_its_report_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let corpus = corpus_dir();
+    let (mut compared, mut worst) = (0, 0.0f64);
+    for name in BAKED_CORPUS {
+        for accel in ["0.3", "-0.3"] {
+            let out = dir.path().join(format!("{accel}-{name}")).with_extension("glb");
+            let report = ease(&corpus.join(name), &out, &["--accel", accel]);
+            let analysis: Value = serde_json::from_str(&run_ok(&["analyze", s(&out), "--json"])).unwrap();
+            let analysed = analysis["channels"].as_array().unwrap();
+            for c in report["channels"].as_array().unwrap().iter().filter(|c| c["status"] == "retimed") {
+                let a = analysed
+                    .iter()
+                    .find(|a| a["animation"] == c["animation"] && a["node"] == c["node"])
+                    .unwrap_or_else(|| panic!("{name} {accel}: channel {} not analysed", c["channel"]));
+                assert_eq!(a["keys_from"], "recorded", "{name}");
+                let (eased, measured) = (c["subsequences"].as_array().unwrap(), a["subsequences"].as_array().unwrap());
+                let mut keys: Vec<&Value> = eased.iter().map(|q| &q["start"]).collect();
+                keys.push(&eased[eased.len() - 1]["end"]);
+                assert_eq!(keys, a["key_frames"].as_array().unwrap().iter().collect::<Vec<_>>(), "{name} {accel}");
+                for (e, m) in eased.iter().zip(measured) {
+                    let Some(want) = e["measured_accel"].as_f64() else { continue };
+                    let got = m["measured_accel"].as_f64().unwrap_or_else(|| panic!("{name} {accel}: {m}"));
+                    assert!((got - want).abs() <= 1e-6, "{name} {accel} node {}: {e} against {m}", c["node"]);
+                    worst = worst.max((got - want).abs());
+                    compared += 1;
+                }
+            }
+        }
+    }
+    eprintln!("{compared} subsequences, largest difference {worst:e}");
+    assert!(compared > 1000, "{compared}");
+}
+
+/// The CesiumMan subsequence once read as a disagreement: both the easing report and `analyze`
+/// measure -0.546 there (the input reverses inside its last frame: see above), and the report
+/// says so in its `measured_accel`, next to the -0.3 asked.
+#[test]
+fn cesium_man_reversal_is_measured_alike() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cm.glb");
+    let report = ease(&corpus_dir().join("CesiumMan.glb"), &out, &["--accel", "-0.3"]);
+    let c = report["channels"].as_array().unwrap().iter().find(|c| c["node_name"] == "Skeleton_torso_joint_1").unwrap();
+    let sub = |subs: &Value| subs.as_array().unwrap().iter().find(|q| q["start"] == 1.25).unwrap().clone();
+    let eased = sub(&c["subsequences"]);
+    assert_eq!(eased["accel"], -0.3);
+    let written = eased["measured_accel"].as_f64().unwrap();
+    assert!((written + 0.546).abs() < 5e-4, "{eased}");
+    let analysis: Value = serde_json::from_str(&run_ok(&["analyze", s(&out), "--json"])).unwrap();
+    let a = analysis["channels"].as_array().unwrap().iter().find(|a| a["node"] == c["node"]).unwrap();
+    let measured = sub(&a["subsequences"])["measured_accel"].as_f64().unwrap();
+    assert!((measured - written).abs() < 1e-9, "{measured} against {written}");
+}
+
 fn chart_of(path: &Path) -> Value {
     serde_json::from_str(&run_ok(&["chart", s(path)])).unwrap()
 }
