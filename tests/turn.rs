@@ -302,3 +302,56 @@ fn corpus_files_that_only_turn_or_morph_are_eased_validly() {
     }
     assert_valid(&outputs);
 }
+
+/// A 2-key CUBICSPLINE rotation of `degrees` about `axis` over 1 s, both keys' tangents
+/// `tangent` × (q1 - q0) (0: zero tangents), written as a .gltf with a data-URI buffer.
+fn write_cubic_turn(path: &Path, degrees: f64, axis: DVec3, tangent: f64) {
+    let (q0, q1) = (DQuat::IDENTITY, DQuat::from_axis_angle(axis.normalize(), degrees.to_radians()));
+    let t = (q1 - q0) * tangent;
+    let values: Vec<f32> = [t, q0, t, t, q1, t].iter().flat_map(|q| [q.x, q.y, q.z, q.w]).map(|v| v as f32).collect();
+    let mut bytes: Vec<u8> = [0.0f32, 1.0].iter().flat_map(|v| v.to_le_bytes()).collect();
+    bytes.extend(values.iter().flat_map(|v| v.to_le_bytes()));
+    use base64::Engine;
+    let uri =
+        format!("data:application/octet-stream;base64,{}", base64::engine::general_purpose::STANDARD.encode(&bytes));
+    let doc = json!({
+        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"name": "Spin"}],
+        "buffers": [{"byteLength": bytes.len(), "uri": uri}],
+        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": 96}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [1.0]},
+                      {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC4"}],
+        "animations": [{"samplers": [{"input": 0, "output": 1, "interpolation": "CUBICSPLINE"}],
+                        "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}]}]
+    });
+    std::fs::write(path, serde_json::to_vec(&doc).unwrap()).unwrap();
+}
+
+/// A CUBICSPLINE rotation of 200° (beyond a half turn, so the angle is not read back from the
+/// start, where it would fold at 180°), with zero and non-zero tangents, eased at 0.3: the
+/// report and `analyze --path rotation` both measure 0.3 (to the f32 rounding). A 0.24 reading
+/// is the literal spacing, which falls short on fine grids as documented (0.247 here at 24 fps,
+/// 0.243 at 120 samples): pinned too.
+#[test]
+fn a_cubic_rotation_beyond_a_half_turn_measures_its_delta() {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, (axis, tangent)) in
+        [(DVec3::Z, 0.0), (DVec3::Z, 1.0), (DVec3::new(1.0, 2.0, 0.5), 2.0)].into_iter().enumerate()
+    {
+        let input = dir.path().join(format!("spin{i}.gltf"));
+        write_cubic_turn(&input, 200.0, axis, tangent);
+        for (spacing, lo, hi) in [("calibrated", 0.2995, 0.3005), ("literal", 0.24, 0.25)] {
+            let out = dir.path().join(format!("spin{i}-{spacing}.glb"));
+            let report = ease(&input, &out, &["--path", "rotation", "--accel", "0.3", "--spacing", spacing]);
+            let sub = &channel(&report, 0)["subsequences"][0];
+            assert!((sub["length"].as_f64().unwrap() - 200f64.to_radians()).abs() < 1e-5, "{sub}");
+            let written = sub["measured_accel"].as_f64().unwrap();
+            assert!(written > lo && written < hi, "{spacing}, tangents {tangent}: {sub}");
+            let o =
+                run(&["analyze".as_ref(), out.as_os_str(), "--path".as_ref(), "rotation".as_ref(), "--json".as_ref()]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let j: Value = serde_json::from_slice(&o.stdout).unwrap();
+            let measured = j["channels"][0]["subsequences"][0]["measured_accel"].as_f64().unwrap();
+            assert!((measured - written).abs() < 1e-9, "{spacing}, tangents {tangent}: {measured} against {written}");
+        }
+    }
+}
