@@ -25,6 +25,7 @@ pub mod model;
 pub mod options;
 mod pipeline;
 pub mod plan;
+pub mod rate;
 pub mod report;
 pub mod retime;
 

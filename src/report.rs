@@ -241,11 +241,7 @@ impl Report {
             self.output,
             self.accel,
             self.fps,
-            match self.fps_from {
-                "input" => " as the input",
-                "default" => " (the input has no one frame rate)",
-                _ => "",
-            },
+            crate::rate::rate_note(self.fps_from),
             self.keys_text()
         );
         for c in &self.channels {

@@ -92,3 +92,57 @@ fn fps_overrides_and_an_unevenly_keyed_input_gets_24() {
     let report = ease(&hand, &out, &["--accel", "0.2"]);
     assert_eq!((report["fps"].as_f64(), report["fps_from"].as_str()), (Some(24.0), Some("default")), "{report}");
 }
+
+/// `analyze`, `chart` and `plot` take the frame rate by the easing's rule: a baked file at 30 or
+/// 60 fps is counted in its own frames (the subsequences' frames add up to its span × its rate,
+/// as the easing report's do), the chart records that rate, the plot's spacing chart labels its
+/// frames; `--fps` still overrides (and a file keyed by hand gets 24, as for easing).
+#[test]
+fn analysis_counts_frames_at_the_rate_easing_uses() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = |args: &[&str]| -> serde_json::Value {
+        let a: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+        let o = run(&a);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let frames = |j: &serde_json::Value| -> f64 {
+        j["channels"][0]["subsequences"].as_array().unwrap().iter().map(|q| q["frames"].as_f64().unwrap()).sum()
+    };
+    for fps in [30.0, 60.0] {
+        let input = baked_file(dir.path(), &format!("ball{fps}"), fps, 2 * fps as usize);
+        let i = input.to_str().unwrap();
+        let report = ease(&input, &dir.path().join("out.glb"), &[]);
+        assert_eq!((report["fps"].as_f64(), report["fps_from"].as_str()), (Some(fps), Some("input")));
+        let a = json(&["analyze", i, "--json"]);
+        assert_eq!((a["fps"].as_f64(), a["fps_from"].as_str()), (Some(fps), Some("input")), "{fps}");
+        assert!((frames(&a) - 2.0 * fps).abs() < 1e-3, "{fps}: {}", frames(&a));
+        let given = json(&["analyze", i, "--json", "--fps", "24"]);
+        assert_eq!((given["fps"].as_f64(), given["fps_from"].as_str()), (Some(24.0), Some("--fps")));
+        assert!((frames(&given) - 48.0).abs() < 1e-3, "{}", frames(&given));
+        let analysis = String::from_utf8(run(&["analyze".as_ref(), input.as_os_str()]).stdout).unwrap();
+        assert!(analysis.contains(&format!("({fps} fps as the input,")), "{analysis}");
+        let chart = json(&["chart", i]);
+        assert_eq!(chart["fps"].as_f64(), Some(fps), "{chart}");
+        let svg = dir.path().join("plot.svg");
+        let o = run(&[
+            "plot".as_ref(),
+            input.as_os_str(),
+            "--node".as_ref(),
+            "Ball".as_ref(),
+            "-o".as_ref(),
+            svg.as_os_str(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let svg = std::fs::read_to_string(&svg).unwrap();
+        let labelled: f64 = svg
+            .lines()
+            .filter(|l| l.contains("class=\"chart-label\""))
+            .map(|l| l.split("F ").nth(1).unwrap().split_whitespace().next().unwrap().parse::<f64>().unwrap())
+            .sum();
+        assert!((labelled - 2.0 * fps).abs() < 0.5, "{fps}: {labelled}");
+    }
+    // keyed by hand: 24, as easing
+    let j = json(&["analyze", fixture("bouncing_ball.glb").to_str().unwrap(), "--json"]);
+    assert_eq!((j["fps"].as_f64(), j["fps_from"].as_str()), (Some(24.0), Some("default")));
+}

@@ -188,15 +188,25 @@ pub struct AnalyzeOptions {
     /// Speed key-frames (`Auto`: the ones recorded by a chart run, else detected in baked
     /// channels, else the input keys).
     pub keys: KeySpec,
-    /// Frame rate for sampling non-baked channels and for counting frames.
+    /// Frame rate for sampling non-baked channels and for counting frames: the fallback when
+    /// `fps_from_input` is set.
     pub fps: f64,
+    /// Take the frame rate from the input as easing does ([`crate::rate::input_rate`]: the rate
+    /// its keys sit on, else 24) instead of `fps` (the analysis commands without `--fps`).
+    pub fps_from_input: bool,
     pub selection: Selection,
     pub model: SpeedModel,
 }
 
 impl Default for AnalyzeOptions {
     fn default() -> Self {
-        AnalyzeOptions { keys: KeySpec::Auto, fps: 24.0, selection: Selection::default(), model: SpeedModel::default() }
+        AnalyzeOptions {
+            keys: KeySpec::Auto,
+            fps: 24.0,
+            fps_from_input: false,
+            selection: Selection::default(),
+            model: SpeedModel::default(),
+        }
     }
 }
 
@@ -271,6 +281,8 @@ pub struct FileAnalysis {
     pub version: &'static str,
     pub file: String,
     pub fps: f64,
+    /// Where `fps` came from: "--fps" (given), "input" (the rate its keys sit on) or "default" (24).
+    pub fps_from: &'static str,
     pub keys: serde_json::Value,
     pub channels: Vec<ChannelAnalysis>,
     /// Translation channels not analyzed (STEP, a single key), with the reason.
@@ -287,6 +299,11 @@ pub fn analyze_file(path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Res
 pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOptions) -> crate::Result<FileAnalysis> {
     let plan = crate::plan::plan(doc, &opts.selection, &crate::plan::Coherence::None, path)?;
     let recorded = keys::KeyFrames::recorded_in(doc);
+    let (fps, fps_from) = if opts.fps_from_input {
+        crate::rate::input_rate(doc, &plan, None).map_err(|m| crate::Error::file(path, m))?
+    } else {
+        (opts.fps, crate::rate::RateFrom::Given)
+    };
     let mut channels = Vec::new();
     for t in &plan.tracks {
         let (traj, unit) = match t.path {
@@ -296,17 +313,17 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
                 (crate::trajectory(track), None)
             }
             _ => {
-                let (p, m) = measured_path(doc, t, opts.fps).map_err(|m| crate::Error::file(path, m))?;
+                let (p, m) = measured_path(doc, t, fps).map_err(|m| crate::Error::file(path, m))?;
                 (p, Some(m.unit()))
             }
         };
         let baked = keys_one_frame_apart(traj.times());
         for &(c, node) in &t.channels {
             let rec = recorded.get(&(t.animation, node)).map(Vec::as_slice);
-            let (from, keys) = keys::key_frames(&opts.keys, &traj, rec, opts.fps, &opts.model);
+            let (from, keys) = keys::key_frames(&opts.keys, &traj, rec, fps, &opts.model);
             let keys_from = from.as_str();
-            let (samples, key_index) = Samples::of_path(&traj, opts.fps).with_keys(&traj, &keys, opts.fps);
-            let subsequences = analyze_samples(&samples, &key_index, opts.fps, &opts.model);
+            let (samples, key_index) = Samples::of_path(&traj, fps).with_keys(&traj, &keys, fps);
+            let subsequences = analyze_samples(&samples, &key_index, fps, &opts.model);
             channels.push(ChannelAnalysis {
                 animation: t.animation,
                 animation_name: doc.name("animations", t.animation),
@@ -339,7 +356,8 @@ pub fn analyze_document(doc: &Document, path: &std::path::Path, opts: &AnalyzeOp
         tool: "ease-gltf",
         version: env!("CARGO_PKG_VERSION"),
         file: path.display().to_string(),
-        fps: opts.fps,
+        fps,
+        fps_from: fps_from.as_str(),
         keys: opts.keys.to_json(),
         channels,
         skipped,
@@ -355,7 +373,8 @@ impl FileAnalysis {
     pub fn to_text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(s, "{}  ({} fps, keys: {})", self.file, self.fps, self.keys);
+        let note = crate::rate::rate_note(self.fps_from);
+        let _ = writeln!(s, "{}  ({} fps{note}, keys: {})", self.file, self.fps, self.keys);
         for c in &self.channels {
             let anim = c.animation_name.clone().unwrap_or_else(|| format!("animation {}", c.animation));
             let node = c.node_name.clone().unwrap_or_else(|| format!("node {}", c.node));

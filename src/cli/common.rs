@@ -19,8 +19,10 @@ pub struct Common {
     pub keys: String,
 
     /// Frame rate: non-baked channels are sampled at every frame; frames are counted in it.
-    #[arg(long, default_value_t = 24.0)]
-    pub fps: f64,
+    /// [default: the input's, by the easing's rule (the keys of its analyzed channels sit on the
+    /// frames of one whole or NTSC rate of 10 or more per second), else 24]
+    #[arg(long)]
+    pub fps: Option<f64>,
 
     /// Only these nodes (names or indices, comma-separated).
     #[arg(long, value_delimiter = ',')]
@@ -45,10 +47,13 @@ pub struct Common {
 impl Common {
     /// The analysis options these flags give (the built-in model; see [`load_model`]).
     pub fn options(&self) -> Result<AnalyzeOptions, Error> {
-        check_fps(self.fps).map_err(|e| Error::Usage(format!("--fps {e}")))?;
+        if let Some(fps) = self.fps {
+            check_fps(fps).map_err(|e| Error::Usage(format!("--fps {e}")))?;
+        }
         Ok(AnalyzeOptions {
             keys: KeySpec::parse(&self.keys).map_err(Error::Usage)?,
-            fps: self.fps,
+            fps: self.fps.unwrap_or(ease_gltf::options::DEFAULT_FPS),
+            fps_from_input: self.fps.is_none(),
             selection: Selection {
                 nodes: self.nodes.clone(),
                 animation: self.animation.clone(),
