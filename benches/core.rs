@@ -67,6 +67,29 @@ fn model(c: &mut Criterion) {
         });
     }
     g.finish();
+    // analyze's model Δ in the calibrated spacing: the exact search against the family's start
+    let mut g = c.benchmark_group("model Δ fit (calibrated)");
+    let cal = SpeedModel { spacing: ease_gltf::model::Spacing::Calibrated, ..SpeedModel::default() };
+    for n in [7usize, 25, 121] {
+        let ts: Vec<f64> = (0..n).map(|k| k as f64 / 24.0).collect();
+        let w: Vec<f64> = arc_fractions(&cal, &ts, 0.3)
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x * (1.0 + 0.05 * (i as f64).sin()))
+            .collect();
+        let y = ease_gltf::model::normalize::normalized_speed(&ts, &w).unwrap();
+        g.bench_with_input(BenchmarkId::new("exact search", n), &n, |b, _| {
+            b.iter(|| ease_gltf::model::calibrated::fit(&cal, black_box(&ts), black_box(&y)))
+        });
+        g.bench_with_input(BenchmarkId::new("family, then exact near it", n), &n, |b, _| {
+            b.iter(|| ease_gltf::analysis::fit_model(&cal, black_box(&ts), black_box(&w)))
+        });
+        let family = ease_gltf::model::family::Family::of(&cal);
+        g.bench_with_input(BenchmarkId::new("family alone", n), &n, |b, _| {
+            b.iter(|| family.fit_speeds(&cal, black_box(&ts), black_box(&y)))
+        });
+    }
+    g.finish();
 }
 
 fn baking(c: &mut Criterion) {

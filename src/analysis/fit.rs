@@ -75,6 +75,10 @@ pub fn minimize_poly(p: &[f64], lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
+/// How far the family's fit of Δ may be from the exact one: 1.9e-3 measured on short grids
+/// (`fits_as_the_exact_solve` in `model/family.rs`), where the least squares is flat in Δ.
+const FAMILY_REACH: f64 = 4e-3;
+
 /// The fit of the model to one subsequence.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelFit {
@@ -92,7 +96,11 @@ pub fn fit_model(model: &SpeedModel, times: &[f64], w: &[f64]) -> Option<ModelFi
     }
     let y = normalized_speed(times, w)?;
     if model.spacing == crate::model::Spacing::Calibrated {
-        return Some(crate::model::calibrated::fit(model, times, &y)).map(|(accel, error)| ModelFit { accel, error });
+        // the factored family places the minimum (within FAMILY_REACH), the spacing's own solves
+        // settle it
+        let (start, _) = crate::model::family::Family::of(model).fit_speeds(model, times, &y);
+        let (accel, error) = crate::model::calibrated::fit_near(model, times, &y, start, FAMILY_REACH);
+        return Some(ModelFit { accel, error });
     }
     let polys = model_speed_polys(model, times);
     let rss = rss_poly(&y, &polys, |_| 1.0);

@@ -301,15 +301,38 @@ pub fn model_speeds(model: &SpeedModel, times: &[f64], delta: f64) -> Vec<f64> {
 
 /// The best-fitting Δ of normalized speeds `y` (on the grid `times`) in calibrated spacing:
 /// least squares over Δ in the positive-speed range (a scan of 48 points, golden section, then
-/// Gauss-Newton),
-/// and the mean absolute difference there.
+/// Gauss-Newton), and the mean absolute difference there. Each cost is a solve of the spacing;
+/// the analysis skips the scan ([`fit_near`] from the factored family's fit,
+/// [`super::family::Family::fit_speeds`]), which lands on the same Δ.
 pub fn fit(model: &SpeedModel, times: &[f64], y: &[f64]) -> (f64, f64) {
     let cost = |d: f64| -> f64 { model_speeds(model, times, d).iter().zip(y).map(|(m, v)| (m - v) * (m - v)).sum() };
     let (lo, hi) = model.positive_range;
     let scan = 48;
     let at = |i: usize| lo + (hi - lo) * i as f64 / scan as f64;
     let best = (0..=scan).map(|i| (i, cost(at(i)))).min_by(|a, b| a.1.total_cmp(&b.1)).map_or(0, |b| b.0);
-    let (mut a, mut b) = (at(best.saturating_sub(1)), at((best + 1).min(scan)));
+    let accel = golden(&cost, at(best.saturating_sub(1)), at((best + 1).min(scan)));
+    gauss_newton(model, times, y, accel)
+}
+
+/// [`fit`] from a start within `reach` of its minimum (the factored family's fit): golden
+/// section and Gauss-Newton inside start ± reach, the steps of [`fit`] after its scan, so the
+/// same Δ (to 1e-6, tested); [`fit`] itself when the minimum is at an end of that bracket
+/// (not at an end of the positive range).
+pub fn fit_near(model: &SpeedModel, times: &[f64], y: &[f64], start: f64, reach: f64) -> (f64, f64) {
+    let cost = |d: f64| -> f64 { model_speeds(model, times, d).iter().zip(y).map(|(m, v)| (m - v) * (m - v)).sum() };
+    let (lo, hi) = model.positive_range;
+    let (a, b) = ((start - reach).max(lo), (start + reach).min(hi));
+    let accel = golden(&cost, a, b);
+    let at_edge = |e: f64, end: f64| e != end && (accel.0 - e).abs() < 1e-6;
+    if at_edge(a, lo) || at_edge(b, hi) {
+        return fit(model, times, y);
+    }
+    gauss_newton(model, times, y, accel)
+}
+
+/// The minimum of `cost` on [a, b] by golden section, to 1e-7: (argmin, cost).
+fn golden(cost: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    let (mut a, mut b) = (a, b);
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut x1, mut x2) = (b - r * (b - a), a + r * (b - a));
     let (mut f1, mut f2) = (cost(x1), cost(x2));
@@ -324,31 +347,49 @@ pub fn fit(model: &SpeedModel, times: &[f64], y: &[f64]) -> (f64, f64) {
             f2 = cost(x2);
         }
     }
-    // then Gauss-Newton on the residuals (the sum of squares is too flat near its minimum to
-    // place it closer than ~1e-8 by comparing values), kept only while the cost falls
-    let (mut accel, mut best) = if f1 <= f2 { (x1, f1) } else { (x2, f2) };
+    if f1 <= f2 {
+        (x1, f1)
+    } else {
+        (x2, f2)
+    }
+}
+
+/// Gauss-Newton on the residuals from `(Δ, its cost)` (the sum of squares is too flat near its
+/// minimum to place it closer than ~1e-8 by comparing values), each step kept only while the
+/// cost falls: the result and the mean absolute difference there.
+fn gauss_newton(model: &SpeedModel, times: &[f64], y: &[f64], start: (f64, f64)) -> (f64, f64) {
+    let cost = |d: f64| -> f64 { model_speeds(model, times, d).iter().zip(y).map(|(m, v)| (m - v) * (m - v)).sum() };
+    let (mut accel, mut best) = start;
     for _ in 0..8 {
-        let h = 1e-6;
-        let (m0, m1) = (model_speeds(model, times, accel), model_speeds(model, times, accel + h));
-        let (mut num, mut den) = (0.0, 0.0);
-        for ((a0, a1), v) in m0.iter().zip(&m1).zip(y) {
-            let j = (a1 - a0) / h;
-            num += (a0 - v) * j;
-            den += j * j;
-        }
-        if den <= 0.0 {
-            break;
-        }
-        let next = (accel - num / den).clamp(lo, hi);
+        let Some(next) = gauss_newton_step(model, times, y, accel) else { break };
         let c = cost(next);
         if c >= best || c.is_nan() {
             break;
         }
         (accel, best) = (next, c);
     }
+    (accel, mean_abs_difference(model, times, y, accel))
+}
+
+/// The Gauss-Newton step from Δ = `accel` on the residuals m_k(Δ) - y_k (a forward difference
+/// of 1e-6 for their slope), inside the positive range; `None` when the model does not move.
+fn gauss_newton_step(model: &SpeedModel, times: &[f64], y: &[f64], accel: f64) -> Option<f64> {
+    let h = 1e-6;
+    let (m0, m1) = (model_speeds(model, times, accel), model_speeds(model, times, accel + h));
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((a0, a1), v) in m0.iter().zip(&m1).zip(y) {
+        let j = (a1 - a0) / h;
+        num += (a0 - v) * j;
+        den += j * j;
+    }
+    let (lo, hi) = model.positive_range;
+    (den > 0.0).then(|| (accel - num / den).clamp(lo, hi))
+}
+
+/// The mean absolute difference between `y` and the model's normalized speeds at Δ = `accel`.
+fn mean_abs_difference(model: &SpeedModel, times: &[f64], y: &[f64], accel: f64) -> f64 {
     let m = model_speeds(model, times, accel);
-    let error = m.iter().zip(y).map(|(m, v)| (m - v).abs()).sum::<f64>() / y.len() as f64;
-    (accel, error)
+    m.iter().zip(y).map(|(m, v)| (m - v).abs()).sum::<f64>() / y.len() as f64
 }
 
 #[cfg(test)]
