@@ -31,6 +31,8 @@ struct Chart<'a> {
     series: Vec<Series<'a>>,
     /// A ringed point (the chosen model).
     mark: Option<(f64, f64)>,
+    /// The x values are counts: ticks on whole numbers only.
+    integer_x: bool,
 }
 
 fn range(v: impl Iterator<Item = f64>) -> (f64, f64) {
@@ -59,10 +61,16 @@ impl Chart<'_> {
         let _ =
             writeln!(s, r#"<text x="{}" y="20" text-anchor="middle" font-size="13">{}</text>"#, W / 2.0, self.title);
         let _ = writeln!(s, r##"<path d="M{L},{T} V{} H{}" fill="none" stroke="#333"/>"##, H - B, W - R);
+        let x_ticks: Vec<(f64, String)> = if self.integer_x {
+            integer_ticks(x0, x1).into_iter().map(|x| (x, format!("{x:.0}"))).collect()
+        } else {
+            (0..=4).map(|i| x0 + (x1 - x0) * i as f64 / 4.0).map(|x| (x, tick(x))).collect()
+        };
+        for (x, label) in x_ticks {
+            let _ = writeln!(s, r#"<text x="{:.1}" y="{}" text-anchor="middle">{label}</text>"#, sx(x), H - B + 16.0);
+        }
         for i in 0..=4 {
-            let (x, y) = (x0 + (x1 - x0) * i as f64 / 4.0, y0 + (y1 - y0) * i as f64 / 4.0);
-            let _ =
-                writeln!(s, r#"<text x="{:.1}" y="{}" text-anchor="middle">{}</text>"#, sx(x), H - B + 16.0, tick(x));
+            let y = y0 + (y1 - y0) * i as f64 / 4.0;
             let _ = writeln!(s, r#"<text x="{}" y="{:.1}" text-anchor="end">{}</text>"#, L - 6.0, sy(y) + 4.0, tick(y));
         }
         let _ = writeln!(
@@ -112,6 +120,20 @@ impl Chart<'_> {
     }
 }
 
+/// Whole-number ticks inside [lo, hi]: the multiples of the smallest step 1, 2 or 5 × 10^k
+/// that the span holds at most 8 times (so at most 9 ticks).
+fn integer_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let (first, last) = (lo.ceil(), hi.floor());
+    if last < first {
+        return vec![];
+    }
+    let span = last - first;
+    let step =
+        (0..20).flat_map(|k| [1.0, 2.0, 5.0].map(|m| m * 10f64.powi(k))).find(|&s| span / s <= 8.0).unwrap_or(f64::MAX);
+    let start = (first / step).ceil() * step;
+    (0..).map(|k| start + k as f64 * step).take_while(|&x| x <= last).collect()
+}
+
 fn tick(v: f64) -> String {
     let a = v.abs();
     if a >= 10.0 {
@@ -146,6 +168,7 @@ pub fn search_svg(scores: &[Scored], chosen: usize) -> String {
             },
         ],
         mark: Some((c.structure.count() as f64, c.test)),
+        integer_x: true,
     }
     .svg()
 }
@@ -171,6 +194,7 @@ pub fn learning_svg(points: &[LearningPoint]) -> String {
             },
         ],
         mark: None,
+        integer_x: false,
     }
     .svg()
 }
@@ -196,6 +220,38 @@ pub fn regression_svg(reg: &Regression) -> String {
             Series { name: "identity", colour: "#2471a3", points: vec![(lo, lo), (hi, hi)], line: true },
         ],
         mark: None,
+        integer_x: false,
     }
     .svg()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A count axis (the search's coefficients, 1..11) is labelled with whole numbers only, a
+    /// whole step apart, inside the drawn range (it read 1.1, 6.0, 11 before).
+    #[test]
+    fn count_axes_get_whole_ticks() {
+        let points: Vec<(f64, f64)> = (1..=11).map(|n| (n as f64, 1.0 / n as f64)).collect();
+        let chart = Chart {
+            title: "t",
+            x_label: "coefficients",
+            y_label: "e",
+            series: vec![Series { name: "test", colour: "#000", points, line: true }],
+            mark: None,
+            integer_x: true,
+        };
+        let svg = chart.svg();
+        let x_row = format!(r#"y="{}" text-anchor="middle">"#, H - B + 16.0);
+        let labels: Vec<&str> =
+            svg.lines().filter_map(|l| l.split(&x_row).nth(1)).map(|l| l.trim_end_matches("</text>")).collect();
+        assert!(labels.len() >= 3, "{svg}");
+        for l in &labels {
+            assert!(l.parse::<i64>().is_ok(), "{labels:?}");
+        }
+        assert_eq!(integer_ticks(0.5, 11.5), vec![2.0, 4.0, 6.0, 8.0, 10.0]);
+        assert_eq!(integer_ticks(0.9, 3.1), vec![1.0, 2.0, 3.0]);
+        assert_eq!(integer_ticks(-5.0, 205.0), vec![0.0, 50.0, 100.0, 150.0, 200.0]);
+    }
 }
