@@ -67,6 +67,11 @@ pub fn model_file(result: &FitResult, sources: &[String], skipped: usize) -> Res
     let model = SpeedModel::from_json(&text).map_err(|e| format!("the fitted table cannot be used as a model: {e}"))?;
     let (lo, hi) = model.positive_range;
     file["positive_speed_range"] = json!([(lo * 1e6).round() / 1e6, (hi * 1e6).round() / 1e6]);
+    let unbounded = model.unbounded_sides();
+    if unbounded.contains(&true) {
+        // the ends are the search's cap, not where the speed stops: say so beside them
+        file["positive_speed_range_unbounded"] = json!(unbounded);
+    }
     file["fit"] = json!({
         "tool": "ease-gltf",
         "version": env!("CARGO_PKG_VERSION"),
@@ -168,7 +173,7 @@ pub fn text(result: &FitResult, model: &SpeedModel, files: usize, skipped: usize
         let _ = writeln!(s, "  d{}: {}   (SD {:.3})", c + 1, terms.join(", "), result.row_sd[c]);
     }
     let (lo, hi) = model.positive_range;
-    let _ = writeln!(s, "positive-speed range: [{lo:.4}, {hi:.4}]");
+    let _ = writeln!(s, "positive-speed range: [{lo:.4}, {hi:.4}]{}", range_note(model.unbounded_sides()));
     match &result.thresholds {
         Some(t) => {
             let _ = writeln!(
@@ -199,4 +204,40 @@ pub fn text(result: &FitResult, model: &SpeedModel, files: usize, skipped: usize
         let _ = writeln!(s, "  {grid:<14} {d:+.1}  {cal:>10.4}  {lit:>7.4}");
     }
     s
+}
+
+/// What the text report adds to a positive-speed range whose end is the search's cap.
+fn range_note(unbounded: [bool; 2]) -> String {
+    let bound = crate::model::coefficients::POSITIVE_SEARCH;
+    match unbounded {
+        [false, false] => String::new(),
+        [true, true] => {
+            format!("  (unbounded within the search range ±{bound}: the speed stays positive at every Δ searched)")
+        }
+        [true, false] => {
+            format!("  (unbounded below within the search range: the speed stays positive down to -{bound})")
+        }
+        [false, true] => {
+            format!("  (unbounded above within the search range: the speed stays positive up to +{bound})")
+        }
+    }
+}
+
+#[cfg(test)]
+mod range_tests {
+    use super::*;
+
+    /// A table whose t̂ term hardly depends on Δ (δ = 1 + 0.1·Δ·t̂: zero only at |Δ| ≈ 8) keeps
+    /// a positive speed to the search's cap on both sides: its range is reported as unbounded
+    /// there, not as the range [-4, 4]; the built-in table's ends are zeros of the speed.
+    #[test]
+    fn a_degenerate_range_is_reported_as_unbounded() {
+        let m = SpeedModel::from_json(r#"{"coefficients": [[1.0], [0.0, 0.1], [0.0], [0.0]]}"#).unwrap();
+        assert_eq!(m.unbounded_sides(), [true, true]);
+        assert!(m.positive_range.1 > 3.99 && m.positive_range.0 < -3.99, "{:?}", m.positive_range);
+        assert!(range_note(m.unbounded_sides()).contains("unbounded within the search range ±4"));
+        let built_in = SpeedModel::default();
+        assert_eq!(built_in.unbounded_sides(), [false, false]);
+        assert_eq!(range_note(built_in.unbounded_sides()), "");
+    }
 }

@@ -4,6 +4,9 @@
 
 use serde::Deserialize;
 
+/// How far from 0 the positive-speed range is searched (|Δ|).
+pub const POSITIVE_SEARCH: f64 = 4.0;
+
 /// The table the paper published (reconstructed), compiled in.
 const BUILT_IN: &str = include_str!("coefficients.json");
 
@@ -165,14 +168,27 @@ impl SpeedModel {
     }
 
     /// The last Δ in direction `dir` (±1) from 0 where the speed stays positive, by bisection
-    /// after a 0.001 scan (to 1e-9); capped at |Δ| = 4.
+    /// after a 0.001 scan (to 1e-9); capped at |Δ| = [`POSITIVE_SEARCH`].
     fn positive_bound(&self, dir: f64) -> f64 {
+        self.positive_scan(dir).0
+    }
+
+    /// Whether the speed stays positive all the way to the search bound on each side (-, +): the
+    /// positive range's end there is then the cap, not a zero of the speed. A degenerate table
+    /// does that: one whose t̂ terms hardly depend on Δ (d2's Δ slope small against d1), so no
+    /// Δ within ±4 stops the motion; a fit of nearly even motion can choose one.
+    pub fn unbounded_sides(&self) -> [bool; 2] {
+        [self.positive_scan(-1.0).1, self.positive_scan(1.0).1]
+    }
+
+    /// [`Self::positive_bound`] and whether it stopped at the cap.
+    fn positive_scan(&self, dir: f64) -> (f64, bool) {
         let step = 0.001;
         let mut inside = 0.0;
         loop {
             let next = inside + dir * step;
-            if next.abs() > 4.0 {
-                return inside;
+            if next.abs() > POSITIVE_SEARCH {
+                return (inside, true);
             }
             if self.min_speed(next) <= 0.0 {
                 let (mut a, mut b) = (inside, next);
@@ -184,7 +200,7 @@ impl SpeedModel {
                         b = m
                     }
                 }
-                return a;
+                return (a, false);
             }
             inside = next;
         }
