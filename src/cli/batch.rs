@@ -294,6 +294,7 @@ fn preview(cli: &Cli, dir: &Path, rel: &str, o: &FileOutcome) -> Result<PathBuf,
     let opts = ease_gltf::analysis::AnalyzeOptions {
         keys: KeySpec::Auto,
         fps: cli.fps.unwrap_or(24.0),
+        fps_from_input: cli.fps.is_none(),
         selection: Default::default(),
         model: Default::default(),
         limits: cli.limits.limits(),

@@ -17,7 +17,7 @@ use std::process::ExitCode;
 /// One self-contained .html file that works from file:// with no network: three.js (MIT,
 /// bundled) plays the original (IN) and the eased animation (OUT, or IN eased here with
 /// --accel/--accels, --warp/--driver/--space and the shared flags) side by side in sync, with
-/// their meshes, skins and materials; a scrubber, play/pause and frame stepping at --fps; for the node chosen in the
+/// their meshes, skins and materials; a scrubber, play/pause and frame stepping at the input's rate (or --fps); for the node chosen in the
 /// menu, onion-skin ghosts at every frame, its path with the key poses marked, and under each
 /// view the speed graph and the spacing chart with the measured Δ per subsequence (the
 /// analysis `analyze` prints). The files are embedded as GLB, bounded by --max-bytes (refused
@@ -111,7 +111,8 @@ fn ease_options(cli: &Cli, opts: &AnalyzeOptions) -> Result<EaseOptions, Error> 
         accel: cli.ease.accel,
         accels: cli.ease.accels.clone(),
         keys: opts.keys.clone(),
-        fps: Some(opts.fps),
+        // the input's own rate unless --fps is given, as the single-file command
+        fps: (!opts.fps_from_input).then_some(opts.fps),
         selection: opts.selection.clone(),
         coherence: cli.coherence.coherence()?,
         model: opts.model.clone(),
@@ -160,13 +161,16 @@ pub fn write_page(
     if label == IN_MEMORY {
         second.file = format!("{} eased", first.file);
     }
-    let (glb1, glb2) =
-        (glb_bytes(input, dir, bounds.glb_bytes, &opts.limits)?, glb_bytes(eased, dir, bounds.glb_bytes, &opts.limits)?);
+    let (glb1, glb2) = (
+        glb_bytes(input, dir, bounds.glb_bytes, &opts.limits)?,
+        glb_bytes(eased, dir, bounds.glb_bytes, &opts.limits)?,
+    );
     let sides = [
         Side { label: "original", glb: &glb1, analysis: &first, channels: total1 },
         Side { label, glb: &glb2, analysis: &second, channels: total2 },
     ];
-    let page = preview_html(&sides, opts.fps, bounds).map_err(|m| Error::file(input, m))?;
+    // frames are stepped at the rate the original was analyzed at (its own, or --fps)
+    let page = preview_html(&sides, first.fps, bounds).map_err(|m| Error::file(input, m))?;
     ease_gltf::gltf::write::write_file(html, page.as_bytes())
         .map_err(|e| Error::file(html, ease_gltf::gltf::read::io_reason(&e)))
 }
