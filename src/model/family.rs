@@ -206,17 +206,25 @@ impl Family {
         Family { rank, p, stencil, a, b, error, lookup, ranges: Mutex::default(), uniform: Mutex::default() }
     }
 
-    /// The family on the grid `times` (N ≥ 3, strictly increasing).
-    pub fn on_grid(&self, model: &SpeedModel, times: &[f64]) -> FamilyGrid {
-        let n = times.len();
+    /// r_i = (u_i, B_1(u_i), ..., B_K(u_i)) of the samples at `times`, u_i = (t_i - t_1) / T, K + 1
+    /// per sample.
+    fn rows_on(&self, times: &[f64]) -> Vec<f64> {
         let c = self.rank + 1;
-        let total = times[n - 1] - times[0];
-        let mut rows = vec![0.0; n * c];
+        let total = times[times.len() - 1] - times[0];
+        let mut rows = vec![0.0; times.len() * c];
         for (row, t) in rows.chunks_exact_mut(c).zip(times) {
             let u = (t - times[0]) / total;
             row[0] = u;
             self.basis_at(u, &mut row[1..]);
         }
+        rows
+    }
+
+    /// The family on the grid `times` (N ≥ 3, strictly increasing).
+    pub fn on_grid(&self, model: &SpeedModel, times: &[f64]) -> FamilyGrid {
+        let n = times.len();
+        let c = self.rank + 1;
+        let rows = self.rows_on(times);
         let mut mean = vec![0.0; c];
         for row in rows.chunks_exact(c) {
             for (m, r) in mean.iter_mut().zip(row) {
@@ -379,12 +387,7 @@ impl Family {
         assert!(n >= 3 && y.len() == n - 1, "a fit needs N ≥ 3 samples and N - 1 speeds");
         let c = self.rank + 1;
         let total = times[n - 1] - times[0];
-        let mut rows = vec![0.0; n * c];
-        for (row, t) in rows.chunks_exact_mut(c).zip(times) {
-            let u = (t - times[0]) / total;
-            row[0] = u;
-            self.basis_at(u, &mut row[1..]);
-        }
+        let rows = self.rows_on(times);
         let mut g = Vec::with_capacity(n - 1);
         accel_weights_into(times, &mut g);
         // M_k (speeds), Σ g_k (r_{k+1} - r_k) (the slope of the steps) and H, b

@@ -5,26 +5,11 @@
 //
 // Every wait below is bounded by the page reaching a state (ready, a frame advanced), never by
 // elapsed time; the timeouts only keep a broken page from hanging the test.
-import { chromium } from 'playwright-core';
-import { pathToFileURL } from 'node:url';
+import { open } from './browser.mjs';
 import { writeFileSync } from 'node:fs';
 
 const [page, shot, ...frameArgs] = process.argv.slice(2);
-const executablePath = process.env.EASE_GLTF_CHROMIUM || '/usr/bin/chromium';
-const browser = await chromium.launch({
-  executablePath,
-  // WebGL without a GPU: SwiftShader, the software renderer Chromium ships
-  args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-});
-const context = await browser.newContext({ offline: true, viewport: { width: 1320, height: 860 } });
-const url = pathToFileURL(page).href;
-const requests = [];
-const errors = [];
-context.on('request', (r) => requests.push(r.url()));
-const p = await context.newPage();
-p.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-p.on('pageerror', (e) => errors.push(String(e)));
-await p.goto(url);
+const { browser, page: p, url, requests, errors } = await open(page, { width: 1320, height: 860 });
 await p.waitForFunction(() => window.preview && (window.preview.state.ready || window.preview.state.errors.length), null, { timeout: 120000 });
 const select = process.env.EASE_GLTF_PREVIEW_SELECT;
 if (select && (await p.evaluate(() => window.preview.state.ready))) {

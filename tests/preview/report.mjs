@@ -3,24 +3,12 @@
 // compares that with the run. Usage: node report.mjs REPORT.html SCREENSHOT.png
 // Every wait is bounded by the page reaching a state; the timeouts only keep a broken page from
 // hanging the test.
-import { chromium } from 'playwright-core';
-import { pathToFileURL, fileURLToPath } from 'node:url';
+import { open } from './browser.mjs';
+import { fileURLToPath } from 'node:url';
 import { existsSync } from 'node:fs';
 
 const [page, shot] = process.argv.slice(2);
-const browser = await chromium.launch({
-  executablePath: process.env.EASE_GLTF_CHROMIUM || '/usr/bin/chromium',
-  args: ['--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--ignore-gpu-blocklist'],
-});
-const context = await browser.newContext({ offline: true, viewport: { width: 1600, height: 700 } });
-const url = pathToFileURL(page).href;
-const requests = [];
-const errors = [];
-context.on('request', (r) => requests.push(r.url()));
-const p = await context.newPage();
-p.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-p.on('pageerror', (e) => errors.push(String(e)));
-await p.goto(url);
+const { browser, page: p, url, requests, errors } = await open(page, { width: 1600, height: 700 });
 await p.waitForFunction(() => window.report, null, { timeout: 60000 });
 const table = () => p.$$eval('#files tbody tr', (trs) => trs.map((tr) => {
   const cells = [...tr.children].map((td) => td.textContent);
