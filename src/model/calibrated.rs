@@ -310,7 +310,7 @@ pub fn fit(model: &SpeedModel, times: &[f64], y: &[f64]) -> (f64, f64) {
     let scan = 48;
     let at = |i: usize| lo + (hi - lo) * i as f64 / scan as f64;
     let best = (0..=scan).map(|i| (i, cost(at(i)))).min_by(|a, b| a.1.total_cmp(&b.1)).map_or(0, |b| b.0);
-    let accel = golden(&cost, at(best.saturating_sub(1)), at((best + 1).min(scan)));
+    let accel = golden(&cost, at(best.saturating_sub(1)), at((best + 1).min(scan)), 1e-7);
     gauss_newton(model, times, y, accel)
 }
 
@@ -322,7 +322,7 @@ pub fn fit_near(model: &SpeedModel, times: &[f64], y: &[f64], start: f64, reach:
     let cost = |d: f64| -> f64 { model_speeds(model, times, d).iter().zip(y).map(|(m, v)| (m - v) * (m - v)).sum() };
     let (lo, hi) = model.positive_range;
     let (a, b) = ((start - reach).max(lo), (start + reach).min(hi));
-    let accel = golden(&cost, a, b);
+    let accel = golden(&cost, a, b, 1e-7);
     let at_edge = |e: f64, end: f64| e != end && (accel.0 - e).abs() < 1e-6;
     if at_edge(a, lo) || at_edge(b, hi) {
         return fit(model, times, y);
@@ -330,13 +330,13 @@ pub fn fit_near(model: &SpeedModel, times: &[f64], y: &[f64], start: f64, reach:
     gauss_newton(model, times, y, accel)
 }
 
-/// The minimum of `cost` on [a, b] by golden section, to 1e-7: (argmin, cost).
-fn golden(cost: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+/// The minimum of `cost` on [a, b] by golden section, to `tol` in the argument: (argmin, cost).
+pub(super) fn golden(cost: &impl Fn(f64) -> f64, a: f64, b: f64, tol: f64) -> (f64, f64) {
     let (mut a, mut b) = (a, b);
     let r = 0.5 * (5f64.sqrt() - 1.0);
     let (mut x1, mut x2) = (b - r * (b - a), a + r * (b - a));
     let (mut f1, mut f2) = (cost(x1), cost(x2));
-    while b - a > 1e-7 {
+    while b - a > tol {
         if f1 <= f2 {
             (b, x2, f2) = (x2, x1, f1);
             x1 = b - r * (b - a);

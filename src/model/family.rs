@@ -427,22 +427,8 @@ impl Family {
         let mut at: Vec<f64> = std::iter::once(lo).chain(self.p[nodes].iter().copied()).chain([hi]).collect();
         at.dedup();
         let best = (0..at.len()).map(|i| (i, cost(at[i]))).min_by(|x, y| x.1.total_cmp(&y.1)).map_or(0, |x| x.0);
-        let (mut x0, mut x1) = (at[best.saturating_sub(1)], at[(best + 1).min(at.len() - 1)]);
-        let r = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut p1, mut p2) = (x1 - r * (x1 - x0), x0 + r * (x1 - x0));
-        let (mut f1, mut f2) = (cost(p1), cost(p2));
-        while x1 - x0 > 1e-10 {
-            if f1 <= f2 {
-                (x1, p2, f2) = (p2, p1, f1);
-                p1 = x1 - r * (x1 - x0);
-                f1 = cost(p1);
-            } else {
-                (x0, p1, f1) = (p1, p2, f2);
-                p2 = x0 + r * (x1 - x0);
-                f2 = cost(p2);
-            }
-        }
-        let p = if f1 <= f2 { p1 } else { p2 };
+        let (p, _) =
+            super::calibrated::golden(&cost, at[best.saturating_sub(1)], at[(best + 1).min(at.len() - 1)], 1e-10);
         let a = a_at(p);
         let (range_lo, range_hi) = model.positive_range;
         let accel = (dot(&a[..c], &slope) / dot(&a[..c], &sum)).clamp(range_lo, range_hi);
