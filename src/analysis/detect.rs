@@ -675,8 +675,8 @@ fn band_around(keys: &[usize], half: usize, n: usize) -> (Vec<usize>, Vec<usize>
     let mut around = Vec::new();
     let mut near = vec![usize::MAX; n];
     for (j, &k) in keys.iter().enumerate() {
-        let lo = k.saturating_sub(half);
-        for (x, slot) in near.iter_mut().enumerate().take((k + half).min(n - 1) + 1).skip(lo) {
+        let (lo, hi) = (k.saturating_sub(half), (k + half).min(n - 1));
+        for (x, slot) in (lo..=hi).zip(&mut near[lo..=hi]) {
             if *slot == usize::MAX {
                 *slot = j;
                 around.push(x);
