@@ -206,8 +206,9 @@ fn selected_animations(doc: &Document, sel: &Selection, file: &std::path::Path) 
     let anims = NameList::of(doc, "animations");
     Ok(match &sel.animation {
         None => (0..anims.len()).collect(),
+        // an animation the file lacks is the file's property, as for --nodes and --driver (exit 1)
         Some(a) => vec![anims.find(a).ok_or_else(|| {
-            Error::Usage(format!("{}: no animation '{a}' (animations: {})", file.display(), anims.listing()))
+            Error::file(file, format!("--animation: no animation '{a}' (animations: {})", anims.listing()))
         })?],
     })
 }

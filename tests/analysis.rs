@@ -399,7 +399,11 @@ fn plot_needs_a_known_node() {
     let (code, err) = run_err(&["plot", s(&fixture("two_animations.glb")), "-o", s(&out)]);
     assert_eq!(code, 2);
     assert!(err.contains("--node"), "{err}");
-    let (code, err) = run_err(&["plot", s(&fixture("bouncing_ball.glb")), "--node", "Nope", "-o", s(&out)]);
-    assert_eq!(code, 2);
+    // a node the file does not animate is the file's property (exit 1), as for --nodes
+    let ball = fixture("bouncing_ball.glb");
+    let (code, err) = run_err(&["plot", s(&ball), "--node", "Nope", "-o", s(&out)]);
+    assert_eq!(code, 1);
+    assert!(err.starts_with(&format!("error: {}: --node: no animated translation of node 'Nope'", ball.display())));
     assert!(err.contains("'Ball'"), "{err}");
+    assert!(!out.exists());
 }

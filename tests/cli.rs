@@ -475,6 +475,32 @@ fn animation_selection_by_name() {
     assert_eq!(read_translation(&input, 0, a), read_translation(&out, 0, a), "Walk untouched");
 }
 
+/// Issue 17: an animation the file lacks is the file's property, as a node is for --nodes and
+/// --driver: exit 1, one line naming the file, the animation asked for and those there are; in
+/// the analysis commands (one rule: plan.rs) as in the single-file command.
+#[test]
+fn an_animation_the_file_lacks_is_the_files_error() {
+    let dir = tmp();
+    let input = fixture("two_animations.glb");
+    let out = dir.path().join("x.glb");
+    let want = format!("error: {}: --animation: no animation 'Run' (animations: 'Walk', 'Jump')", input.display());
+    for args in [
+        vec![input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--animation".as_ref(), "Run".as_ref()],
+        vec!["analyze".as_ref(), input.as_os_str(), "--animation".as_ref(), "Run".as_ref()],
+        vec!["chart".as_ref(), input.as_os_str(), "--animation".as_ref(), "Run".as_ref()],
+    ] {
+        let o = run(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim_end(), want, "{args:?}");
+    }
+    // an index past the end is the same error
+    let o = run(&[input.as_os_str(), "-o".as_ref(), out.as_os_str(), "--animation".as_ref(), "2".as_ref()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no animation '2'"));
+    assert!(!out.exists(), "no output");
+}
+
 #[test]
 fn bad_inputs_fail_cleanly_without_output() {
     let dir = tmp();

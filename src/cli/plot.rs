@@ -6,7 +6,7 @@ use clap::Parser;
 use ease_gltf::analysis::plot::plot_svg;
 use ease_gltf::analysis::{analyze_file, AnalyzeOptions, ChannelAnalysis, FileAnalysis};
 use ease_gltf::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// Plot one node's translation as SVG.
@@ -53,7 +53,11 @@ fn pick<'a>(a: &'a FileAnalysis, node: &Option<String>) -> Result<&'a ChannelAna
     };
     match node {
         Some(n) => a.channels.iter().find(|c| matches(c, n)).ok_or_else(|| {
-            Error::Usage(format!("{}: no animated translation of node '{n}' (animated nodes: {})", a.file, list()))
+            // the file's property, as for --nodes (exit 1)
+            Error::file(
+                Path::new(&a.file),
+                format!("--node: no animated translation of node '{n}' (animated nodes: {})", list()),
+            )
         }),
         None if a.channels.len() == 1 => Ok(&a.channels[0]),
         None => Err(Error::Usage(format!("{}: choose a node with --node (animated nodes: {})", a.file, list()))),
