@@ -91,6 +91,55 @@ fn no_temp_files(dir: &Path) {
     assert!(temps.is_empty(), "temporary files left: {temps:?}");
 }
 
+/// Issue 17: before easing, batch rolls back an output set a kill interrupted mid-commit (one
+/// line naming it) and removes dead processes' temporary files beside its outputs (counted in
+/// its first line), by the single-file command's rule: a live process's file (the test's) stays.
+#[test]
+fn a_batch_repairs_what_killed_runs_left_beside_its_outputs() {
+    let t = tempfile::tempdir().unwrap();
+    let (lib, out) = (t.path().join("lib"), t.path().join("out"));
+    copy(&fixture("bouncing_ball.glb"), &lib.join("ball.glb"));
+    copy(&fixture("cubic.gltf"), &lib.join("props/cubic.gltf"));
+    copy(&fixture("cubic.bin"), &lib.join("props/cubic.bin"));
+    assert_eq!(batch(&[s(&lib), "-o", s(&out), "-q"]).status.code(), Some(0));
+    let (props, main) = (out.join("props"), out.join("props/cubic.gltf"));
+    let set = || (std::fs::read(&main).unwrap(), std::fs::read(props.join("cubic.bin")).unwrap());
+    let previous = set();
+    let mut child = Command::new(bin()).arg("--version").stdout(Stdio::null()).spawn().unwrap();
+    let dead = child.id();
+    child.wait().unwrap();
+    // killed after renaming the new cubic.bin into place (backups made, journal written)
+    let backup = |n: &str| props.join(format!(".{n}.ease-gltf-{dead}-0.tmp"));
+    for n in ["cubic.bin", "cubic.gltf"] {
+        std::fs::hard_link(props.join(n), backup(n)).unwrap();
+    }
+    std::fs::write(props.join("new"), "new").unwrap();
+    std::fs::rename(props.join("new"), props.join("cubic.bin")).unwrap();
+    let entries: Vec<Value> = ["cubic.bin", "cubic.gltf"]
+        .iter()
+        .map(|n| serde_json::json!({"dst": props.join(n), "backup": backup(n), "existed": true}))
+        .collect();
+    std::fs::write(props.join(".cubic.gltf.ease-gltf-journal"), Value::from(entries).to_string()).unwrap();
+    let live = format!(".ball.glb.ease-gltf-{}-0.tmp", std::process::id());
+    for n in [format!(".ball.glb.ease-gltf-{dead}-1.tmp"), live.clone()] {
+        std::fs::write(out.join(n), "x").unwrap();
+    }
+    let o = batch(&[s(&lib), "-o", s(&out), "-j", "1"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let restored = format!(
+        "ease-gltf batch: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
+        main.display()
+    );
+    assert_eq!(err.lines().next(), Some(restored.as_str()), "{err}");
+    let first = err.lines().nth(1).unwrap();
+    assert!(first.ends_with("; removed 1 temporary files of an interrupted run"), "{err}");
+    assert_eq!(set(), previous, "the previous set, up to date again (so skipped)");
+    assert!(err.contains("2 up to date"), "{err}");
+    let hidden: Vec<String> = tree(&out).into_iter().filter(|f| f.contains("ease-gltf-")).collect();
+    assert_eq!(hidden, [live], "only the live process's file is left");
+}
+
 #[test]
 fn mirrors_the_tree_and_every_output_is_valid() {
     let t = tempfile::tempdir().unwrap();

@@ -501,6 +501,98 @@ fn an_animation_the_file_lacks_is_the_files_error() {
     assert!(!out.exists(), "no output");
 }
 
+/// The id of a process that ran and is gone (the tool's own `--version`, waited for).
+fn dead_pid() -> u32 {
+    let mut child =
+        std::process::Command::new(bin()).arg("--version").stdout(std::process::Stdio::null()).spawn().unwrap();
+    let pid = child.id();
+    child.wait().unwrap();
+    pid
+}
+
+fn hidden(dir: &Path) -> Vec<String> {
+    let mut n: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    n.sort();
+    n
+}
+
+/// Issue 17: a single-file run removes the temporary files dead processes left beside its
+/// output, for its output's names (the .gltf, its .bin files), as `batch` does, and says how
+/// many (unless -q); a live process's file (here the test's own) stays.
+#[test]
+fn a_single_file_run_removes_leftovers_of_dead_runs_only() {
+    let dir = tmp();
+    let out = dir.path().join("a.gltf");
+    let (dead, live) = (dead_pid(), std::process::id());
+    let make = |names: &[String]| names.iter().for_each(|n| std::fs::write(dir.path().join(n), "old").unwrap());
+    let theirs = format!(".a.gltf.ease-gltf-{live}-0.tmp");
+    make(&[format!(".a.gltf.ease-gltf-{dead}-0.tmp"), format!(".a.bin.ease-gltf-{dead}-3.tmp"), theirs.clone()]);
+    let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), out.as_os_str()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let note = format!("ease-gltf: removed 2 temporary files that killed runs had left beside {}", out.display());
+    assert_eq!(err.lines().next(), Some(note.as_str()), "{err}");
+    assert_eq!(hidden(dir.path()), [theirs.as_str()], "the live process's file stays");
+    // -q: removed without a word
+    make(&[format!(".a.bin.ease-gltf-{dead}-1.tmp")]);
+    let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), out.as_os_str(), "-q".as_ref()]);
+    assert_eq!((o.status.code(), o.stderr.as_slice()), (Some(0), b"".as_slice()));
+    assert_eq!(hidden(dir.path()), [theirs]);
+}
+
+/// Issue 17: a run writing an output set whose commit a kill interrupted (its journal there,
+/// part of the new set in place: as the module doc of gltf/write.rs describes after step 4)
+/// puts the previous set back and says so in one line naming the set (unless -q), before it
+/// reads its input: even a run that then fails leaves the previous set, whole.
+#[test]
+fn a_rolled_back_output_set_is_named_on_stderr() {
+    let dir = tmp();
+    let (main, bin) = (dir.path().join("a.gltf"), dir.path().join("a.bin"));
+    let killed_mid_commit = || {
+        let (dead, d) = (dead_pid(), dir.path());
+        let backup = |n: &str, k: usize| d.join(format!(".{n}.ease-gltf-{dead}-{k}.tmp"));
+        std::fs::hard_link(&main, backup("a.gltf", 2)).unwrap();
+        std::fs::hard_link(&bin, backup("a.bin", 0)).unwrap();
+        // the new a.bin and a_1.bin renamed into place, the new a.gltf not yet
+        for n in ["a.bin", "a_1.bin"] {
+            std::fs::write(d.join("new"), "new").unwrap();
+            std::fs::rename(d.join("new"), d.join(n)).unwrap();
+        }
+        let entry = |n: &str, k: usize, existed: bool| serde_json::json!({"dst": d.join(n), "backup": backup(n, k), "existed": existed});
+        let journal =
+            serde_json::json!([entry("a.bin", 0, true), entry("a_1.bin", 1, false), entry("a.gltf", 2, true)]);
+        std::fs::write(d.join(".a.gltf.ease-gltf-journal"), journal.to_string()).unwrap();
+    };
+    let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), main.as_os_str(), "-q".as_ref()]);
+    assert!(o.status.success());
+    let previous = (std::fs::read(&main).unwrap(), std::fs::read(&bin).unwrap());
+    killed_mid_commit();
+    let truncated = repo().join("fixtures/bad/truncated.glb");
+    let o = run(&[truncated.as_os_str(), "-o".as_ref(), main.as_os_str()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let note = format!(
+        "ease-gltf: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
+        main.display()
+    );
+    assert_eq!(err.lines().collect::<Vec<_>>(), [note.as_str(), err.lines().nth(1).unwrap()], "{err}");
+    assert!(err.lines().nth(1).unwrap().starts_with("error: "), "then the input's error: {err}");
+    assert_eq!((std::fs::read(&main).unwrap(), std::fs::read(&bin).unwrap()), previous, "the previous set");
+    assert!(!dir.path().join("a_1.bin").exists(), "the new file that had no previous one is gone");
+    assert_eq!(hidden(dir.path()), Vec::<String>::new(), "no journal, no backup left");
+    // -q: the same repair, silently
+    killed_mid_commit();
+    let o = run(&[truncated.as_os_str(), "-o".as_ref(), main.as_os_str(), "-q".as_ref()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!((o.status.code(), err.lines().count()), (Some(1), 1), "the error only: {err}");
+    assert_eq!((std::fs::read(&main).unwrap(), std::fs::read(&bin).unwrap()), previous);
+    assert_eq!(hidden(dir.path()), Vec::<String>::new());
+}
+
 #[test]
 fn bad_inputs_fail_cleanly_without_output() {
     let dir = tmp();

@@ -242,49 +242,6 @@ fn summary(outcomes: &[FileOutcome], total: usize, elapsed: f64, jobs: usize, st
     s
 }
 
-/// Removes temporary files a killed run left beside this run's outputs (`.NAME.ease-gltf-PID-N.tmp`
-/// for an output NAME or its `.bin` files), after rolling back a set it was committing (its
-/// backups are such files); only this run (this shard) writes those outputs.
-fn remove_leftovers(jobs: &[Job]) -> usize {
-    let mut by_dir: std::collections::HashMap<&Path, Vec<String>> = Default::default();
-    for j in jobs {
-        ease_gltf::gltf::write::recover(&j.output);
-        let dir = j.output.parent().unwrap_or(Path::new(""));
-        let name = j.output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        let stem = j.output.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-        by_dir.entry(dir).or_default().extend([name, format!("{stem}.bin"), format!("{stem}_")]);
-    }
-    let me = std::process::id().to_string();
-    let mut removed = 0;
-    for (dir, names) in by_dir {
-        let Ok(rd) = std::fs::read_dir(dir) else { continue };
-        let names: std::collections::HashSet<&str> = names.iter().map(String::as_str).collect();
-        for e in rd.flatten() {
-            let f = e.file_name().to_string_lossy().into_owned();
-            let Some(inner) = f.strip_prefix('.').filter(|_| f.ends_with(".tmp")) else {
-                continue;
-            };
-            let Some((name, tag)) = inner.strip_suffix(".tmp").and_then(|s| s.rsplit_once(".ease-gltf-")) else {
-                continue;
-            };
-            let pid = tag.split('-').next().unwrap_or("");
-            if pid == me {
-                continue;
-            }
-            let extra_bin = name.rsplit_once('_').is_some_and(|(s, n)| {
-                names.contains(format!("{s}_").as_str()) && n.trim_end_matches(".bin").parse::<u32>().is_ok()
-            });
-            if pid.parse::<u32>().is_ok()
-                && (names.contains(name) || extra_bin)
-                && std::fs::remove_file(e.path()).is_ok()
-            {
-                removed += 1;
-            }
-        }
-    }
-    removed
-}
-
 /// The preview page of one outcome (an output there is, eased now or up to date), or why not.
 fn preview(cli: &Cli, dir: &Path, rel: &str, o: &FileOutcome) -> Result<PathBuf, String> {
     let html = super::batch_report::preview_path(dir, rel);
@@ -425,9 +382,15 @@ fn run(cli: &Cli, args: &[std::ffi::OsString]) -> Result<ExitCode, Error> {
         }
         None => None,
     };
-    let leftovers = remove_leftovers(&jobs);
+    // only this run (this shard) writes these outputs
+    let outputs: Vec<&Path> = jobs.iter().map(|j| j.output.as_path()).collect();
+    let repaired = super::common::repair_outputs(&outputs);
+    let leftovers = repaired.removed;
     let pb = progress_bar(jobs.len(), cli.quiet);
     if !cli.quiet {
+        for main in &repaired.restored {
+            pb.suspend(|| eprintln!("{}", super::common::restored_note("ease-gltf batch", main)));
+        }
         let shard = cli.shard.map(|s| format!(" (shard {s} of {found} files)")).unwrap_or_default();
         let note = if leftovers > 0 {
             format!("; removed {leftovers} temporary files of an interrupted run")

@@ -9,7 +9,7 @@ use ease_gltf::model::Spacing;
 use ease_gltf::options::check_fps;
 use ease_gltf::plan::{PathChoice, Selection};
 use ease_gltf::{Coherence, Error, KeySpec, SpeedModel};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Args, Debug, Clone)]
@@ -267,4 +267,30 @@ pub enum WarpArg {
 pub enum SpaceArg {
     Local,
     World,
+}
+
+/// What a run found beside its outputs before writing them, and repaired: the output sets a
+/// killed run was committing, rolled back to their previous state
+/// (`ease_gltf::gltf::write::recover`), then the temporary files dead runs left there
+/// (`remove_leftovers`): one rule for the single-file command and `batch`.
+pub struct Repaired {
+    /// The main file (.gltf) of each set rolled back.
+    pub restored: Vec<PathBuf>,
+    /// Temporary files removed.
+    pub removed: usize,
+}
+
+/// Repairs what killed runs left at `outputs` (see [`Repaired`]); run before writing them.
+pub fn repair_outputs(outputs: &[&Path]) -> Repaired {
+    use ease_gltf::gltf::write::{recover, remove_leftovers};
+    let restored = outputs.iter().filter(|o| recover(o)).map(|o| o.to_path_buf()).collect();
+    Repaired { restored, removed: remove_leftovers(outputs) }
+}
+
+/// The stderr line for an output set rolled back by [`repair_outputs`] (`who`: the command).
+pub fn restored_note(who: &str, main: &Path) -> String {
+    format!(
+        "{who}: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
+        main.display()
+    )
 }

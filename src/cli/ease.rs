@@ -166,13 +166,34 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
     })
 }
 
+/// Before writing: rolls back the output set a killed run was committing and removes the
+/// temporary files dead runs left beside the output, as `batch` does (one rule:
+/// [`super::common::repair_outputs`]), saying so on stderr unless -q.
+fn repair(cli: &Cli) {
+    let repaired = super::common::repair_outputs(&[cli.output.as_path()]);
+    if cli.quiet {
+        return;
+    }
+    for main in &repaired.restored {
+        eprintln!("{}", super::common::restored_note("ease-gltf", main));
+    }
+    if repaired.removed > 0 {
+        let n = repaired.removed;
+        let files = if n == 1 { "file" } else { "files" };
+        eprintln!("ease-gltf: removed {n} temporary {files} that killed runs had left beside {}", cli.output.display());
+    }
+}
+
 /// Runs the single-file command on the process arguments.
 pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
     let cli: Cli = match super::common::parse_args(args) {
         Ok(c) => c,
         Err(code) => return code,
     };
-    let result = options(&cli).and_then(|opts| ease_file(&cli.input, &cli.output, &opts));
+    let result = options(&cli).and_then(|opts| {
+        repair(&cli);
+        ease_file(&cli.input, &cli.output, &opts)
+    });
     match result {
         Ok(report) => {
             if !cli.quiet {

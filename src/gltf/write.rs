@@ -6,7 +6,7 @@
 //!
 //! **A .glb** (or an embedded .gltf) is one file: its single rename is the commit, and a kill at
 //! any moment leaves the old file or the new one (plus, at worst, the hidden temporary sibling
-//! of [`Temp`], which `batch` removes).
+//! of [`Temp`], which the next run writing that output removes: [`remove_leftovers`]).
 //!
 //! **A .gltf set** (.gltf + .bin files + copied images) is committed by [`commit_set`] through a
 //! journal `.NAME.ease-gltf-journal` beside the .gltf ([`journal_path`]), in these steps; what a
@@ -28,7 +28,7 @@
 //! 5. the journal is removed, the commit point: killed before, recovery rolls back to the old
 //!    set (as in 4); after, the new set stands and there is nothing to recover;
 //! 6. the backup names are removed: a kill here leaves hidden `.NAME.ease-gltf-PID-N.tmp`
-//!    links of old files, which `batch` removes on its next run.
+//!    links of old files, which the next run writing that output removes ([`remove_leftovers`]).
 //!
 //! A failure in step 4 (a folder in the way, an immutable file) rolls back in process the same
 //! way. Where hard links are not available, a replaced destination cannot be restored and keeps
@@ -458,8 +458,8 @@ fn start_writeback(file: &std::fs::File) {
 /// On Linux it has no name while it is written (`O_TMPFILE` in `dst`'s directory), so that a
 /// process killed meanwhile, even by SIGKILL, leaves nothing behind. When done it is linked as
 /// `dst` if nothing is there, else under a hidden sibling name ([`temp_path`]) renamed over
-/// `dst` right away (a kill between the two leaves that sibling, which `batch` removes on its
-/// next run). Elsewhere, and on file systems without unnamed files, it is the hidden sibling
+/// `dst` right away (a kill between the two leaves that sibling, which the next run writing
+/// `dst` removes: [`remove_leftovers`]). Elsewhere, and on file systems without unnamed files, it is the hidden sibling
 /// from the start.
 struct Temp {
     /// The hidden sibling, once the file has a name.
@@ -773,6 +773,78 @@ pub fn recover(main: &Path) -> bool {
     true
 }
 
+/// Removes the hidden temporary files (`.NAME.ease-gltf-PID-N.tmp`, [`temp_path`]) that killed
+/// processes left beside the outputs `outputs` (each a .glb or .gltf), for their own names only:
+/// the output's, its journal's and, for a .gltf, its buffers' (`STEM.bin`, `STEM_K.bin`).
+/// A file is removed only when process PID is known not to be running ([`process_gone`]), or
+/// is this process: call this before this process writes any of these outputs (a file with its
+/// id is then an earlier process's that had the same id, as in a container). Where it cannot
+/// be told whether PID runs, the file stays. Run after [`recover`]: a journal's backups are such
+/// files. Returns how many were removed.
+pub fn remove_leftovers(outputs: &[&Path]) -> usize {
+    let mut by_dir: HashMap<&Path, Vec<String>> = HashMap::new();
+    for out in outputs {
+        let dir = out.parent().unwrap_or(Path::new(""));
+        let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let names = by_dir.entry(dir).or_default();
+        if Container::for_path(out, false) == Some(Container::Gltf { embed: false }) {
+            let stem = out.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            names.extend([format!("{stem}.bin"), format!("{stem}_")]);
+        }
+        names.extend([format!(".{name}.ease-gltf-journal"), name]);
+    }
+    let mut removed = 0;
+    for (dir, names) in by_dir {
+        let Ok(rd) = std::fs::read_dir(if dir.as_os_str().is_empty() { Path::new(".") } else { dir }) else {
+            continue;
+        };
+        let names: std::collections::HashSet<&str> = names.iter().map(String::as_str).collect();
+        for e in rd.flatten() {
+            let file = e.file_name().to_string_lossy().into_owned();
+            let Some((name, pid)) = leftover_of(&file) else { continue };
+            let extra_bin = name.rsplit_once('_').is_some_and(|(s, k)| {
+                names.contains(format!("{s}_").as_str())
+                    && k.strip_suffix(".bin").is_some_and(|k| k.parse::<u32>().is_ok())
+            });
+            let ours = names.contains(name) || extra_bin;
+            if ours && (pid == std::process::id() || process_gone(pid)) && std::fs::remove_file(e.path()).is_ok() {
+                removed += 1;
+            }
+        }
+    }
+    removed
+}
+
+/// `.NAME.ease-gltf-PID-N.tmp` → (NAME, PID); `None` for any other file name.
+fn leftover_of(file: &str) -> Option<(&str, u32)> {
+    let inner = file.strip_prefix('.')?.strip_suffix(".tmp")?;
+    let (name, tag) = inner.rsplit_once(".ease-gltf-")?;
+    let (pid, n) = tag.split_once('-')?;
+    n.parse::<u64>().ok()?;
+    Some((name, pid.parse().ok()?))
+}
+
+/// Whether process `pid` is known not to be running: `kill(pid, 0)` fails with ESRCH (POSIX;
+/// EPERM means it runs as another user). False where that cannot be told (not Unix, an id
+/// out of range), so that a live process's file is never taken for a leftover.
+fn process_gone(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(id) = libc::pid_t::try_from(pid) else { return false };
+        if id <= 0 {
+            return false; // 0 would ask about this process group, not a process
+        }
+        // SAFETY: signal 0 sends nothing; it only checks that the process exists
+        let r = unsafe { libc::kill(id, 0) };
+        r != 0 && std::io::Error::last_os_error().raw_os_error() == Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        false
+    }
+}
+
 /// Byte length of the compact JSON.
 fn json_len(json: &Value) -> std::io::Result<usize> {
     let mut count = Counter(0);
@@ -906,6 +978,52 @@ mod tests {
         commit_set(&mut a_set(d.path())).unwrap();
         assert_eq!(names(d.path()), ["a.bin", "a.gltf", "a_1.bin"]);
         assert_eq!(std::fs::read(d.path().join("a.gltf")).unwrap(), b"new a.gltf");
+    }
+
+    /// Issue 17: the leftovers of dead processes named for the given outputs are removed (an
+    /// output's, its journal's, a .gltf's buffers'), and nothing else: not a live process's
+    /// (here the test's parent), not another output's, not a file of another form.
+    #[cfg(unix)]
+    #[test]
+    fn leftovers_of_dead_processes_are_removed_for_the_outputs_names_only() {
+        let d = tempfile::tempdir().unwrap();
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .arg("--list")
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let live = std::os::unix::process::parent_id();
+        let me = std::process::id();
+        let gone = [
+            format!(".a.gltf.ease-gltf-{dead}-0.tmp"),
+            format!(".a.bin.ease-gltf-{dead}-1.tmp"),
+            format!(".a_2.bin.ease-gltf-{dead}-7.tmp"),
+            format!("..a.gltf.ease-gltf-journal.ease-gltf-{dead}-2.tmp"),
+            format!(".b.glb.ease-gltf-{dead}-0.tmp"),
+            format!(".b.glb.ease-gltf-{me}-3.tmp"), // an earlier process that had this id
+        ];
+        let kept = [
+            format!(".a.gltf.ease-gltf-{live}-0.tmp"),
+            format!(".a.bin.ease-gltf-{live}-4.tmp"),
+            format!(".c.gltf.ease-gltf-{dead}-0.tmp"),
+            format!(".b.bin.ease-gltf-{dead}-0.tmp"), // b is a .glb: it has no .bin
+            format!(".a_x.bin.ease-gltf-{dead}-0.tmp"),
+            format!(".a.gltf.ease-gltf-{dead}-x.tmp"),
+            ".a.gltf.ease-gltf-0-0.tmp".to_string(), // no process 0
+            format!("a.gltf.ease-gltf-{dead}-0.tmp"),
+            "a.gltf".to_string(),
+        ];
+        for n in gone.iter().chain(&kept) {
+            std::fs::write(d.path().join(n), "x").unwrap();
+        }
+        let (a, b) = (d.path().join("a.gltf"), d.path().join("b.glb"));
+        assert_eq!(remove_leftovers(&[&a, &b]), gone.len());
+        let mut want: Vec<String> = kept.to_vec();
+        want.sort();
+        assert_eq!(names(d.path()), want);
+        assert!(!process_gone(live) && !process_gone(me) && process_gone(dead));
     }
 
     /// Issue 17: when one file of a set cannot be put in place, the others are put back.
