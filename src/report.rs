@@ -101,6 +101,12 @@ pub struct ChannelSummary {
     pub measured_accel_min: Option<f64>,
     pub measured_accel_mean: Option<f64>,
     pub measured_accel_max: Option<f64>,
+    /// The requested Δ of every subsequence and the measured Δ of those that have one, kept for
+    /// medians over a file's channels (a batch's report); not in the JSON report.
+    #[serde(skip)]
+    pub requested: Vec<f64>,
+    #[serde(skip)]
+    pub measured: Vec<f64>,
 }
 
 impl ChannelSummary {
@@ -115,8 +121,10 @@ impl ChannelSummary {
                 Category::Still => s.still += 1,
             }
             s.delta.requested.add(q.accel);
+            s.requested.push(q.accel);
             if let Some(m) = q.measured_accel {
                 s.delta.measured.add(m);
+                s.measured.push(m);
                 s.delta.error.add(m - q.accel);
             }
             if let Some(b) = q.measured_accel_before {

@@ -365,6 +365,24 @@ fn a_batch_report_page_lists_every_file_and_links_its_preview() {
     assert_eq!(v["errors"], serde_json::json!([]), "console errors");
     assert_eq!(v["requests"], serde_json::json!([]), "requests left the page");
     let rows = v["rows"].as_array().unwrap();
+    // paths below the library root, in the table and in the texts; none of this machine's
+    let files: Vec<&str> = rows.iter().map(|r| r["file"].as_str().unwrap()).collect();
+    assert_eq!(files, ["bouncing_ball.glb", "sub/truncated.glb", "sub/with space.glb", "two_animations.glb"]);
+    let page = std::fs::read_to_string(&report).unwrap();
+    let tmp = dir.path().to_str().unwrap();
+    assert!(!page.contains(tmp), "no absolute path in the page");
+    assert!(v["summary"].as_str().unwrap().contains("\n  sub/truncated.glb: "), "{}", v["summary"]);
+    // the time per eased file: its median and its largest, named
+    let times = v["times"][0].as_str().unwrap();
+    assert!(times.starts_with("time per eased file: median ") && times.ends_with(".glb)"), "{times}");
+    // Δ columns show the median, which the page's data has for each eased file
+    let data = page.split("id=\"data\">").nth(1).unwrap().split("</script>").next().unwrap();
+    let data: Value = serde_json::from_str(data).unwrap();
+    for r in data["rows"].as_array().unwrap().iter().filter(|r| r["status"] == "eased") {
+        let m = r["delta"]["measured"]["median"].as_f64().unwrap();
+        assert!((m - 0.3).abs() < 1e-6, "{r}");
+        assert!(r["seconds"].as_f64().unwrap() > 0.0);
+    }
     let name = |r: &Value| r["file"].as_str().unwrap().rsplit('/').next().unwrap().to_string();
     let names: Vec<String> = rows.iter().map(name).collect();
     assert_eq!(
@@ -382,6 +400,7 @@ fn a_batch_report_page_lists_every_file_and_links_its_preview() {
             assert_eq!((r["error"].as_str(), r["requested"].as_str()), (Some(""), Some("+0.300 / +0.300 / +0.300")));
             assert_eq!(r["measured"], "+0.300 / +0.300 / +0.300", "{r}");
             assert_eq!(r["exists"], true, "the preview link resolves to a file: {r}");
+            assert!(r["seconds"].as_str().unwrap().parse::<f64>().unwrap() > 0.0, "{r}");
         }
     }
     assert_eq!(v["failed"].as_array().unwrap().len(), 1, "the status filter");

@@ -120,18 +120,32 @@ fn version_of<'de, D: serde::Deserializer<'de>>(d: D) -> Result<&'static str, D:
         .ok_or_else(|| serde::de::Error::custom(format!("another version {s}")))
 }
 
-/// Minimum, mean and maximum of some values.
+/// Minimum, mean and maximum of some values, and their median where the values were kept
+/// (requested and measured Δ: a few short or nearly still subsequences can pull a file's mean
+/// far from what most of its subsequences have).
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Stats {
     pub n: usize,
     pub min: f64,
     pub mean: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub median: Option<f64>,
     pub max: f64,
 }
 
 impl Stats {
     fn of(t: &crate::report::Tally) -> Option<Stats> {
-        (t.n > 0).then(|| Stats { n: t.n, min: t.min, mean: t.sum / t.n as f64, max: t.max })
+        (t.n > 0).then(|| Stats { n: t.n, min: t.min, mean: t.sum / t.n as f64, median: None, max: t.max })
+    }
+
+    /// With the median of `values` (the values tallied; the middle one, or the mean of the two
+    /// middle ones).
+    fn with_median(mut self, mut values: Vec<f64>) -> Self {
+        values.sort_by(f64::total_cmp);
+        let n = values.len();
+        self.median =
+            (n > 0).then(|| if n % 2 == 1 { values[n / 2] } else { 0.5 * (values[n / 2 - 1] + values[n / 2]) });
+        self
     }
 }
 
@@ -547,12 +561,38 @@ fn summarize(reports: &[Report], out: &mut FileOutcome) {
             categories.insert(name.into(), Value::from(n));
         }
     }
+    let all = |f: fn(&crate::report::ChannelSummary) -> &Vec<f64>| {
+        channels.iter().flat_map(|c| f(&c.summary).iter().copied()).collect::<Vec<f64>>()
+    };
     out.delta = Some(DeltaStats {
-        requested: Stats::of(&delta.requested),
-        measured: Stats::of(&delta.measured),
+        requested: Stats::of(&delta.requested).map(|s| s.with_median(all(|c| &c.requested))),
+        measured: Stats::of(&delta.measured).map(|s| s.with_median(all(|c| &c.measured))),
         measured_before: Stats::of(&delta.measured_before),
         error: Stats::of(&delta.error),
         unmeasured: out.subsequences - delta.measured.n,
         categories,
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The median of a skewed file (one far subsequence): what most subsequences have, where
+    /// the mean is pulled away.
+    #[test]
+    fn stats_carry_the_median_of_their_values() {
+        let mut t = crate::report::Tally::default();
+        let values = [0.2, 0.21, 0.19, 0.2, 0.65];
+        values.iter().for_each(|&x| t.add(x));
+        let s = Stats::of(&t).unwrap().with_median(values.to_vec());
+        assert_eq!(s.median, Some(0.2));
+        assert!((s.mean - 0.29).abs() < 1e-12);
+        let even = Stats::of(&t).unwrap().with_median(vec![0.4, 0.1, 0.2, 0.3]);
+        assert!((even.median.unwrap() - 0.25).abs() < 1e-15, "the mean of the two middle values");
+        let json = serde_json::to_value(s).unwrap();
+        assert_eq!(json["median"], 0.2);
+        let none = Stats::of(&t).unwrap();
+        assert!(serde_json::to_value(none).unwrap().get("median").is_none(), "absent when not known");
+    }
 }

@@ -298,11 +298,13 @@ fn write_report_html(
                     Some(Err(e)) => (None, Some(format!("no preview: {e}"))),
                     None => (None, None),
                 };
-                super::batch_report::Row { outcome: o, preview, preview_error }
+                let file = rel.get(&o.input).copied().unwrap_or(o.input.as_str());
+                super::batch_report::Row { outcome: o, file, preview, preview_error }
             })
             .collect()
     });
-    let page = super::batch_report::report_html(&rows, summary.trim_end());
+    let roots: Vec<&Path> = jobs.iter().map(|j| j.root.as_path()).collect();
+    let page = super::batch_report::report_html(&rows, summary.trim_end(), &roots);
     std::fs::create_dir_all(page_dir)
         .map_err(|e| Error::Usage(format!("{}: cannot write the report: {e}", html.display())))?;
     ease_gltf::gltf::write::write_file(html, page.as_bytes())

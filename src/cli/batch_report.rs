@@ -1,9 +1,18 @@
 //! `batch --report-html FILE [--previews DIR]`: one self-contained page of a library run.
 //!
-//! The page holds the run's outcomes as JSON (one row per file: status, error or reason, the Δ
-//! statistics of the JSON Lines report, and the relative link to the file's preview page when
-//! `--previews` wrote one) and a plain script (`assets/batch/report.js`) that draws a table to
-//! sort (click a header) and filter (text, status). Nothing is fetched: it works from `file://`.
+//! The page holds the run's outcomes as JSON (one row per file: its path below its library
+//! root, status, error or reason, the Δ statistics of the JSON Lines report, its time, and the
+//! relative link to the file's preview page when `--previews` wrote one) and a plain script
+//! (`assets/batch/report.js`) that draws a table to sort (click a header) and filter (text,
+//! status). Nothing is fetched: it works from `file://`.
+//!
+//! Paths are shown below the library roots (the texts too: errors, the summary), so that the
+//! page tells nothing of the machine it was made on and reads the same wherever the library
+//! is. Δ columns show min / median / max: a few short or nearly still subsequences can pull a
+//! file's mean far from what most of its subsequences have, and the median is what they have;
+//! the error column its largest |measured − requested| (the accuracy bound: a median would hide
+//! the subsequence that missed). The time per file is skewed too (a few large files take most
+//! of a run): under the summary, the median and the largest.
 
 use ease_gltf::batch::FileOutcome;
 use serde_json::{json, Value};
@@ -12,10 +21,11 @@ use std::path::{Component, Path, PathBuf};
 const SCRIPT: &str = include_str!("../../assets/batch/report.js");
 const STYLE: &str = include_str!("../../assets/batch/report.css");
 
-/// One file of the page: its outcome and its preview (a path relative to the page), or why
-/// there is none.
+/// One file of the page: its outcome, its path below its library root, and its preview (a
+/// path relative to the page), or why there is none.
 pub struct Row<'a> {
     pub outcome: &'a FileOutcome,
+    pub file: &'a str,
     pub preview: Option<String>,
     pub preview_error: Option<String>,
 }
@@ -59,29 +69,57 @@ pub fn preview_path(dir: &Path, rel: &str) -> PathBuf {
     dir.join(format!("{rel}.html"))
 }
 
-fn row_json(r: &Row) -> Value {
+/// `text` with every path below one of `roots` written from that root down: each root, with a
+/// separator after it, is removed where a path starts (at the start, or after a character
+/// that cannot be part of a path: a space, a quote, a bracket). The longest roots go first.
+fn below_roots(text: &str, roots: &[String]) -> String {
+    let mut out = text.to_string();
+    for root in roots {
+        let prefix = format!("{root}{}", std::path::MAIN_SEPARATOR);
+        let mut kept = String::with_capacity(out.len());
+        let mut rest = out.as_str();
+        while let Some(at) = rest.find(&prefix) {
+            let starts_path =
+                rest[..at].chars().next_back().is_none_or(|c| !c.is_alphanumeric() && !"._-~/\\".contains(c));
+            kept.push_str(&rest[..at]);
+            if !starts_path {
+                kept.push_str(&prefix);
+            }
+            rest = &rest[at + prefix.len()..];
+        }
+        kept.push_str(rest);
+        out = kept;
+    }
+    out
+}
+
+fn row_json(r: &Row, roots: &[String]) -> Value {
     let o = r.outcome;
+    let rel = |t: &String| below_roots(t, roots);
     json!({
-        "input": o.input,
-        "output": o.output,
+        "file": r.file,
         "status": o.status,
-        "error": o.error.clone().or_else(|| o.reason.clone()),
+        "error": o.error.as_ref().or(o.reason.as_ref()).map(rel),
         "channels": o.channels,
         "subsequences": o.subsequences,
         "delta": o.delta,
-        "warnings": o.warnings,
+        "warnings": o.warnings.iter().map(rel).collect::<Vec<_>>(),
         "seconds": o.seconds,
         "preview": r.preview,
-        "preview_error": r.preview_error,
+        "preview_error": r.preview_error.as_ref().map(rel),
     })
 }
 
-/// The page.
-pub fn report_html(rows: &[Row], summary: &str) -> String {
+/// The page; `roots`: the library roots (paths in texts are shown below them).
+pub fn report_html(rows: &[Row], summary: &str, roots: &[&Path]) -> String {
+    let mut roots: Vec<String> =
+        roots.iter().map(|r| r.display().to_string()).filter(|r| !r.is_empty() && r != ".").collect();
+    roots.sort_by(|a, b| b.len().cmp(&a.len()).then(a.cmp(b)));
+    roots.dedup();
     let data = json!({
-        "summary": summary,
+        "summary": below_roots(summary, &roots),
         "tool": format!("ease-gltf {}", env!("CARGO_PKG_VERSION")),
-        "rows": rows.iter().map(row_json).collect::<Vec<_>>(),
+        "rows": rows.iter().map(|r| row_json(r, &roots)).collect::<Vec<_>>(),
     });
     let mut html = String::from("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\n");
     html.push_str("<title>ease-gltf batch report</title>\n<style>\n");
@@ -103,6 +141,18 @@ mod tests {
         assert_eq!(relative(Path::new("/a/r"), Path::new("/a/p/x y.glb.html")), "../p/x%20y.glb.html");
         assert_eq!(relative(Path::new("/a"), Path::new("/a/b.html")), "b.html");
         assert_eq!(relative(Path::new("/a/./c/../r"), Path::new("/a/r/b.html")), "b.html");
+    }
+
+    #[test]
+    fn texts_show_paths_below_the_library_roots() {
+        let sep = std::path::MAIN_SEPARATOR;
+        let roots = vec![format!("{sep}home{sep}me{sep}lib{sep}chars"), format!("{sep}home{sep}me{sep}lib")];
+        let text = format!(
+            "{sep}home{sep}me{sep}lib{sep}chars{sep}a.glb: cannot read '{sep}home{sep}me{sep}lib{sep}b.bin' (x{sep}home{sep}me{sep}lib{sep}c)"
+        );
+        let want = format!("a.glb: cannot read 'b.bin' (x{sep}home{sep}me{sep}lib{sep}c)");
+        assert_eq!(below_roots(&text, &roots), want, "a root inside another path is left");
+        assert_eq!(below_roots("no path here", &roots), "no path here");
     }
 
     #[test]

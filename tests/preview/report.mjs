@@ -13,9 +13,11 @@ await p.waitForFunction(() => window.report, null, { timeout: 60000 });
 const table = () => p.$$eval('#files tbody tr', (trs) => trs.map((tr) => {
   const cells = [...tr.children].map((td) => td.textContent);
   const a = tr.querySelector('a.preview');
-  return { file: cells[0], status: cells[1], error: cells[2], subsequences: cells[3], requested: cells[4], measured: cells[5], link: a ? a.href : null };
+  return { file: cells[0], status: cells[1], error: cells[2], subsequences: cells[3], requested: cells[4], measured: cells[5], seconds: cells[8], link: a ? a.href : null };
 }));
 const out = { rows: await table() };
+out.summary = await p.$eval('#summary', (e) => e.textContent);
+out.times = await p.$$eval('#times', (es) => es.map((e) => e.textContent));
 for (const r of out.rows) r.exists = r.link ? existsSync(fileURLToPath(r.link)) : null;
 await p.screenshot({ path: shot, fullPage: true });
 // filter by status, then by text; sort by file, descending (the table starts ascending by file:
