@@ -30,8 +30,8 @@
 //! ```
 //!
 //! **Search.** The exhaustive search tries every sample as a key-frame and every one within 4 s
-//! before it as the previous one: ~100 segment costs per sample at 24 samples/s, ~1-2 µs each,
-//! about 0.25 s per 2,400-sample channel. The default search makes ~10 times fewer (measured:
+//! before it as the previous one: ~100 segment costs per sample at 24 samples/s, ~0.5 µs each,
+//! about 0.1 s per 2,400-sample channel. The default search makes ~10 times fewer (measured:
 //! 22,000 against 220,000 on 2,578 samples at 24/s) in two passes:
 //!
 //! 1. Key-frames among candidates ([`key_candidates`]): the local maxima of a change score
@@ -47,13 +47,20 @@
 //! reaches it.
 //!
 //! Cost of one segment: every candidate (a, b) costs O(N) sums plus a fixed scan and
-//! golden-section search over Δ; on a uniform grid the fractions are cached per segment length,
-//! with what of the cost does not depend on the arc lengths (the centred fractions, Q(Δ) and Q
-//! on the scan's grid), and the rest runs on fixed-size arrays (`FractionCache`, no allocation,
-//! the same operations in the same order as the general [`segment_cost_free`], so the same
-//! bits; the calibrated family's grids are shared by the whole process). The candidates a for b are tried in order of their total without the cost,
+//! refinement over p (calibrated; [`family_cost`]) or Δ (literal); on a uniform grid the
+//! fractions are cached per segment length, with what of the cost does not depend on the arc
+//! lengths, and the rest runs on fixed-size arrays (`FractionCache`, no allocation, the same
+//! operations in the same order as the general [`segment_cost_free`], so the same bits; the
+//! calibrated family's grids are shared by the whole process). The candidates a for b are tried in order of their total without the cost,
 //! best(a) + β; once that total is no better than the best found for b the rest are skipped:
 //! C ≥ 0 and rounded addition is monotone, so they could not have won (an exact skip).
+//! A start a whose total best(a) + C'(a, b) exceeds the best for b by more than 1000 β is
+//! dropped for every later b (as PELT, Killick et al. 2012, does with a margin of 0): not
+//! exact here, since a cut-off model subsequence can fit worse than the whole, but on the
+//! evaluation's trajectories it changes no key-frame, and it halves the first pass's costs on a
+//! long smooth channel (5,556 → 3,787 per 2,400 samples). The second pass and the placement
+//! keep the costs they compute (`FractionCache::remember`): the placement asks again for a
+//! third of its segments.
 //!
 //! The second term (mBIC's Σ ln(n / n_j), from integrating the likelihood over where the
 //! change-points may fall) makes a short subsequence, whose three fitted parameters follow the
@@ -90,7 +97,7 @@
 //! residual degrees of freedom at 12 samples/s.
 
 use super::fit::{minimize_poly, rss_poly};
-use crate::model::family::{Family, FamilyGrid};
+use crate::model::family::{Family, FamilyGrid, SCAN_STRIDE};
 use crate::model::polynomial::{eval_poly, model_fraction_polys, Poly};
 use crate::model::{Spacing, SpeedModel};
 use glam::{DMat4, DVec3, DVec4};
@@ -207,17 +214,26 @@ const MAX_FAMILY_COEFS: usize = 17;
 /// [`segment_cost_free`] in the calibrated spacing: the fractions are a(p) · r_i on `grid`
 /// ([`crate::model::family`]), so with P(p) = a(p) · Σ (w_i - w̄)(r_i - r̄) and
 /// Q(p) = a(p)ᵀ G a(p) (G = Σ (r_i - r̄)(r_i - r̄)ᵀ) the cost is min over p of Σ (w_i - w̄)² - P²/Q (P ≤ 0: no length).
-/// Between nodes a(p) is Σ_m l_m a(p_m), so P is Σ_m l_m P(p_m) and Q is Σ_mn l_m l_n of the
-/// grid's node pairs: after P at the nodes (K + 1 products each), a value costs ~40 operations.
-fn family_cost(family: &Family, grid: &FamilyGrid, ws: &[f64], p_at_nodes: &mut Vec<f64>) -> f64 {
+///
+/// Method: P/√Q = â(p) · Σ (w_i - w̄)(r_i - r̄) with â = a/√Q tabulated per grid at the range's
+/// ends and inner nodes ([`FamilyGrid::scan`]): a coarse scan of every [`SCAN_STRIDE`]-th of
+/// those, a fine one of the candidates within the stride of the best, then [`REFINE_STEPS`]
+/// parabolic steps on the interpolated cost from the best and its neighbours (between nodes
+/// a(p) is Σ_m l_m a(p_m), so P is Σ_m l_m P(p_m) and Q is Σ_mn l_m l_n of the grid's node
+/// pairs). Accuracy: within 1e-6 of a step² of the cost's minimum over the range (tested
+/// against brute force; the default noise floor's variance is 4e-4 of a step²). It assumes
+/// the cost's minimum over p lies within a stride of the coarse scan's best (a dip narrower than
+/// 4 nodes, 0.08 in p, would be missed). Measured on a 2,400-sample smooth channel: ~0.5 µs
+/// a segment where scanning every node and Brent's method took ~1.5.
+fn family_cost(family: &Family, grid: &FamilyGrid, ws: &[f64], scratch: &mut Vec<f64>) -> f64 {
     match grid.coefs {
-        9 => family_cost_sized::<9>(family, grid, ws, p_at_nodes),
-        _ => family_cost_sized::<MAX_FAMILY_COEFS>(family, grid, ws, p_at_nodes),
+        9 => family_cost_sized::<9>(family, grid, ws, scratch),
+        _ => family_cost_sized::<MAX_FAMILY_COEFS>(family, grid, ws, scratch),
     }
 }
 
 /// [`family_cost`] on arrays of C ≥ `grid.coefs` (C = the built-in table's 9: unrolled).
-fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f64], p_at_nodes: &mut Vec<f64>) -> f64 {
+fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f64], scratch: &mut Vec<f64>) -> f64 {
     let n = ws.len() as f64;
     let mean_w = ws.iter().sum::<f64>() / n;
     let sww: f64 = ws.iter().map(|x| (x - mean_w).powi(2)).sum();
@@ -232,29 +248,111 @@ fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f
             *p += d * g;
         }
     }
-    p_at_nodes.clear();
-    p_at_nodes.extend(
-        grid.span
-            .clone()
-            .map(|j| pp[0] + family.weights_at_node(j).iter().zip(&pp[1..c]).map(|(a, x)| a * x).sum::<f64>()),
-    );
-    let start = grid.span.start;
-    let rss_of = |p: f64, q: f64| if p <= 0.0 || q <= 0.0 { sww } else { (sww - p * p / q).max(0.0) };
-    let at_node = |j: usize| rss_of(p_at_nodes[j - start], grid.q_at_node(j));
+    let node_rss = |x: f64| if x <= 0.0 { sww } else { (sww - x * x).max(0.0) };
+    // the scan's candidates: i = 0 the range's low end, 1..=m the inner nodes, m + 1 the high end
+    let (lo, hi) = grid.range;
+    let (first, m) = (grid.nodes.start, grid.nodes.len());
+    let x = |i: usize| match i {
+        0 => lo,
+        i if i <= m => family.nodes()[first + i - 1],
+        _ => hi,
+    };
+    // coarse: every SCAN_STRIDE-th candidate and the last
+    let (mut bi, mut bv) = (0, f64::INFINITY);
+    scan_into(&grid.coarse, grid.coarse_at.len(), 0..grid.coarse_at.len(), &pp[..c], scratch);
+    for (&i, &v) in grid.coarse_at.iter().zip(scratch.iter()) {
+        let v = node_rss(v);
+        if v < bv {
+            (bi, bv) = (i, v);
+        }
+    }
+    // fine: the candidates within SCAN_STRIDE of the best
+    let window = bi.saturating_sub(SCAN_STRIDE - 1)..(bi + SCAN_STRIDE).min(m + 2);
+    let from = window.start;
+    scan_into(&grid.scan, m + 2, window, &pp[..c], scratch);
+    for (i, &v) in scratch.iter().enumerate().map(|(k, v)| (from + k, v)) {
+        let v = node_rss(v);
+        if v < bv || v == bv && i < bi {
+            (bi, bv) = (i, v);
+        }
+    }
+    if m == 0 {
+        return bv;
+    }
+    // three candidates around the best (it and its neighbours, or the three at an end)
+    let mid = bi.clamp(1, m);
+    let scan_at = |i: usize| (0..c).map(|k| pp[k] * grid.scan[k * (m + 2) + i]).sum::<f64>();
+    let around = [mid - 1, mid, mid + 1].map(|i| (x(i), node_rss(scan_at(i))));
     let at = |p: f64| {
         let (i0, l) = family.interpolation(p);
         let mut big_p = 0.0;
         let mut q = 0.0;
         for m in 0..4 {
-            big_p += l[m] * p_at_nodes[i0 + m - start];
+            let a = family.weights_at_node(i0 + m);
+            big_p += l[m] * (pp[0] + dot(a, &pp[1..c]));
             q += l[m] * l[m] * grid.q_between(i0 + m, i0 + m);
             for k in m + 1..4 {
                 q += 2.0 * l[m] * l[k] * grid.q_between(i0 + m, i0 + k);
             }
         }
-        rss_of(big_p, q)
+        if big_p <= 0.0 || q <= 0.0 {
+            sww
+        } else {
+            (sww - big_p * big_p / q).max(0.0)
+        }
     };
-    min_over_family(family, grid, at_node, at)
+    bv.min(parabolic_min(at, around, REFINE_STEPS))
+}
+
+/// `out` = P/√Q at the candidates `run` of a coefficient-major direction table of `len`
+/// candidates ([`FamilyGrid::scan`]): one axpy per coefficient.
+fn scan_into(table: &[f64], len: usize, run: std::ops::Range<usize>, pp: &[f64], out: &mut Vec<f64>) {
+    out.clear();
+    out.extend(table[run.clone()].iter().map(|d| pp[0] * d));
+    for (k, &pk) in pp.iter().enumerate().skip(1) {
+        let row = &table[k * len + run.start..k * len + run.end];
+        for (o, d) in out.iter_mut().zip(row) {
+            *o += pk * d;
+        }
+    }
+}
+
+/// x · y over `x`'s length.
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    x.iter().zip(y).map(|(a, b)| a * b).sum()
+}
+
+/// Steps of [`parabolic_min`] after [`family_cost`]'s scan of the nodes: 2 leave up to 2.9e-4
+/// of a step² where the minimum sits at a kink of the family, 5 leave 1.7e-7 (the test's cases).
+const REFINE_STEPS: usize = 5;
+
+/// Successive parabolic interpolation: from three points (x ascending, `(x, f(x))`) around a
+/// minimum, `steps` times the vertex of the parabola through the best bracketing three
+/// (clamped to their span) is evaluated; the least value seen. Near a smooth minimum each step
+/// roughly squares the error; it never returns more than the least of `pts`.
+fn parabolic_min(mut f: impl FnMut(f64) -> f64, mut pts: [(f64, f64); 3], steps: usize) -> f64 {
+    let mut best = pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    for _ in 0..steps {
+        let [(a, fa), (b, fb), (c, fc)] = pts;
+        let num = (b - a).powi(2) * (fb - fc) - (b - c).powi(2) * (fb - fa);
+        let den = (b - a) * (fb - fc) - (b - c) * (fb - fa);
+        if den == 0.0 || !(num / den).is_finite() {
+            break;
+        }
+        let u = (b - 0.5 * num / den).clamp(a, c);
+        if u == a || u == b || u == c {
+            break;
+        }
+        let fu = f(u);
+        best = best.min(fu);
+        pts = match (u < b, fu < fb) {
+            (true, true) => [(a, fa), (u, fu), (b, fb)],
+            (true, false) => [(u, fu), (b, fb), (c, fc)],
+            (false, true) => [(b, fb), (u, fu), (c, fc)],
+            (false, false) => [(a, fa), (b, fb), (u, fu)],
+        };
+    }
+    best
 }
 
 /// [`segment_cost`] in the calibrated spacing: the key-frames' arc lengths fixed, min over p of
@@ -309,7 +407,7 @@ fn min_over_family(family: &Family, grid: &FamilyGrid, at_node: impl Fn(usize) -
 
 /// The minimum of `f` on [a, b] by Brent's method (golden section with parabolic steps, as in
 /// Numerical Recipes' `brent`), to `tol` in x: (x, f(x)).
-fn brent_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
+fn brent_min(mut f: impl FnMut(f64) -> f64, mut a: f64, mut b: f64, tol: f64) -> (f64, f64) {
     const CGOLD: f64 = 0.381_966_011_250_105;
     let mut x = a + CGOLD * (b - a);
     let (mut w, mut v) = (x, x);
@@ -653,6 +751,7 @@ pub fn detect_keys_with_noise(
     } else {
         let candidates = key_candidates(times, w, var, opts);
         dp.optimal(&candidates, None).map(|first| {
+            dp.fractions.remember();
             let (around, band) = band_around(&first, BAND, n);
             dp.optimal(&around, Some(&band)).unwrap_or(first)
         })
@@ -665,6 +764,9 @@ pub fn detect_keys_with_noise(
     }
     keys
 }
+
+/// A start is dropped once its total exceeds the best by this many β (module doc, **Search**).
+const PELT_MARGIN: f64 = 1000.0;
 
 /// Half-width (samples) of the band the second pass searches around each key-frame of the first.
 const BAND: usize = 2;
@@ -718,6 +820,9 @@ impl Partition<'_> {
         // their costs are not computed; equal totals go to the latest a (the first one a scan from
         // b back would have kept)
         let mut candidates: Vec<(f64, usize)> = Vec::new();
+        // the starts tried for b with their totals without β: those too far above best[b] are
+        // dropped (PELT_MARGIN)
+        let mut spent: Vec<(usize, f64)> = Vec::new();
         for &b in &positions[1..] {
             if b < opts.min_steps {
                 starts.push(b);
@@ -741,12 +846,19 @@ impl Partition<'_> {
                 if bound > best[b] || bound == best[b] && a < from[b] {
                     break;
                 }
-                let c =
-                    best[a] + self.fractions.cost(self.model, times, self.w, a, b) + self.beta + self.by_steps[b - a];
+                let cost = self.fractions.cost(self.model, times, self.w, a, b);
+                let c = best[a] + cost + self.beta + self.by_steps[b - a];
                 if c < best[b] || c == best[b] && a > from[b] {
                     best[b] = c;
                     from[b] = a;
                 }
+                spent.push((a, best[a] + cost));
+            }
+            let limit = best[b] + PELT_MARGIN * self.beta;
+            spent.retain(|&(_, total)| total > limit);
+            if !spent.is_empty() {
+                starts.retain(|a| !spent.iter().any(|(x, _)| x == a));
+                spent.clear();
             }
             starts.push(b);
         }
@@ -944,8 +1056,11 @@ struct FractionCache {
     by_len: Vec<Option<Fractions>>,
     /// The calibrated spacing's family and its grids, by segment length.
     family: Option<(Arc<Family>, FamilyGrids)>,
-    /// [`family_cost`]'s P at the nodes.
+    /// [`family_cost`]'s scratch.
     scratch: Vec<f64>,
+    /// Costs already computed, by (a, b), once [`FractionCache::remember`] is called: the
+    /// second pass and the placement ask for many of the same segments.
+    memo: Option<std::collections::HashMap<(usize, usize), f64>>,
 }
 
 /// The fractions of one segment length: as polynomials, and what [`cost_fixed`] needs of them
@@ -1038,10 +1153,27 @@ impl FractionCache {
         // uniform to 1/1000 of a step (f32 key times of a baked clip are): the fractions then
         // differ by far less than the noise the cost is compared against
         let uniform = n > 1 && step > 0.0 && times.windows(2).all(|p| ((p[1] - p[0]) - step).abs() <= 1e-3 * step);
-        FractionCache { uniform, by_len: Vec::new(), family: None, scratch: Vec::new() }
+        FractionCache { uniform, by_len: Vec::new(), family: None, scratch: Vec::new(), memo: None }
     }
 
+    /// From now on, keeps every cost it computes.
+    fn remember(&mut self) {
+        self.memo.get_or_insert_with(Default::default);
+    }
+
+    /// C'(a, b) ([`segment_cost_free`]).
     fn cost(&mut self, model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
+        if let Some(&c) = self.memo.as_ref().and_then(|m| m.get(&(a, b))) {
+            return c;
+        }
+        let c = self.compute(model, times, w, a, b);
+        if let Some(m) = &mut self.memo {
+            m.insert((a, b), c);
+        }
+        c
+    }
+
+    fn compute(&mut self, model: &SpeedModel, times: &[f64], w: &[f64], a: usize, b: usize) -> f64 {
         if !self.uniform || b <= a + 1 {
             return segment_cost_free(model, times, w, a, b);
         }
@@ -1243,6 +1375,66 @@ mod tests {
         }
         assert!(segment_cost_free(&m, &t, &w, 0, 60) > 1e3 * bound(60, 4.0));
         assert_eq!(detect_keys(&t, &w, &m, &DetectOptions::default()), vec![0, 24, 60]);
+    }
+
+    /// min over p of Σ (w_i - w̄ - L a(p) · (r_i - r̄))², L ≥ 0, by brute force: a(p) interpolated
+    /// ([`Family::weights_at`]) on 4,001 points of the range, then Brent's method to 1e-12 around
+    /// the best.
+    fn dense_family_cost(family: &Family, grid: &FamilyGrid, ws: &[f64]) -> f64 {
+        let c = grid.coefs;
+        let mean = ws.iter().sum::<f64>() / ws.len() as f64;
+        let sww: f64 = ws.iter().map(|x| (x - mean).powi(2)).sum();
+        let rss = |p: f64| {
+            let mut a = vec![1.0; c];
+            family.weights_at(p, &mut a[1..]);
+            let (mut pq, mut qq) = (0.0, 0.0);
+            for (x, g) in ws.iter().zip(grid.centered.chunks_exact(c)) {
+                let f: f64 = a.iter().zip(g).map(|(a, g)| a * g).sum();
+                pq += (x - mean) * f;
+                qq += f * f;
+            }
+            if pq <= 0.0 || qq <= 0.0 {
+                sww
+            } else {
+                (sww - pq * pq / qq).max(0.0)
+            }
+        };
+        let (lo, hi) = grid.range;
+        let at = |k: usize| lo + (hi - lo) * k as f64 / 4000.0;
+        let best = (0..=4000).min_by(|&x, &y| rss(at(x)).total_cmp(&rss(at(y)))).unwrap();
+        let (_, v) = brent_min(rss, at(best.saturating_sub(1)), at((best + 1).min(4000)), 1e-12);
+        v.min(rss(at(best)))
+    }
+
+    #[test]
+    fn family_cost_is_the_dense_minimum() {
+        // the nodes' scan and the parabolic steps against brute force, on model motion (Δ across
+        // the kinks of the family at |p| = 0.08, 0.16, 0.35) with and without noise, and on
+        // motion the model does not follow. Bound: 1e-6 of a step² (1/400 of the default noise
+        // floor's variance, (0.02 step)²); measured 1.7e-7 (2 parabolic steps: 2.9e-4, across
+        // a kink; the previous full scan with Brent's method: 5.4e-8).
+        let model = SpeedModel::default();
+        let family = Family::of(&model);
+        let mut rng = fastrand::Rng::with_seed(17);
+        for case in 0..400 {
+            let steps = 3 + rng.usize(..60);
+            let t: Vec<f64> = (0..=steps).map(|k| k as f64 / 24.0).collect();
+            let delta = -0.6 + 1.2 * rng.f64();
+            let noise = [0.0, 1e-3, 1e-2][case % 3];
+            let ws: Vec<f64> = if case % 4 == 3 {
+                t.iter().map(|t| (3.0 * t + rng.f64()).sin() + noise * rng.f64()).collect()
+            } else {
+                arc_fractions(&model, &t, delta).iter().map(|f| 2.0 * f + noise * (rng.f64() - 0.5)).collect()
+            };
+            let grid = family.on_uniform(&model, steps);
+            let fast = family_cost(&family, &grid, &ws, &mut Vec::new());
+            let dense = dense_family_cost(&family, &grid, &ws);
+            let step2 = ((ws[steps] - ws[0]) / steps as f64).powi(2);
+            let mean = ws.iter().sum::<f64>() / ws.len() as f64;
+            let sww: f64 = ws.iter().map(|x| (x - mean).powi(2)).sum();
+            assert!(fast - dense <= 1e-6 * step2, "case {case}, {steps} steps, Δ {delta}: {fast} vs dense {dense}");
+            assert!(fast - dense >= -1e-12 * sww, "case {case}: below the dense minimum: {fast} vs {dense}");
+        }
     }
 
     #[test]

@@ -44,6 +44,8 @@ const P_STEP: f64 = 0.02;
 const MAX_NODES: usize = 240;
 /// Resolution of the cell lookup (below the narrowest cell, so the search moves ≤ 1 cell).
 const LOOKUP_STEP: f64 = 0.005;
+/// Stride of the coarse scan over a grid's candidates ([`FamilyGrid::coarse_at`]).
+pub const SCAN_STRIDE: usize = 4;
 /// The highest rank tried.
 const MAX_RANK: usize = 16;
 
@@ -90,6 +92,16 @@ pub struct FamilyGrid {
     /// G = Σ (r_i - r̄)(r_i - r̄)ᵀ: Q(p) = a(p)ᵀ G a(p) of an interpolated a(p) is Σ_mn l_m l_n
     /// of these.
     pub q_pairs: Vec<[f64; 4]>,
+    /// The scan's candidates i = 0..=m + 1 (m = `nodes.len()`): the range's low end, the inner
+    /// nodes, the high end; their directions â_i = a(p_i)/√Q(p_i) (0 where Q ≤ 0),
+    /// coefficient-major (m + 2 values of coefficient 0, then of 1, ...), so that
+    /// P(p_i)/√Q(p_i) = â_i · Σ (w_j - w̄)(r_j - r̄) over a run of candidates is `coefs` axpys
+    /// over contiguous arrays (vectorized), without a division.
+    pub scan: Vec<f64>,
+    /// The candidates every [`SCAN_STRIDE`] and the last: their indices.
+    pub coarse_at: Vec<usize>,
+    /// Their directions, coefficient-major as `scan`.
+    pub coarse: Vec<f64>,
 }
 
 impl FamilyGrid {
@@ -253,7 +265,7 @@ impl Family {
                 (0..c).map(|i| gram[i * c..(i + 1) * c].iter().zip(&a).map(|(g, x)| g * x).sum()).collect()
             })
             .collect();
-        let q_pairs = span
+        let q_pairs: Vec<[f64; 4]> = span
             .clone()
             .map(|j| {
                 let mut q = [0.0; 4];
@@ -265,7 +277,53 @@ impl Family {
                 q
             })
             .collect();
-        FamilyGrid { coefs: c, rows, centered, range, nodes, span, q_pairs }
+        // a(p)/√Q(p) with a(p) interpolated between nodes, as everywhere
+        let direction = |p: f64| -> Vec<f64> {
+            let (i0, l) = self.interpolation(p);
+            let mut a = vec![0.0; c];
+            let mut q = 0.0;
+            for m in 0..4 {
+                for (x, y) in a.iter_mut().zip(a_at(i0 + m)) {
+                    *x += l[m] * y;
+                }
+                for k in 0..4 {
+                    let (lo, hi) = ((i0 + m).min(i0 + k), (i0 + m).max(i0 + k));
+                    q += l[m] * l[k] * q_pairs[lo - span.start][hi - lo];
+                }
+            }
+            let s = q.max(0.0).sqrt();
+            a.iter().map(|x| if s > 0.0 { x / s } else { 0.0 }).collect()
+        };
+        let at_node = |j: usize| -> Vec<f64> {
+            let s = q_pairs[j - span.start][0].max(0.0).sqrt();
+            a_at(j).iter().map(|x| if s > 0.0 { x / s } else { 0.0 }).collect()
+        };
+        let directions: Vec<Vec<f64>> = std::iter::once(direction(range.0))
+            .chain(nodes.clone().map(at_node))
+            .chain(std::iter::once(direction(range.1)))
+            .collect();
+        let d = &directions;
+        let coefficient_major =
+            |at: &[usize]| -> Vec<f64> { (0..c).flat_map(|k| at.iter().map(move |&i| d[i][k])).collect() };
+        let all: Vec<usize> = (0..directions.len()).collect();
+        let coarse_at: Vec<usize> = all
+            .iter()
+            .copied()
+            .step_by(SCAN_STRIDE)
+            .chain(((all.len() - 1) % SCAN_STRIDE != 0).then_some(all.len() - 1))
+            .collect();
+        FamilyGrid {
+            coefs: c,
+            rows,
+            centered,
+            range,
+            nodes,
+            span,
+            q_pairs,
+            scan: coefficient_major(&all),
+            coarse: coefficient_major(&coarse_at),
+            coarse_at,
+        }
     }
 
     /// [`Family::on_grid`] for a uniform grid of `steps` steps, computed once per number of steps.
@@ -523,50 +581,146 @@ fn lagrange4(n: &[f64], x: f64) -> [f64; 4] {
 }
 
 /// Eigenvalues and eigenvectors (columns of the row-major n×n result) of the symmetric `m`
-/// (overwritten), by cyclic Jacobi rotations until the off-diagonal part is 1e-15 of the whole.
+/// (overwritten): Householder reduction to tridiagonal form, then the QL method with implicit
+/// shifts (Numerical Recipes' `tred2` and `tqli`), ~(4/3 + 3) n³ operations. The Gram of the
+/// built-in table (157 × 157) takes ~10 ms where cyclic Jacobi rotations took ~85.
 fn symmetric_eigen(m: &mut [f64], n: usize) -> (Vec<f64>, Vec<f64>) {
-    let mut v = vec![0.0; n * n];
-    for i in 0..n {
-        v[i * n + i] = 1.0;
-    }
-    let total: f64 = m.iter().map(|x| x * x).sum();
-    for _sweep in 0..60 {
-        let off: f64 = (0..n)
-            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| m[i * n + j].powi(2))
-            .sum();
-        if off <= 1e-30 * total {
-            break;
+    let (mut d, mut e) = (vec![0.0; n], vec![0.0; n]);
+    tridiagonalize(m, n, &mut d, &mut e);
+    // rows of z: the transform's columns, so that the rotations below touch two rows
+    let mut z: Vec<f64> = (0..n * n).map(|x| m[(x % n) * n + x / n]).collect();
+    tridiagonal_ql(&mut d, &mut e, &mut z, n);
+    let v = (0..n * n).map(|x| z[(x % n) * n + x / n]).collect();
+    (d, v)
+}
+
+/// `tred2`: a (row-major, symmetric) becomes the orthogonal Q with Qᵀ a Q tridiagonal, of
+/// diagonal `d` and sub-diagonal `e` (e[i] couples i - 1 and i; e[0] = 0).
+fn tridiagonalize(a: &mut [f64], n: usize, d: &mut [f64], e: &mut [f64]) {
+    let ix = |i: usize, j: usize| i * n + j;
+    for i in (1..n).rev() {
+        let l = i - 1;
+        let mut h = 0.0;
+        if l > 0 {
+            let scale: f64 = (0..=l).map(|k| a[ix(i, k)].abs()).sum();
+            if scale == 0.0 {
+                e[i] = a[ix(i, l)];
+            } else {
+                for k in 0..=l {
+                    a[ix(i, k)] /= scale;
+                    h += a[ix(i, k)] * a[ix(i, k)];
+                }
+                let f = a[ix(i, l)];
+                let g = if f >= 0.0 { -h.sqrt() } else { h.sqrt() };
+                e[i] = scale * g;
+                h -= f * g;
+                a[ix(i, l)] = f - g;
+                let mut f = 0.0;
+                for j in 0..=l {
+                    a[ix(j, i)] = a[ix(i, j)] / h;
+                    let mut g = 0.0;
+                    for k in 0..=j {
+                        g += a[ix(j, k)] * a[ix(i, k)];
+                    }
+                    for k in j + 1..=l {
+                        g += a[ix(k, j)] * a[ix(i, k)];
+                    }
+                    e[j] = g / h;
+                    f += e[j] * a[ix(i, j)];
+                }
+                let hh = f / (h + h);
+                for j in 0..=l {
+                    let f = a[ix(i, j)];
+                    let g = e[j] - hh * f;
+                    e[j] = g;
+                    for k in 0..=j {
+                        a[ix(j, k)] -= f * e[k] + g * a[ix(i, k)];
+                    }
+                }
+            }
+        } else {
+            e[i] = a[ix(i, l)];
         }
-        for p in 0..n {
-            for q in p + 1..n {
-                let apq = m[p * n + q];
-                if apq == 0.0 {
-                    continue;
-                }
-                let theta = (m[q * n + q] - m[p * n + p]) / (2.0 * apq);
-                let t = if theta >= 0.0 { 1.0 } else { -1.0 } / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let s = t * c;
-                for k in 0..n {
-                    let (mkp, mkq) = (m[k * n + p], m[k * n + q]);
-                    m[k * n + p] = c * mkp - s * mkq;
-                    m[k * n + q] = s * mkp + c * mkq;
-                }
-                for k in 0..n {
-                    let (mpk, mqk) = (m[p * n + k], m[q * n + k]);
-                    m[p * n + k] = c * mpk - s * mqk;
-                    m[q * n + k] = s * mpk + c * mqk;
-                }
-                for k in 0..n {
-                    let (vkp, vkq) = (v[k * n + p], v[k * n + q]);
-                    v[k * n + p] = c * vkp - s * vkq;
-                    v[k * n + q] = s * vkp + c * vkq;
+        d[i] = h;
+    }
+    d[0] = 0.0;
+    e[0] = 0.0;
+    for i in 0..n {
+        if d[i] != 0.0 {
+            for j in 0..i {
+                let g: f64 = (0..i).map(|k| a[ix(i, k)] * a[ix(k, j)]).sum();
+                for k in 0..i {
+                    a[ix(k, j)] -= g * a[ix(k, i)];
                 }
             }
         }
+        d[i] = a[ix(i, i)];
+        a[ix(i, i)] = 1.0;
+        for j in 0..i {
+            a[ix(j, i)] = 0.0;
+            a[ix(i, j)] = 0.0;
+        }
     }
-    ((0..n).map(|i| m[i * n + i]).collect(), v)
+}
+
+/// `tqli`: the eigenvalues of the tridiagonal (`d`, `e` as [`tridiagonalize`] leaves them) into
+/// `d`, the rows of `z` (n × n, row-major) rotated along: from the rows of Q, the eigenvectors.
+fn tridiagonal_ql(d: &mut [f64], e: &mut [f64], z: &mut [f64], n: usize) {
+    for i in 1..n {
+        e[i - 1] = e[i];
+    }
+    e[n - 1] = 0.0;
+    for l in 0..n {
+        for _iteration in 0..60 {
+            let mut m = l;
+            while m + 1 < n {
+                let dd = d[m].abs() + d[m + 1].abs();
+                if e[m].abs() <= f64::EPSILON * dd {
+                    break;
+                }
+                m += 1;
+            }
+            if m == l {
+                break;
+            }
+            let mut g = (d[l + 1] - d[l]) / (2.0 * e[l]);
+            let mut r = g.hypot(1.0);
+            g = d[m] - d[l] + e[l] / (g + r.copysign(g));
+            let (mut s, mut c, mut p) = (1.0, 1.0, 0.0);
+            let mut underflow = false;
+            for i in (l..m).rev() {
+                let f = s * e[i];
+                let b = c * e[i];
+                r = f.hypot(g);
+                e[i + 1] = r;
+                if r == 0.0 {
+                    d[i + 1] -= p;
+                    e[m] = 0.0;
+                    underflow = true;
+                    break;
+                }
+                s = f / r;
+                c = g / r;
+                g = d[i + 1] - p;
+                r = (d[i] - g) * s + 2.0 * c * b;
+                p = s * r;
+                d[i + 1] = g + p;
+                g = c * r - b;
+                let (lo, hi) = z.split_at_mut((i + 1) * n);
+                for (zi, zi1) in lo[i * n..].iter_mut().zip(&mut hi[..n]) {
+                    let f = *zi1;
+                    *zi1 = s * *zi + c * f;
+                    *zi = c * *zi - s * f;
+                }
+            }
+            if underflow {
+                continue;
+            }
+            d[l] -= p;
+            e[l] = g;
+            e[m] = 0.0;
+        }
+    }
 }
 
 #[cfg(test)]
@@ -586,6 +740,32 @@ mod tests {
         vals.sort_by(f64::total_cmp);
         for (a, b) in vals.iter().zip([1.0, 3.0, 5.0]) {
             assert!((a - b).abs() < 1e-12, "{vals:?}");
+        }
+    }
+
+    proptest! {
+        /// A v = λ v and VᵀV = I to 1e-10 of the matrix's scale, on random symmetric matrices
+        /// (with repeated and zero eigenvalues among them).
+        #[test]
+        fn eigen_decomposes(n in 1usize..40, seed in any::<u64>(), rank in 0usize..40) {
+            let mut x = seed | 1;
+            let mut next = || { x ^= x << 13; x ^= x >> 7; x ^= x << 17; (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5 };
+            // B Bᵀ with B n × r: rank min(r, n), PSD like the table's Gram
+            let r = rank.min(n);
+            let b: Vec<f64> = (0..n * r).map(|_| next()).collect();
+            let a: Vec<f64> = (0..n * n).map(|ij| (0..r).map(|k| b[(ij / n) * r + k] * b[(ij % n) * r + k]).sum()).collect();
+            let scale = a.iter().map(|v| v.abs()).fold(1e-300, f64::max);
+            let (vals, vecs) = symmetric_eigen(&mut a.clone(), n);
+            for e in 0..n {
+                for i in 0..n {
+                    let av: f64 = (0..n).map(|j| a[i * n + j] * vecs[j * n + e]).sum();
+                    prop_assert!((av - vals[e] * vecs[i * n + e]).abs() <= 1e-10 * scale);
+                }
+                for f in 0..n {
+                    let dot: f64 = (0..n).map(|j| vecs[j * n + e] * vecs[j * n + f]).sum();
+                    prop_assert!((dot - f64::from(u8::from(e == f))).abs() <= 1e-10);
+                }
+            }
         }
     }
 
