@@ -36,7 +36,8 @@
 //!
 //! 1. Key-frames among candidates ([`key_candidates`]): the local maxima of a change score
 //!    (a likelihood-ratio statistic of a break at the sample against one smooth piece over
-//!    ±0.2 s, [`change_scores`], O(n)), plus fillers wherever those leave more than 0.25 s.
+//!    ±0.2 s, [`change_scores`], O(n h) with h the half-window in samples), plus fillers
+//!    wherever those leave more than 0.25 s.
 //! 2. Key-frames among the samples within 2 of the first pass's ([`band_around`]), each
 //!    subsequence spanning at most two of those bands: it moves a key-frame or drops one.
 //!
@@ -464,57 +465,83 @@ fn min_over_range_with(rss_at_grid: impl Fn(usize) -> f64, rss: impl Fn(f64) -> 
     bv.min(rss(0.5 * (x0 + x1)))
 }
 
+mod front;
+
 /// The noise SD of arc lengths `w` at `times`: each sample against a cubic fitted by least
 /// squares to the 7 samples around it (5 or fewer at the ends), residuals standardized by their
-/// leverage, 1.4826 × their median absolute value. 0 with fewer than 6 samples.
+/// leverage, 1.4826 × their median absolute value. 0 with fewer than 6 samples. On an even grid
+/// the inner samples' fits are one weighted sum ([`front::noise_weights`]) and the median is
+/// selected, not sorted: O(n), measured ~23 µs for 2,400 samples at 24/s (310 µs with a 4×4
+/// inverse per sample and a sort; `cargo bench --bench core -- "detect front end"`).
 pub fn noise_sigma(times: &[f64], w: &[f64]) -> f64 {
     let n = times.len();
     if n < 6 {
         return 0.0;
     }
-    let half = 3usize;
+    let even = front::even_step(times).map(|_| front::noise_weights());
     let mut r = Vec::with_capacity(n);
     for c in 0..n {
-        let a = c.saturating_sub(half).min(n.saturating_sub(2 * half + 1));
-        let b = (a + 2 * half).min(n - 1);
-        if b - a < 5 {
-            continue;
+        match even {
+            Some((h, scale)) if c >= 3 && c + 3 < n => {
+                let window = &w[c - 3..=c + 3];
+                r.push(window.iter().zip(h).map(|(x, k)| k * (x - w[c])).sum::<f64>().abs() * scale);
+            }
+            _ => r.extend(noise_residual(times, w, c)),
         }
-        let scale = (times[b] - times[a]).max(1e-12) / 2.0;
-        let mid = 0.5 * (times[a] + times[b]);
-        let row = |i: usize| {
-            let x = (times[i] - mid) / scale;
-            DVec4::new(1.0, x, x * x, x * x * x)
-        };
-        let mut ata = DMat4::ZERO;
-        let mut aty = DVec4::ZERO;
-        for i in a..=b {
-            let v = row(i);
-            ata += DMat4::from_cols(v * v.x, v * v.y, v * v.z, v * v.w);
-            aty += v * (w[i] - w[c]);
-        }
-        if ata.determinant().abs() < 1e-12 {
-            continue;
-        }
-        let inv = ata.inverse();
-        let coef = inv * aty;
-        let v = row(c);
-        let leverage = v.dot(inv * v);
-        if leverage >= 1.0 - 1e-9 {
-            continue;
-        }
-        r.push((-coef.dot(v)).abs() / (1.0 - leverage).sqrt());
     }
     if r.is_empty() {
         return 0.0;
     }
-    r.sort_by(f64::total_cmp);
-    1.4826 * r[r.len() / 2]
+    median(&mut r)
+}
+
+/// 1.4826 × the median of `r` (the upper one of an even count), by selection: the value a
+/// sort finds, in O(n).
+fn median(r: &mut [f64]) -> f64 {
+    let mid = r.len() / 2;
+    1.4826 * *r.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// [`noise_sigma`]'s standardized residual of sample c (n ≥ 6), by the normal equations; none
+/// where the fit is degenerate.
+fn noise_residual(times: &[f64], w: &[f64], c: usize) -> Option<f64> {
+    let n = times.len();
+    let half = 3usize;
+    let a = c.saturating_sub(half).min(n.saturating_sub(2 * half + 1));
+    let b = (a + 2 * half).min(n - 1);
+    if b - a < 5 {
+        return None;
+    }
+    let scale = (times[b] - times[a]).max(1e-12) / 2.0;
+    let mid = 0.5 * (times[a] + times[b]);
+    let row = |i: usize| {
+        let x = (times[i] - mid) / scale;
+        DVec4::new(1.0, x, x * x, x * x * x)
+    };
+    let mut ata = DMat4::ZERO;
+    let mut aty = DVec4::ZERO;
+    for i in a..=b {
+        let v = row(i);
+        ata += DMat4::from_cols(v * v.x, v * v.y, v * v.z, v * v.w);
+        aty += v * (w[i] - w[c]);
+    }
+    if ata.determinant().abs() < 1e-12 {
+        return None;
+    }
+    let inv = ata.inverse();
+    let coef = inv * aty;
+    let v = row(c);
+    let leverage = v.dot(inv * v);
+    if leverage >= 1.0 - 1e-9 {
+        return None;
+    }
+    Some((-coef.dot(v)).abs() / (1.0 - leverage).sqrt())
 }
 
 /// The SD of independent noise on the coordinates of `positions` (evenly sampled): 1.4826 × the
 /// median absolute third difference over √20, pooled over x, y and z. Third differences cancel
 /// smooth motion (up to its jerk) and the median ignores the few that straddle a key-frame.
+/// The median by selection (the value a sort finds): ~23 µs for 2,400 samples, 110 µs sorted.
 pub fn position_noise(positions: &[DVec3]) -> f64 {
     let mut d: Vec<f64> = positions
         .windows(4)
@@ -526,8 +553,7 @@ pub fn position_noise(positions: &[DVec3]) -> f64 {
     if d.is_empty() {
         return 0.0;
     }
-    d.sort_by(f64::total_cmp);
-    1.4826 * d[d.len() / 2] / 20f64.sqrt()
+    median(&mut d) / 20f64.sqrt()
 }
 
 /// Arc lengths through noisy positions with the noise's bias removed from each step: position
@@ -550,57 +576,94 @@ pub fn debiased_arclen(positions: &[DVec3], sigma: f64) -> Vec<f64> {
 /// counts at the arc length of its nearest point on that path (searched near its own sample).
 /// Noise across the path then no longer lengthens the motion, and noise along it stays
 /// independent from sample to sample (chord lengths would add it up). Without noise this is
-/// the chord length of the positions.
+/// the chord length of the positions. On an even grid the inner fits are one weighted sum
+/// ([`front::smoothing_weights`]); O(n) either way. Measured ~130 µs for 2,400 samples at
+/// 24/s, most of it the nearest-point search, 6 segments per sample (270 µs with a 3×3 inverse
+/// per sample).
 pub fn projected_arclen(times: &[f64], positions: &[DVec3], sigma: f64) -> Vec<f64> {
+    let weights = front::even_step(times).map(|_| front::smoothing_weights());
+    projected_arclen_by(times, positions, sigma, weights)
+}
+
+/// [`projected_arclen`] with the inner samples' smoothing `weights` (an even grid's), else
+/// each sample's fit by its normal equations.
+fn projected_arclen_by(times: &[f64], positions: &[DVec3], sigma: f64, weights: Option<[f64; 7]>) -> Vec<f64> {
     let n = positions.len();
     if sigma <= 0.0 || n < 8 {
         return super::Samples::from_positions(times.to_vec(), positions.to_vec()).arclen;
     }
     let smooth: Vec<DVec3> = (0..n)
-        .map(|c| {
-            let a = c.saturating_sub(3).min(n - 7);
-            let b = a + 6;
-            let scale = (times[b] - times[a]).max(1e-12) / 2.0;
-            let mid = 0.5 * (times[a] + times[b]);
-            let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
-            let (mut y0, mut y1, mut y2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
-            for i in a..=b {
-                let x = (times[i] - mid) / scale;
-                s0 += 1.0;
-                s1 += x;
-                s2 += x * x;
-                s3 += x * x * x;
-                s4 += x * x * x * x;
-                y0 += positions[i];
-                y1 += positions[i] * x;
-                y2 += positions[i] * x * x;
-            }
-            let m = glam::DMat3::from_cols_array(&[s0, s1, s2, s1, s2, s3, s2, s3, s4]).inverse();
-            let x = (times[c] - mid) / scale;
-            let coef = |k: usize| y0 * m.col(0)[k] + y1 * m.col(1)[k] + y2 * m.col(2)[k];
-            coef(0) + coef(1) * x + coef(2) * x * x
+        .map(|c| match weights {
+            Some(k) if c >= 3 && c + 3 < n => positions[c - 3..=c + 3].iter().zip(k).map(|(p, k)| *p * k).sum(),
+            _ => smooth_at(times, positions, c),
         })
         .collect();
-    let mut cum = vec![0.0];
-    for i in 1..n {
-        cum.push(cum[i - 1] + smooth[i].distance(smooth[i - 1]));
+    // each segment's start, vector, squared length, length and start arc length once (not
+    // once per nearby sample)
+    let mut segments: Vec<Segment> = Vec::with_capacity(n - 1);
+    let mut at = 0.0;
+    for p in smooth.windows(2) {
+        let ab = p[1] - p[0];
+        let len2 = ab.length_squared();
+        let len = len2.sqrt();
+        segments.push(Segment { a: p[0], ab, len2, len, at });
+        at += len;
     }
-    (0..n)
-        .map(|i| {
-            let mut best = (f64::INFINITY, cum[i]);
-            for s in i.saturating_sub(3)..(i + 3).min(n - 1) {
-                let (a, b) = (smooth[s], smooth[s + 1]);
-                let ab = b - a;
-                let len2 = ab.length_squared();
-                let u = if len2 > 0.0 { ((positions[i] - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-                let d = (a + ab * u).distance_squared(positions[i]);
+    positions
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            // the last sample's default is the path's end
+            let mut best = (f64::INFINITY, if i + 1 < n { segments[i].at } else { at });
+            for s in &segments[i.saturating_sub(3)..(i + 3).min(n - 1)] {
+                let u = if s.len2 > 0.0 { ((p - s.a).dot(s.ab) / s.len2).clamp(0.0, 1.0) } else { 0.0 };
+                let d = (s.a + s.ab * u).distance_squared(p);
+                // the first nearest segment
                 if d < best.0 {
-                    best = (d, cum[s] + u * len2.sqrt());
+                    best = (d, s.at + u * s.len);
                 }
             }
             best.1
         })
         .collect()
+}
+
+/// A segment of [`projected_arclen`]'s smoothed path: its start, vector, squared length,
+/// length and the arc length at its start.
+#[derive(Clone, Copy)]
+struct Segment {
+    a: DVec3,
+    ab: DVec3,
+    len2: f64,
+    len: f64,
+    at: f64,
+}
+
+/// [`projected_arclen`]'s quadratic through the 7 positions around sample c (n ≥ 7), at c, by
+/// its normal equations.
+fn smooth_at(times: &[f64], positions: &[DVec3], c: usize) -> DVec3 {
+    let n = positions.len();
+    let a = c.saturating_sub(3).min(n - 7);
+    let b = a + 6;
+    let scale = (times[b] - times[a]).max(1e-12) / 2.0;
+    let mid = 0.5 * (times[a] + times[b]);
+    let (mut s0, mut s1, mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let (mut y0, mut y1, mut y2) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    for i in a..=b {
+        let x = (times[i] - mid) / scale;
+        s0 += 1.0;
+        s1 += x;
+        s2 += x * x;
+        s3 += x * x * x;
+        s4 += x * x * x * x;
+        y0 += positions[i];
+        y1 += positions[i] * x;
+        y2 += positions[i] * x * x;
+    }
+    let m = glam::DMat3::from_cols_array(&[s0, s1, s2, s1, s2, s3, s2, s3, s4]).inverse();
+    let x = (times[c] - mid) / scale;
+    let coef = |k: usize| y0 * m.col(0)[k] + y1 * m.col(1)[k] + y2 * m.col(2)[k];
+    coef(0) + coef(1) * x + coef(2) * x * x
 }
 
 /// The speed key-frames of sampled positions: [`detect_keys_with_noise`] on their arc lengths
@@ -771,6 +834,17 @@ impl Partition<'_> {
 /// ~0.25 s, evenly spaced fillers, so that no subsequence the model could fit is out of reach.
 /// Inner key-frames are then placed by [`relocate`] among every sample within `reach`.
 pub fn key_candidates(times: &[f64], w: &[f64], var: f64, opts: &DetectOptions) -> Vec<usize> {
+    key_candidates_by(times, w, var, opts, change_scores)
+}
+
+/// [`key_candidates`] with the change scores from `change_scores` (times, w, h).
+fn key_candidates_by(
+    times: &[f64],
+    w: &[f64],
+    var: f64,
+    opts: &DetectOptions,
+    change_scores: impl Fn(&[f64], &[f64], usize) -> Vec<f64>,
+) -> Vec<usize> {
     let n = times.len();
     let last = n - 1;
     let rate = last as f64 / (times[last] - times[0]).max(1e-12);
@@ -807,13 +881,25 @@ pub fn key_candidates(times: &[f64], w: &[f64], var: f64, opts: &DetectOptions) 
 /// RSS(a quadratic through c - h..=c) - RSS(a quadratic through c..=c + h), in the arc
 /// lengths w. A key-frame breaks the speed or its slope, which one smooth piece cannot follow
 /// and two can; without one the statistic is about σ² χ²(2). 0 where the window does not fit.
-/// O(n h): each fit from its window's moments in local coordinates.
+/// O(n h): each fit from its window's moments in local coordinates, or on an even grid by
+/// projections on orthonormal polynomials of the window's shape, each quadratic once
+/// ([`front::change_scores_even`]: ~5 multiply-adds per window sample, not ~25). Measured:
+/// [`key_candidates`] ~70 µs for 2,400 samples at 24/s (h = 5), 520 µs by normal equations.
 pub fn change_scores(times: &[f64], w: &[f64], h: usize) -> Vec<f64> {
     let n = times.len();
-    let mut out = vec![0.0; n];
     if n < 2 * h + 1 {
-        return out;
+        return vec![0.0; n];
     }
+    match front::even_step(times) {
+        Some(_) => front::change_scores_even(w, h),
+        None => change_scores_general(times, w, h),
+    }
+}
+
+/// [`change_scores`] by the normal equations of each fit (n ≥ 2h + 1).
+fn change_scores_general(times: &[f64], w: &[f64], h: usize) -> Vec<f64> {
+    let n = times.len();
+    let mut out = vec![0.0; n];
     for c in h..n - h {
         let scale = (times[c + h] - times[c - h]).max(1e-12) / 2.0;
         let x = |i: usize| (times[i] - times[c]) / scale;
