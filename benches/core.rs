@@ -1,6 +1,8 @@
 //! Criterion benchmarks of the single-file path's inner loops: arc-length table build and
 //! inverse (LINEAR and CUBICSPLINE paths), the speed model's evaluation (Eq. 3 and Eq. 4), and
-//! baking per output sample. `cargo bench` (or `cargo bench --bench core -- arclen`).
+//! baking per output sample, and the key-frame detector's front end (the noise SDs, the arc
+//! lengths along the smoothed path, the candidate key-frames). `cargo bench` (or
+//! `cargo bench --bench core -- arclen`).
 
 use criterion::{black_box, criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use ease_gltf::geometry::Path;
@@ -123,5 +125,30 @@ fn baking(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, arclen, model, baking);
+/// `--keys auto` before its dynamic program, on one baked channel: 2,400 samples at 24 fps,
+/// key times and positions rounded to f32 as the file holds them (the rounding is the noise).
+fn detect_front_end(c: &mut Criterion) {
+    use ease_gltf::analysis::detect::{key_candidates, noise_sigma, position_noise, projected_arclen};
+    let (times, points) = motion(2_400);
+    let times: Vec<f64> = times.iter().map(|&t| t as f32 as f64).collect();
+    let points: Vec<DVec3> = points.iter().map(|p| p.as_vec3().as_dvec3()).collect();
+    let opts = ease_gltf::analysis::DetectOptions::default();
+    let sigma = position_noise(&points);
+    let w = projected_arclen(&times, &points, sigma);
+    let floor = opts.floor * (w[w.len() - 1] - w[0]) / (w.len() - 1) as f64;
+    let var = sigma * sigma + floor * floor;
+    let mut g = c.benchmark_group("detect front end");
+    g.throughput(Throughput::Elements(times.len() as u64));
+    g.bench_function("position_noise 2400", |b| b.iter(|| position_noise(black_box(&points))));
+    g.bench_function("projected_arclen 2400", |b| {
+        b.iter(|| projected_arclen(black_box(&times), black_box(&points), sigma))
+    });
+    g.bench_function("key_candidates 2400", |b| {
+        b.iter(|| key_candidates(black_box(&times), black_box(&w), var, &opts))
+    });
+    g.bench_function("noise_sigma 2400", |b| b.iter(|| noise_sigma(black_box(&times), black_box(&w))));
+    g.finish();
+}
+
+criterion_group!(benches, arclen, model, baking, detect_front_end);
 criterion_main!(benches);
