@@ -284,16 +284,28 @@ fn family_cost_sized<const C: usize>(family: &Family, grid: &FamilyGrid, ws: &[f
     let mid = bi.clamp(1, m);
     let scan_at = |i: usize| (0..c).map(|k| pp[k] * grid.scan[k * (m + 2) + i]).sum::<f64>();
     let around = [mid - 1, mid, mid + 1].map(|i| (x(i), node_rss(scan_at(i))));
+    // P at the nodes the refinement interpolates from (those near the best), each computed once
+    let base = (first + mid).saturating_sub(8);
+    let mut p_near = [f64::NAN; 16];
+    let mut p_at_node = |j: usize| {
+        let direct = || pp[0] + dot(family.weights_at_node(j), &pp[1..c]);
+        match p_near.get_mut(j.wrapping_sub(base)) {
+            Some(v) if v.is_nan() => *v = direct(),
+            Some(_) => {}
+            None => return direct(),
+        }
+        p_near[j - base]
+    };
     let at = |p: f64| {
         let (i0, l) = family.interpolation(p);
+        let pairs = &grid.q_pairs[i0 - grid.span.start..i0 - grid.span.start + 4];
         let mut big_p = 0.0;
         let mut q = 0.0;
         for m in 0..4 {
-            let a = family.weights_at_node(i0 + m);
-            big_p += l[m] * (pp[0] + dot(a, &pp[1..c]));
-            q += l[m] * l[m] * grid.q_between(i0 + m, i0 + m);
+            big_p += l[m] * p_at_node(i0 + m);
+            q += l[m] * l[m] * pairs[m][0];
             for k in m + 1..4 {
-                q += 2.0 * l[m] * l[k] * grid.q_between(i0 + m, i0 + k);
+                q += 2.0 * l[m] * l[k] * pairs[m][k - m];
             }
         }
         if big_p <= 0.0 || q <= 0.0 {
