@@ -1158,7 +1158,29 @@ struct FractionCache {
     scratch: Vec<f64>,
     /// Costs already computed, by (a, b), once [`FractionCache::remember`] is called: the
     /// second pass and the placement ask for many of the same segments.
-    memo: Option<std::collections::HashMap<(usize, usize), f64>>,
+    memo: Option<std::collections::HashMap<(usize, usize), f64, std::hash::BuildHasherDefault<PairHasher>>>,
+}
+
+/// A multiplicative hash of the memo's sample indices (SipHash's resistance to chosen keys is of
+/// no use here, and it cost ~5% of the detector).
+#[derive(Default)]
+struct PairHasher(u64);
+
+impl std::hash::Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.write_u64(u64::from(*b));
+        }
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
 }
 
 /// The fractions of one segment length: as polynomials, and what [`cost_fixed`] needs of them
