@@ -648,18 +648,23 @@ fn noise_residual(times: &[f64], w: &[f64], c: usize) -> Option<f64> {
     Some((-coef.dot(v)).abs() / (1.0 - leverage).sqrt())
 }
 
-/// The SD of independent noise on the coordinates of `positions` (evenly sampled): 1.4826 × the
-/// median absolute third difference over √20, pooled over x, y and z. Third differences cancel
-/// smooth motion (up to its jerk) and the median ignores the few that straddle a key-frame.
-/// The median by selection (the value a sort finds): ~23 µs for 2,400 samples, 110 µs sorted.
-pub fn position_noise(positions: &[DVec3]) -> f64 {
-    let mut d: Vec<f64> = positions
+/// |Δ³x|, |Δ³y|, |Δ³z| of each 4 consecutive positions.
+fn abs_third_differences(positions: &[DVec3]) -> Vec<f64> {
+    positions
         .windows(4)
         .flat_map(|p| {
             let v = p[3] - 3.0 * p[2] + 3.0 * p[1] - p[0];
             [v.x.abs(), v.y.abs(), v.z.abs()]
         })
-        .collect();
+        .collect()
+}
+
+/// The SD of independent noise on the coordinates of `positions` (evenly sampled): 1.4826 × the
+/// median absolute third difference over √20, pooled over x, y and z. Third differences cancel
+/// smooth motion (up to its jerk) and the median ignores the few that straddle a key-frame.
+/// The median by selection (the value a sort finds): ~23 µs for 2,400 samples, 110 µs sorted.
+pub fn position_noise(positions: &[DVec3]) -> f64 {
+    let mut d = abs_third_differences(positions);
     if d.is_empty() {
         return 0.0;
     }

@@ -348,13 +348,7 @@ mod tests {
     fn position_noise_is_the_median_a_sort_finds() {
         for (n, seed) in [(4usize, 1u64), (5, 2), (100, 3), (2400, 4)] {
             let (_, points) = trajectory(n, 24.0, seed, 0.1);
-            let mut d: Vec<f64> = points
-                .windows(4)
-                .flat_map(|p| {
-                    let v = p[3] - 3.0 * p[2] + 3.0 * p[1] - p[0];
-                    [v.x.abs(), v.y.abs(), v.z.abs()]
-                })
-                .collect();
+            let mut d = super::super::abs_third_differences(&points);
             d.sort_by(f64::total_cmp);
             assert_eq!(position_noise(&points).to_bits(), (1.4826 * d[d.len() / 2] / 20f64.sqrt()).to_bits());
         }
