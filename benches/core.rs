@@ -148,6 +148,16 @@ fn detect_front_end(c: &mut Criterion) {
     });
     g.bench_function("noise_sigma 2400", |b| b.iter(|| noise_sigma(black_box(&times), black_box(&w))));
     g.finish();
+    // the whole detector on the same channel (front end, both passes, placement): its segment
+    // costs are most of it
+    let model = ease_gltf::SpeedModel::default();
+    let mut g = c.benchmark_group("detect");
+    g.sample_size(10);
+    g.throughput(Throughput::Elements(times.len() as u64));
+    g.bench_function("detect_keys_in_positions 2400", |b| {
+        b.iter(|| ease_gltf::analysis::detect_keys_in_positions(black_box(&times), black_box(&points), &model, &opts))
+    });
+    g.finish();
 }
 
 criterion_group!(benches, arclen, model, baking, detect_front_end);

@@ -514,8 +514,13 @@ impl Family {
 
     /// The cell c with p_c ≤ p ≤ p_{c+1} (clamped to the span).
     fn cell(&self, p: f64) -> usize {
-        let k = ((p - self.p[0]) / LOOKUP_STEP).max(0.0) as usize;
+        // × 1/LOOKUP_STEP rather than ÷ (a division's latency was ~10% of the detector): the
+        // rounding can only start the search one cell off, which the two walks correct
+        let k = ((p - self.p[0]) * (1.0 / LOOKUP_STEP)).max(0.0) as usize;
         let mut c = self.lookup[k.min(self.lookup.len() - 1)];
+        while c > 0 && self.p[c] > p {
+            c -= 1;
+        }
         while c + 2 < self.p.len() && self.p[c + 1] <= p {
             c += 1;
         }
