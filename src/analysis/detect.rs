@@ -1273,11 +1273,9 @@ impl Fractions {
 
 impl FractionCache {
     fn new(times: &[f64]) -> Self {
-        let n = times.len();
-        let step = if n > 1 { (times[n - 1] - times[0]) / (n - 1) as f64 } else { 0.0 };
         // uniform to 1/1000 of a step (f32 key times of a baked clip are): the fractions then
         // differ by far less than the noise the cost is compared against
-        let uniform = n > 1 && step > 0.0 && times.windows(2).all(|p| ((p[1] - p[0]) - step).abs() <= 1e-3 * step);
+        let uniform = front::even_step(times).is_some();
         FractionCache { uniform, by_len: Vec::new(), family: None, scratch: Vec::new(), memo: None }
     }
 

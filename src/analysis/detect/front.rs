@@ -16,7 +16,7 @@
 //! of rounding of y · y (tests below, 1e-9).
 
 /// The step of `times` when they are even: every step within 1e-3 of a step of the mean.
-/// FractionCache's rule (the dynamic program's costs treat the same grids as even), and what
+/// The one rule for the front end and FractionCache (the dynamic program's costs), and what
 /// f32 key times of a baked clip are: k / 24 rounded to f32 is off its ideal by up to ~2e-4 of
 /// a step at 100 s. The fast paths place the samples on the ideal grid, which moves each
 /// window coordinate by at most that: far less than the noise floor (2% of a step) the fits
