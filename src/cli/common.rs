@@ -75,7 +75,8 @@ impl Common {
 #[derive(Args, Debug, Clone)]
 pub struct AccelFlags {
     /// Δ, the average normalized acceleration of every subsequence: 0 even, > 0 speeding up
-    /// (ease-out), < 0 slowing down (ease-in). Must lie where the model's speed stays positive,
+    /// (the paper's ease-out; Blender's and Penner's "Ease In"), < 0 slowing down (the paper's
+    /// ease-in; Blender's "Ease Out"). Must lie where the model's speed stays positive,
     /// [-0.682, 0.693]. The Δ measured in the result is the Δ asked for (see --spacing); the
     /// report shows both.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]

@@ -22,7 +22,8 @@ const OTHER_COMMANDS: &str = "Other commands (each has its own --help):
 /// Between two speed key-frames, each node's translation is re-spaced along its own path so
 /// that its speed follows the cubic model of Nowicki, Cowan & Mann ("Analysis of Speed in
 /// Traditional Animation"), set by one number: Δ, the average normalized acceleration
-/// (Δ > 0.11 eases out of a key-frame, Δ < -0.10 eases into one). The result is baked: one key
+/// (Δ > 0.11 eases out of a key-frame, slow then fast: Blender's "Ease In"; Δ < -0.10 eases
+/// into one: Blender's "Ease Out"). The result is baked: one key
 /// per frame (plus every key-frame time exactly), LINEAR. Everything else in the file is kept.
 ///
 /// Exit codes: 0 done, 1 a file could not be processed, 2 usage error.
