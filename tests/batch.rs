@@ -128,7 +128,7 @@ fn a_batch_repairs_what_killed_runs_left_beside_its_outputs() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(0), "{err}");
     let restored = format!(
-        "ease-gltf batch: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
+        "ease-gltf batch: {}: rolled back the output set a killed run was committing to its previous state",
         main.display()
     );
     assert_eq!(err.lines().next(), Some(restored.as_str()), "{err}");
@@ -138,6 +138,37 @@ fn a_batch_repairs_what_killed_runs_left_beside_its_outputs() {
     assert!(err.contains("2 up to date"), "{err}");
     let hidden: Vec<String> = tree(&out).into_iter().filter(|f| f.contains("ease-gltf-")).collect();
     assert_eq!(hidden, [live], "only the live process's file is left");
+}
+
+/// Issue 17: an output set whose commit another run still running is in the middle of (its
+/// journal names that run: here this test's process) is neither rolled back nor written over:
+/// that file fails, naming the output and that run's PID; the other files are eased.
+#[test]
+fn a_batch_leaves_an_output_set_another_run_is_committing_alone() {
+    let t = tempfile::tempdir().unwrap();
+    let (lib, out) = (t.path().join("lib"), t.path().join("out"));
+    copy(&fixture("bouncing_ball.glb"), &lib.join("ball.glb"));
+    copy(&fixture("cubic.gltf"), &lib.join("props/cubic.gltf"));
+    copy(&fixture("cubic.bin"), &lib.join("props/cubic.bin"));
+    assert_eq!(batch(&[s(&lib), "-o", s(&out), "-q"]).status.code(), Some(0));
+    let (props, main) = (out.join("props"), out.join("props/cubic.gltf"));
+    let live = std::process::id();
+    let backup = props.join(format!(".cubic.bin.ease-gltf-{live}-0.tmp"));
+    std::fs::hard_link(props.join("cubic.bin"), &backup).unwrap();
+    let entry = serde_json::json!({"dst": props.join("cubic.bin"), "backup": backup, "existed": true});
+    let journal = serde_json::json!({"pid": live, "state": "pending", "entries": [entry]});
+    std::fs::write(props.join(".cubic.gltf.ease-gltf-journal"), journal.to_string()).unwrap();
+    let before = tree(&out);
+    let o = batch(&[s(&lib), "-o", s(&out), "-j", "1", "--force"]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let line = format!(
+        "error: {}: another run (process {live}) is writing this output set; nothing was written",
+        main.display()
+    );
+    assert!(err.lines().any(|l| l == line), "{err}");
+    assert!(err.contains("1 eased, 0 up to date, 1 failed"), "{err}");
+    assert_eq!(tree(&out), before, "its journal and backup are left");
 }
 
 #[test]

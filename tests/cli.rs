@@ -534,7 +534,7 @@ fn a_single_file_run_removes_leftovers_of_dead_runs_only() {
     let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), out.as_os_str()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{err}");
-    let note = format!("ease-gltf: removed 2 temporary files that killed runs had left beside {}", out.display());
+    let note = format!("ease-gltf: {}: removed 2 temporary files killed runs had left beside it", out.display());
     assert_eq!(err.lines().next(), Some(note.as_str()), "{err}");
     assert_eq!(hidden(dir.path()), [theirs.as_str()], "the live process's file stays");
     // -q: removed without a word
@@ -546,14 +546,17 @@ fn a_single_file_run_removes_leftovers_of_dead_runs_only() {
 
 /// Issue 17: a run writing an output set whose commit a kill interrupted (its journal there,
 /// part of the new set in place: as the module doc of gltf/write.rs describes after step 4)
-/// puts the previous set back and says so in one line naming the set (unless -q), before it
-/// reads its input: even a run that then fails leaves the previous set, whole.
+/// puts the previous set back, removes the other temporary files dead runs left, and says so
+/// in one line naming the set (unless -q), before it reads its input: even a run that then
+/// fails leaves the previous set, whole. (The journal is an earlier version's, without the
+/// writer's PID: taken for a dead writer's.)
 #[test]
 fn a_rolled_back_output_set_is_named_on_stderr() {
     let dir = tmp();
     let (main, bin) = (dir.path().join("a.gltf"), dir.path().join("a.bin"));
     let killed_mid_commit = || {
         let (dead, d) = (dead_pid(), dir.path());
+        std::fs::write(d.join(format!(".a_1.bin.ease-gltf-{dead}-7.tmp")), "x").unwrap();
         let backup = |n: &str, k: usize| d.join(format!(".{n}.ease-gltf-{dead}-{k}.tmp"));
         std::fs::hard_link(&main, backup("a.gltf", 2)).unwrap();
         std::fs::hard_link(&bin, backup("a.bin", 0)).unwrap();
@@ -576,7 +579,7 @@ fn a_rolled_back_output_set_is_named_on_stderr() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     let note = format!(
-        "ease-gltf: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
+        "ease-gltf: {}: rolled back the output set a killed run was committing to its previous state; removed 1 temporary file killed runs had left beside it",
         main.display()
     );
     assert_eq!(err.lines().collect::<Vec<_>>(), [note.as_str(), err.lines().nth(1).unwrap()], "{err}");
@@ -591,6 +594,33 @@ fn a_rolled_back_output_set_is_named_on_stderr() {
     assert_eq!((o.status.code(), err.lines().count()), (Some(1), 1), "the error only: {err}");
     assert_eq!((std::fs::read(&main).unwrap(), std::fs::read(&bin).unwrap()), previous);
     assert_eq!(hidden(dir.path()), Vec::<String>::new());
+}
+
+/// Issue 17: a journal whose writer still runs (here this test's process) is that run's commit
+/// in progress: a run writing the same output neither rolls it back nor writes over it, and
+/// fails (exit code 1) with one line naming the output and that run's PID.
+#[test]
+fn an_output_set_another_run_is_committing_is_left_alone() {
+    let dir = tmp();
+    let (main, bin) = (dir.path().join("a.gltf"), dir.path().join("a.bin"));
+    let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), main.as_os_str(), "-q".as_ref()]);
+    assert!(o.status.success());
+    let live = std::process::id();
+    let backup = dir.path().join(format!(".a.bin.ease-gltf-{live}-0.tmp"));
+    std::fs::hard_link(&bin, &backup).unwrap();
+    let entry = serde_json::json!({"dst": bin, "backup": backup, "existed": true});
+    let journal = serde_json::json!({"pid": live, "state": "pending", "entries": [entry]});
+    std::fs::write(dir.path().join(".a.gltf.ease-gltf-journal"), journal.to_string()).unwrap();
+    let before = (std::fs::read(&main).unwrap(), hidden(dir.path()));
+    let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), main.as_os_str()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let line = format!(
+        "error: {}: another run (process {live}) is writing this output set; nothing was written",
+        main.display()
+    );
+    assert_eq!(err.lines().collect::<Vec<_>>(), [line.as_str()], "{err}");
+    assert_eq!((std::fs::read(&main).unwrap(), hidden(dir.path())), before, "its journal and backup untouched");
 }
 
 #[test]

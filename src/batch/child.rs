@@ -130,7 +130,7 @@ fn ended(status: &std::process::ExitStatus) -> String {
 /// Removes what a child `pid` that did not finish may have left for `job`: its temporary files
 /// beside the output (rolling back a set it was committing) and its multi-pass folder.
 fn clean_after(job: &Job, pid: u32) {
-    crate::gltf::write::recover(&job.output);
+    let _ = crate::gltf::write::recover(&job.output); // (a live other run's journal is left alone)
     let dir = job.output.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let tag = format!(".ease-gltf-{pid}-");
     if let Ok(rd) = std::fs::read_dir(dir) {

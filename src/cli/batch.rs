@@ -390,8 +390,9 @@ fn run(cli: &Cli, args: &[std::ffi::OsString]) -> Result<ExitCode, Error> {
     let leftovers = repaired.removed;
     let pb = progress_bar(jobs.len(), cli.quiet);
     if !cli.quiet {
-        for main in &repaired.restored {
-            pb.suspend(|| eprintln!("{}", super::common::restored_note("ease-gltf batch", main)));
+        // (busy outputs fail as their files are eased, if the other run is still committing them)
+        for note in repaired.restored.iter().filter_map(|m| super::common::repair_note("ease-gltf batch", m, true, 0)) {
+            pb.suspend(|| eprintln!("{note}"));
         }
         let shard = cli.shard.map(|s| format!(" (shard {s} of {found} files)")).unwrap_or_default();
         let note = if leftovers > 0 {

@@ -5,6 +5,7 @@
 use clap::{Args, Parser};
 use ease_gltf::analysis::AnalyzeOptions;
 use ease_gltf::gltf::limits::{self, Limits};
+use ease_gltf::gltf::write::Busy;
 use ease_gltf::model::Spacing;
 use ease_gltf::options::check_fps;
 use ease_gltf::plan::{PathChoice, Selection};
@@ -270,27 +271,44 @@ pub enum SpaceArg {
 }
 
 /// What a run found beside its outputs before writing them, and repaired: the output sets a
-/// killed run was committing, rolled back to their previous state
-/// (`ease_gltf::gltf::write::recover`), then the temporary files dead runs left there
-/// (`remove_leftovers`): one rule for the single-file command and `batch`.
+/// killed run was committing, rolled back to their previous state or, past the commit point,
+/// rid of the backups it left (`ease_gltf::gltf::write::recover`), then the temporary files dead
+/// runs left there (`remove_leftovers`): one rule for the single-file command and `batch`.
 pub struct Repaired {
     /// The main file (.gltf) of each set rolled back.
     pub restored: Vec<PathBuf>,
-    /// Temporary files removed.
+    /// Hidden files removed (temporary files, backups).
     pub removed: usize,
+    /// The outputs another run is committing right now (left alone), with that run.
+    pub busy: Vec<(PathBuf, Busy)>,
 }
 
 /// Repairs what killed runs left at `outputs` (see [`Repaired`]); run before writing them.
 pub fn repair_outputs(outputs: &[&Path]) -> Repaired {
-    use ease_gltf::gltf::write::{recover, remove_leftovers};
-    let restored = outputs.iter().filter(|o| recover(o)).map(|o| o.to_path_buf()).collect();
-    Repaired { restored, removed: remove_leftovers(outputs) }
+    use ease_gltf::gltf::write::{recover, remove_leftovers, Recovery};
+    let mut repaired = Repaired { restored: Vec::new(), removed: 0, busy: Vec::new() };
+    for out in outputs {
+        match recover(out) {
+            Ok(Recovery::RolledBack) => repaired.restored.push(out.to_path_buf()),
+            Ok(Recovery::Finished(n)) => repaired.removed += n,
+            Ok(Recovery::Clean | Recovery::Unreadable) => {}
+            Err(busy) => repaired.busy.push((out.to_path_buf(), busy)),
+        }
+    }
+    repaired.removed += remove_leftovers(outputs);
+    repaired
 }
 
-/// The stderr line for an output set rolled back by [`repair_outputs`] (`who`: the command).
-pub fn restored_note(who: &str, main: &Path) -> String {
-    format!(
-        "{who}: {}: a run writing this output set was killed before it finished; restored the set to its previous state",
-        main.display()
-    )
+/// The one stderr line for what [`repair_outputs`] did at `output` (`who`: the command): its
+/// set rolled back, `removed` hidden files removed; `None` when neither.
+pub fn repair_note(who: &str, output: &Path, rolled_back: bool, removed: usize) -> Option<String> {
+    let mut done = Vec::new();
+    if rolled_back {
+        done.push("rolled back the output set a killed run was committing to its previous state".to_string());
+    }
+    if removed > 0 {
+        let files = if removed == 1 { "file" } else { "files" };
+        done.push(format!("removed {removed} temporary {files} killed runs had left beside it"));
+    }
+    (!done.is_empty()).then(|| format!("{who}: {}: {}", output.display(), done.join("; ")))
 }

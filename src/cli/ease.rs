@@ -168,20 +168,19 @@ fn options(cli: &Cli) -> Result<EaseOptions, Error> {
 
 /// Before writing: rolls back the output set a killed run was committing and removes the
 /// temporary files dead runs left beside the output, as `batch` does (one rule:
-/// [`super::common::repair_outputs`]), saying so on stderr unless -q.
-fn repair(cli: &Cli) {
+/// [`super::common::repair_outputs`]), saying so in one stderr line unless -q. Fails when
+/// another run is committing that output right now.
+fn repair(cli: &Cli) -> Result<(), Error> {
     let repaired = super::common::repair_outputs(&[cli.output.as_path()]);
-    if cli.quiet {
-        return;
+    if let Some((output, busy)) = repaired.busy.first() {
+        return Err(Error::file(output, busy.to_string()));
     }
-    for main in &repaired.restored {
-        eprintln!("{}", super::common::restored_note("ease-gltf", main));
+    let rolled_back = !repaired.restored.is_empty();
+    match super::common::repair_note("ease-gltf", &cli.output, rolled_back, repaired.removed) {
+        Some(note) if !cli.quiet => eprintln!("{note}"),
+        _ => {}
     }
-    if repaired.removed > 0 {
-        let n = repaired.removed;
-        let files = if n == 1 { "file" } else { "files" };
-        eprintln!("ease-gltf: removed {n} temporary {files} that killed runs had left beside {}", cli.output.display());
-    }
+    Ok(())
 }
 
 /// Runs the single-file command on the process arguments.
@@ -191,7 +190,7 @@ pub fn main(args: Vec<std::ffi::OsString>) -> ExitCode {
         Err(code) => return code,
     };
     let result = options(&cli).and_then(|opts| {
-        repair(&cli);
+        repair(&cli)?;
         ease_file(&cli.input, &cli.output, &opts)
     });
     match result {

@@ -15,25 +15,41 @@
 //!
 //! 1. the new files are written unnamed (or as hidden temporaries): killed here, the old set is
 //!    untouched, and there is no journal;
-//! 2. the journal (each destination, its backup name, whether it existed) is written to a
-//!    temporary, fsynced, renamed into place and its folder fsynced: killed before the rename,
-//!    no journal and the old set; after, recovery finds the journal and rolls back (nothing to
-//!    undo yet);
+//! 2. the journal (the writer's PID, the state `pending`, and for each destination: its backup
+//!    name, the hidden name its new file is renamed from, whether it existed) is written to a
+//!    temporary, fsynced, linked into place only if that name is free, and its folder fsynced:
+//!    killed before the link, no journal and the old set; after, recovery finds the journal
+//!    and rolls back (nothing to undo yet);
 //! 3. each existing destination gets a hard link under its backup name: killed here, the
 //!    destinations are still the old files; recovery puts each backup back (a no-op rename onto
 //!    the same file) and removes the backup names;
 //! 4. the new files are renamed into place, the .gltf last: killed between two renames, part of
-//!    the new set is in place; recovery renames each backup over its destination and removes
-//!    the destinations that did not exist before: the old set, whole;
-//! 5. the journal is removed, the commit point: killed before, recovery rolls back to the old
-//!    set (as in 4); after, the new set stands and there is nothing to recover;
-//! 6. the backup names are removed: a kill here leaves hidden `.NAME.ease-gltf-PID-N.tmp`
-//!    links of old files, which the next run writing that output removes ([`remove_leftovers`]).
+//!    the new set is in place; recovery renames each backup over its destination, removes the
+//!    destinations that did not exist before and the hidden names of new files: the old set,
+//!    whole;
+//! 5. the journal is rewritten in the state `committed` (still listing the backups) the same way,
+//!    but renamed over the pending one: the commit point. Killed before the rename, recovery
+//!    rolls back to the old set (as in 4); after, the new set stands, and recovery only removes
+//!    the backups the journal lists (never a destination), then the journal;
+//! 6. the backup names are removed: killed here, recovery removes those left (as in 5);
+//! 7. the journal is removed: killed before, recovery only removes it; after, there is nothing
+//!    to recover.
 //!
-//! A failure in step 4 (a folder in the way, an immutable file) rolls back in process the same
-//! way. Where hard links are not available, a replaced destination cannot be restored and keeps
-//! its new file. Paths that are not UTF-8 cannot be journaled: such a set is committed with the
-//! in-process rollback only.
+//! So every hidden name a commit gives a file, an image's included, is in its journal until
+//! it is gone. Recovery acts only on a journal whose writer is known not to run
+//! ([`process_gone`]) or is this process (then it was an earlier process with the same id: one
+//! process commits an output once at a time, as `batch` refuses two inputs with one output); a
+//! live writer's journal is another run's commit in progress, which the run writing that
+//! output too does not undo: it fails, naming the output and that run's PID ([`Busy`]). Step
+//! 2's link makes the journal a lock: a run reaching it while another one's journal is there
+//! recovers that one first (a dead writer's) or fails. A journal without a PID (written by an
+//! earlier version) is taken for a dead writer's.
+//!
+//! A failure in step 4 or 5 (a folder in the way, an immutable file, a full disk) rolls back in
+//! process the same way. Where hard links are not available, a replaced destination cannot be
+//! restored and keeps its new file, and the journal is renamed into place (not a lock). Paths
+//! that are not UTF-8 cannot be journaled: such a set is committed with the in-process
+//! rollback only.
 
 use super::document::{get_usize, Document, ViewBytes};
 use super::positioned::{write_all_at, Positioned};
@@ -134,7 +150,8 @@ pub fn write_with<R, E>(
     fill: impl FnOnce(&DeferredSink) -> Result<(DeferredBounds, R), E>,
 ) -> Result<(RepackStats, Vec<PathBuf>, R), WriteError<E>> {
     let output = WriteError::Output;
-    recover(path); // a run killed while committing this output left its journal
+    // a run killed while committing this output left its journal (or one is committing it now)
+    recover(path).map_err(|busy| output(busy.to_string()))?;
     let out_dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mut files = place_images(doc, path, &out_dir, container)?;
     let (stats, laid) =
@@ -457,13 +474,15 @@ fn start_writeback(file: &std::fs::File) {
 ///
 /// On Linux it has no name while it is written (`O_TMPFILE` in `dst`'s directory), so that a
 /// process killed meanwhile, even by SIGKILL, leaves nothing behind. When done it is linked as
-/// `dst` if nothing is there, else under a hidden sibling name ([`temp_path`]) renamed over
-/// `dst` right away (a kill between the two leaves that sibling, which the next run writing
-/// `dst` removes: [`remove_leftovers`]). Elsewhere, and on file systems without unnamed files, it is the hidden sibling
-/// from the start.
+/// `dst` if nothing is there, else under its hidden sibling name (`staging`, [`temp_path`])
+/// renamed over `dst` right away (a kill between the two leaves that sibling, which the next
+/// run writing `dst` removes: [`remove_leftovers`], or a set's journal lists). Elsewhere, and on
+/// file systems without unnamed files, it is the hidden sibling from the start.
 struct Temp {
     /// The hidden sibling, once the file has a name.
     path: Option<PathBuf>,
+    /// The hidden sibling's name, chosen when created (so that a set's journal can list it).
+    staging: PathBuf,
     dst: PathBuf,
     file: std::fs::File,
     keep: bool,
@@ -471,13 +490,13 @@ struct Temp {
 
 impl Temp {
     fn create(dst: &Path) -> std::io::Result<Temp> {
+        let staging = temp_path(dst);
         #[cfg(target_os = "linux")]
         if let Some(file) = unnamed_file_beside(dst) {
-            return Ok(Temp { path: None, dst: dst.to_path_buf(), file, keep: false });
+            return Ok(Temp { path: None, staging, dst: dst.to_path_buf(), file, keep: false });
         }
-        let path = temp_path(dst);
-        let file = std::fs::File::create(&path)?;
-        Ok(Temp { path: Some(path), dst: dst.to_path_buf(), file, keep: false })
+        let file = std::fs::File::create(&staging)?;
+        Ok(Temp { path: Some(staging.clone()), staging, dst: dst.to_path_buf(), file, keep: false })
     }
 
     /// Moves the finished file to `dst` (atomically replacing what was there).
@@ -493,9 +512,8 @@ impl Temp {
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {}
                 Err(e) => return Err(e),
             }
-            let path = temp_path(&self.dst);
-            link_unnamed(&self.file, &path)?;
-            self.path = Some(path);
+            link_unnamed(&self.file, &self.staging)?;
+            self.path = Some(self.staging.clone());
         }
         std::fs::rename(self.path.as_ref().expect("named when created or above"), &self.dst)?;
         self.keep = true;
@@ -657,11 +675,7 @@ fn commit<R, E>(
     Ok(filled)
 }
 
-/// Renames every finished file into place, the main file last, as one: when one cannot be
-/// (a folder of that name, an immutable file, a full directory), those already in place are
-/// put back as they were (the previous file restored from a hard link made before, or
-/// removed if there was none). A single file needs none of this: its rename is atomic.
-/// The module doc's steps 2-6: renames every finished file into place, the main file last, as
+/// The module doc's steps 2-7: renames every finished file into place, the main file last, as
 /// one: when one cannot be (a folder of that name, an immutable file, a full directory), or the
 /// process is killed meanwhile, the previous set is put back ([`roll_back`]). A single file
 /// needs none of this: its rename is atomic.
@@ -673,47 +687,111 @@ fn commit_set(temps: &mut [Temp]) -> Result<(), (PathBuf, std::io::Error)> {
         return temps[0].commit().map_err(|e| (temps[0].dst.clone(), e));
     }
     let main = temps.last().expect("two files or more").dst.clone();
-    let entries: Vec<Entry> = temps
-        .iter()
-        .map(|t| Entry { dst: t.dst.clone(), backup: temp_path(&t.dst), existed: t.dst.exists() })
-        .collect();
-    let journal = write_journal(&main, &entries).map_err(|e| (main.clone(), e))?;
+    let (mut journal, path) = begin_journal(&main, temps).map_err(|e| (main.clone(), e))?;
     // the previous files, kept under hidden names until every new one is in place
-    for e in entries.iter().filter(|e| e.existed && e.dst.is_file()) {
+    for e in journal.entries.iter().filter(|e| e.existed && e.dst.is_file()) {
         let _ = std::fs::hard_link(&e.dst, &e.backup); // none on this file system: the new file stays
     }
     let mut result = Ok(());
     for (k, t) in temps.iter_mut().enumerate() {
-        fault_point(k);
+        fault_point(Step::Rename(k));
         if let Err(e) = t.commit() {
             result = Err((t.dst.clone(), e));
             break;
         }
     }
+    if let (Ok(()), Some(path)) = (&result, &path) {
+        fault_point(Step::Commit);
+        journal.state = State::Committed;
+        if let Err(e) = write_journal(path, &journal, Place::Replace) {
+            result = Err((main.clone(), e));
+        }
+    }
     if result.is_err() {
-        roll_back(&entries);
+        roll_back(&journal.entries);
     }
-    if let Some(j) = journal {
-        let _ = std::fs::remove_file(j); // the commit point
-    }
-    for e in &entries {
+    for (k, e) in journal.entries.iter().enumerate() {
+        fault_point(Step::RemoveBackup(k));
         let _ = std::fs::remove_file(&e.backup); // gone already when restored
+    }
+    if let Some(path) = path {
+        fault_point(Step::RemoveJournal);
+        let _ = std::fs::remove_file(path);
     }
     result
 }
 
-/// Before the `k`-th rename of a set: a test-only fault point (`EASE_GLTF_TEST_ABORT_BEFORE`).
+/// Where a test can kill a set's commit (`EASE_GLTF_TEST_ABORT_BEFORE`, this step's Debug
+/// text): before the `k`-th rename, the commit point, the `k`-th backup's removal, or the
+/// journal's removal.
+#[derive(Clone, Copy, Debug)]
+#[allow(dead_code)] // the numbers are read through Debug only
+enum Step {
+    Rename(usize),
+    Commit,
+    RemoveBackup(usize),
+    RemoveJournal,
+}
+
 #[cfg(test)]
 use tests::fault_point;
 #[cfg(not(test))]
-fn fault_point(_k: usize) {}
+fn fault_point(_step: Step) {}
+
+/// The journal of a set being committed (module doc).
+#[derive(Debug, serde::Serialize, serde::Deserialize)]
+struct Journal {
+    /// The process committing the set; `None` in a journal written by an earlier version
+    /// (taken for a dead process's).
+    pid: Option<u32>,
+    state: State,
+    entries: Vec<Entry>,
+}
+
+/// How far a set's commit had got.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum State {
+    /// Steps 2-4: not every new file is in place; recovery rolls back.
+    Pending,
+    /// Steps 5-7: the new set stands; recovery removes the backups.
+    Committed,
+}
 
 /// One destination of a set being committed.
 #[derive(Debug, serde::Serialize, serde::Deserialize)]
 struct Entry {
     dst: PathBuf,
     backup: PathBuf,
+    /// The hidden name the new file is renamed from (absent in an earlier version's journal).
+    #[serde(default)]
+    staged: Option<PathBuf>,
     existed: bool,
+}
+
+impl Journal {
+    /// A journal's text, in this version's form or an earlier one's (the entries alone); `None`
+    /// when it is neither, or names a backup or hidden file that is not its destination's
+    /// hidden sibling (recovery renames and removes only such names).
+    fn parse(bytes: &[u8]) -> Option<Journal> {
+        #[derive(serde::Deserialize)]
+        #[serde(untagged)]
+        enum Stored {
+            Current(Journal),
+            Entries(Vec<Entry>),
+        }
+        let journal = match serde_json::from_slice(bytes).ok()? {
+            Stored::Current(j) => j,
+            Stored::Entries(entries) => Journal { pid: None, state: State::Pending, entries },
+        };
+        let sibling = |e: &Entry, p: &Path| {
+            p.parent() == e.dst.parent()
+                && p.file_name().and_then(|n| n.to_str()).and_then(leftover_of).map(|(name, _)| name)
+                    == e.dst.file_name().and_then(|n| n.to_str())
+        };
+        let plausible = |e: &Entry| sibling(e, &e.backup) && e.staged.as_ref().is_none_or(|s| sibling(e, s));
+        journal.entries.iter().all(plausible).then_some(journal)
+    }
 }
 
 /// `.NAME.ease-gltf-journal` beside the main file `main` of a set.
@@ -722,33 +800,87 @@ pub fn journal_path(main: &Path) -> PathBuf {
     main.with_file_name(format!(".{name}.ease-gltf-journal"))
 }
 
-/// Writes the journal of a set durably (file and folder fsynced) before anything is renamed.
-/// `None` when a path is not UTF-8 (the set then has the in-process rollback only).
-fn write_journal(main: &Path, entries: &[Entry]) -> std::io::Result<Option<PathBuf>> {
-    if entries.iter().any(|e| e.dst.to_str().is_none() || e.backup.to_str().is_none()) {
-        return Ok(None);
-    }
+/// Step 2: the pending journal of the set of `temps` (main file `main`), in place, and its
+/// path: `None` when a path is not UTF-8 (the set then has the in-process rollback only).
+/// A journal already there is another run's: recovered first if its writer is dead, else
+/// this commit fails ([`Busy`]).
+fn begin_journal(main: &Path, temps: &[Temp]) -> std::io::Result<(Journal, Option<PathBuf>)> {
     let path = journal_path(main);
-    let text = serde_json::to_vec(entries).map_err(std::io::Error::from)?;
-    let tmp = temp_path(&path);
+    let mut attempts = 0;
+    loop {
+        let entries: Vec<Entry> = temps
+            .iter()
+            .map(|t| Entry {
+                dst: t.dst.clone(),
+                backup: temp_path(&t.dst),
+                staged: Some(t.staging.clone()),
+                existed: t.dst.exists(),
+            })
+            .collect();
+        let journal = Journal { pid: Some(std::process::id()), state: State::Pending, entries };
+        let utf8 = |p: &Path| p.to_str().is_some();
+        if !journal.entries.iter().all(|e| utf8(&e.dst) && utf8(&e.backup) && e.staged.as_deref().is_none_or(utf8)) {
+            return Ok((journal, None));
+        }
+        match write_journal(&path, &journal, Place::IfFree) {
+            Ok(()) => return Ok((journal, Some(path))),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && attempts < 2 => {
+                attempts += 1;
+                recover(main).map_err(|busy| std::io::Error::other(busy.to_string()))?;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// How [`write_journal`] puts a journal in place.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Place {
+    /// Step 2: only where there is none (a hard link; renamed where links are not available),
+    /// durably (file and folder fsynced): no destination changes before it is on disk.
+    IfFree,
+    /// Step 5: over the one there (renamed), not fsynced. A kill needs no sync; after a power
+    /// loss, a file system that keeps its metadata changes in order (ext4's journal; it also
+    /// writes a file renamed over another before the rename) cannot have step 6's removals
+    /// without this rename, and one that does not could lose it as it could lose step 4's
+    /// renames. The two fsyncs cost 0.9 ms per set (4.2 → 5.1 ms for a run writing cubic.gltf,
+    /// ext4 on a virtual disk).
+    Replace,
+}
+
+/// Writes a set's journal to `path` (to a temporary first, then put in place as `place` says).
+fn write_journal(path: &Path, journal: &Journal, place: Place) -> std::io::Result<()> {
+    let text = serde_json::to_vec(journal).map_err(std::io::Error::from)?;
+    let tmp = temp_path(path);
+    let durable = place == Place::IfFree;
     let written = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(&text)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, &path)
+        if durable {
+            f.sync_all()?;
+        }
+        match place {
+            Place::Replace => std::fs::rename(&tmp, path),
+            Place::IfFree => match std::fs::hard_link(&tmp, path) {
+                Err(e) if e.kind() != std::io::ErrorKind::AlreadyExists => std::fs::rename(&tmp, path),
+                linked => linked.and_then(|()| std::fs::remove_file(&tmp)),
+            },
+        }
     })();
     if let Err(e) = written {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
+    if !durable {
+        return Ok(());
+    }
     let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::File::open(dir)?.sync_all()?;
-    Ok(Some(path))
+    std::fs::File::open(dir)?.sync_all()
 }
 
 /// Puts a set's previous files back: each backup renamed over its destination (then its name
 /// removed: a rename onto the same file does nothing), each destination that did not exist
-/// removed.
+/// removed, each new file's hidden name removed.
 fn roll_back(entries: &[Entry]) {
     for e in entries.iter().rev() {
         if e.backup.is_file() {
@@ -757,20 +889,66 @@ fn roll_back(entries: &[Entry]) {
         } else if !e.existed {
             let _ = std::fs::remove_file(&e.dst);
         }
+        if let Some(staged) = &e.staged {
+            let _ = std::fs::remove_file(staged);
+        }
+    }
+}
+
+/// What [`recover`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Recovery {
+    /// There was no journal.
+    Clean,
+    /// A commit killed before its commit point: the previous set is back.
+    RolledBack,
+    /// A commit killed after its commit point: the new set stands; this many hidden files it
+    /// left (backups of the previous files) were removed.
+    Finished(usize),
+    /// The journal could not be read (no version writes such a file, and it is not written in
+    /// place): it was removed, and the set is as it was found.
+    Unreadable,
+}
+
+/// Why [`recover`] left a journal alone: the run that wrote it (`pid`) is still running, in
+/// the middle of committing that output set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Busy {
+    pub pid: u32,
+}
+
+impl std::fmt::Display for Busy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "another run (process {}) is writing this output set; nothing was written", self.pid)
     }
 }
 
 /// Repairs the output set `main` (its .gltf) if a run writing it was killed mid-commit: rolls it
-/// back to the previous set by its journal (module doc), then removes the journal. Returns
-/// whether there was one. Run before anything is written there.
-pub fn recover(main: &Path) -> bool {
+/// back to the previous set by its journal, or, past the commit point, removes the backups the
+/// journal lists (module doc); then removes the journal. A journal whose writer still runs
+/// (not this process) is left alone: [`Busy`]. Run before anything is written there.
+pub fn recover(main: &Path) -> Result<Recovery, Busy> {
     let path = journal_path(main);
-    let Ok(bytes) = std::fs::read(&path) else { return false };
-    if let Ok(entries) = serde_json::from_slice::<Vec<Entry>>(&bytes) {
-        roll_back(&entries);
+    let Ok(bytes) = std::fs::read(&path) else { return Ok(Recovery::Clean) };
+    let Some(journal) = Journal::parse(&bytes) else {
+        let _ = std::fs::remove_file(&path);
+        return Ok(Recovery::Unreadable);
+    };
+    if let Some(pid) = journal.pid.filter(|&p| p != std::process::id() && !process_gone(p)) {
+        return Err(Busy { pid });
     }
+    let done = match journal.state {
+        State::Pending => {
+            roll_back(&journal.entries);
+            Recovery::RolledBack
+        }
+        State::Committed => {
+            let hidden = journal.entries.iter().flat_map(|e| [Some(&e.backup), e.staged.as_ref()]).flatten();
+            Recovery::Finished(hidden.filter(|p| std::fs::remove_file(p).is_ok()).count())
+        }
+    };
     let _ = std::fs::remove_file(&path);
-    true
+    Ok(done)
 }
 
 /// Removes the hidden temporary files (`.NAME.ease-gltf-PID-N.tmp`, [`temp_path`]) that killed
@@ -922,19 +1100,21 @@ fn temp_path(path: &Path) -> PathBuf {
 mod tests {
     use super::*;
 
-    /// `EASE_GLTF_TEST_ABORT_BEFORE=K`: the process aborts before the K-th rename of a set
-    /// (a test-only fault point: a real kill mid-commit).
-    pub(super) fn fault_point(k: usize) {
-        if std::env::var("EASE_GLTF_TEST_ABORT_BEFORE").ok().and_then(|v| v.parse().ok()) == Some(k) {
+    /// `EASE_GLTF_TEST_ABORT_BEFORE=STEP` (a [`Step`]'s Debug text: `Rename(1)`, `Commit`): the
+    /// process aborts there (a test-only fault point: a real kill mid-commit).
+    pub(super) fn fault_point(step: Step) {
+        if std::env::var("EASE_GLTF_TEST_ABORT_BEFORE").is_ok_and(|v| v == format!("{step:?}")) {
             std::process::abort();
         }
     }
 
-    /// The old set (a.gltf, a.bin; no a_1.bin) and a new one of three files, written unnamed.
+    /// The old set (tex.png, a.bin, a.gltf; no a_1.bin) and a new one of four files, written
+    /// unnamed, in the order a .gltf's files are committed: images, buffers, the .gltf.
     fn a_set(dir: &Path) -> Vec<Temp> {
+        std::fs::write(dir.join("tex.png"), "old png").unwrap();
         std::fs::write(dir.join("a.bin"), "old bin").unwrap();
         std::fs::write(dir.join("a.gltf"), "old gltf").unwrap();
-        ["a.bin", "a_1.bin", "a.gltf"]
+        ["tex.png", "a.bin", "a_1.bin", "a.gltf"]
             .iter()
             .map(|n| {
                 let t = Temp::create(&dir.join(n)).unwrap();
@@ -944,40 +1124,151 @@ mod tests {
             .collect()
     }
 
-    /// Issue 17: a process killed between two renames of a set (a real abort, in a child
-    /// process running this test with the fault point set) leaves a journal; the next run
-    /// writing there puts the old set back, whole, and leaves no hidden file.
-    #[test]
-    fn a_set_killed_mid_commit_is_rolled_back_by_the_next_run() {
+    /// Commits [`a_set`] in `dir` in a child process (this test binary running `test`) that
+    /// aborts at `step`.
+    fn a_set_killed_at(test: &str, dir: &Path, step: &str) {
+        let status = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", &format!("gltf::write::tests::{test}")])
+            .env("EASE_GLTF_TEST_SET_DIR", dir)
+            .env("EASE_GLTF_TEST_ABORT_BEFORE", step)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(!status.success(), "aborted");
+    }
+
+    /// In the child process of [`a_set_killed_at`]: commits [`a_set`] up to the fault point.
+    fn commit_a_set_in_child() {
         if let Some(dir) = std::env::var_os("EASE_GLTF_TEST_SET_DIR") {
             let mut temps = a_set(Path::new(&dir));
             let _ = commit_set(&mut temps);
             unreachable!("the fault point aborts");
         }
-        for k in 1..3 {
+    }
+
+    fn read(dir: &Path, name: &str) -> String {
+        std::fs::read_to_string(dir.join(name)).unwrap()
+    }
+
+    /// Issue 17: a process killed between two renames of a set, or just before its commit point
+    /// (a real abort, in a child process running this test with the fault point set), leaves a
+    /// journal; the next run writing there puts the old set back, whole, and leaves no hidden
+    /// file.
+    #[test]
+    fn a_set_killed_mid_commit_is_rolled_back_by_the_next_run() {
+        commit_a_set_in_child();
+        for step in ["Rename(2)", "Rename(3)", "Commit"] {
             let d = tempfile::tempdir().unwrap();
-            let status = std::process::Command::new(std::env::current_exe().unwrap())
-                .args(["--exact", "gltf::write::tests::a_set_killed_mid_commit_is_rolled_back_by_the_next_run"])
-                .env("EASE_GLTF_TEST_SET_DIR", d.path())
-                .env("EASE_GLTF_TEST_ABORT_BEFORE", k.to_string())
-                .stderr(std::process::Stdio::null())
-                .status()
-                .unwrap();
-            assert!(!status.success(), "aborted");
+            a_set_killed_at("a_set_killed_mid_commit_is_rolled_back_by_the_next_run", d.path(), step);
             let main = d.path().join("a.gltf");
             assert!(journal_path(&main).exists(), "killed with its journal");
-            assert_eq!(std::fs::read(d.path().join("a.bin")).unwrap(), b"new a.bin", "part of the new set");
-            assert!(recover(&main));
-            assert_eq!(names(d.path()), ["a.bin", "a.gltf"], "{k}: no new file, backup or journal left");
-            assert_eq!(std::fs::read(d.path().join("a.bin")).unwrap(), b"old bin");
-            assert_eq!(std::fs::read(&main).unwrap(), b"old gltf");
-            assert!(!recover(&main), "nothing more to do");
+            assert_eq!(read(d.path(), "a.bin"), "new a.bin", "part of the new set");
+            assert_eq!(recover(&main), Ok(Recovery::RolledBack));
+            assert_eq!(names(d.path()), ["a.bin", "a.gltf", "tex.png"], "{step}: no new file, backup or journal left");
+            assert_eq!([read(d.path(), "a.bin"), read(d.path(), "a.gltf")], ["old bin", "old gltf"]);
+            assert_eq!(read(d.path(), "tex.png"), "old png");
+            assert_eq!(recover(&main), Ok(Recovery::Clean), "nothing more to do");
         }
         // not killed: the new set, and nothing else
         let d = tempfile::tempdir().unwrap();
         commit_set(&mut a_set(d.path())).unwrap();
-        assert_eq!(names(d.path()), ["a.bin", "a.gltf", "a_1.bin"]);
-        assert_eq!(std::fs::read(d.path().join("a.gltf")).unwrap(), b"new a.gltf");
+        assert_eq!(names(d.path()), ["a.bin", "a.gltf", "a_1.bin", "tex.png"]);
+        assert_eq!(read(d.path(), "a.gltf"), "new a.gltf");
+    }
+
+    /// A process killed past the commit point, while removing the backups of the previous files
+    /// (an image's too, whose name is not the output's: [`remove_leftovers`] would not know it)
+    /// or the journal, leaves the new set and a committed journal that still lists those
+    /// backups: the next run removes them, and no destination.
+    #[test]
+    fn a_set_killed_past_its_commit_point_keeps_the_new_set_and_leaves_no_hidden_file() {
+        commit_a_set_in_child();
+        for (step, backups) in [("RemoveBackup(0)", 3), ("RemoveBackup(2)", 1), ("RemoveJournal", 0)] {
+            let d = tempfile::tempdir().unwrap();
+            a_set_killed_at(
+                "a_set_killed_past_its_commit_point_keeps_the_new_set_and_leaves_no_hidden_file",
+                d.path(),
+                step,
+            );
+            let main = d.path().join("a.gltf");
+            let journal = Journal::parse(&std::fs::read(journal_path(&main)).unwrap()).unwrap();
+            assert_eq!(journal.state, State::Committed, "{step}");
+            let image_backup = journal.entries[0].backup.clone();
+            assert_eq!(image_backup.exists(), step == "RemoveBackup(0)", "{step}: the old image's backup");
+            assert_eq!(recover(&main), Ok(Recovery::Finished(backups)), "{step}");
+            assert_eq!(names(d.path()), ["a.bin", "a.gltf", "a_1.bin", "tex.png"], "{step}: no backup or journal left");
+            for n in ["tex.png", "a.bin", "a_1.bin", "a.gltf"] {
+                assert_eq!(read(d.path(), n), format!("new {n}"), "{step}: the new set stands");
+            }
+            assert_eq!(recover(&main), Ok(Recovery::Clean));
+        }
+    }
+
+    /// The state a run that `pid` names in its journal leaves when killed right after renaming
+    /// the new a.bin into place (a.gltf's not yet): the old a.bin under its backup name. `pid`
+    /// `None`: a journal of an earlier version (its entries alone).
+    fn killed_after_the_bin(dir: &Path, pid: Option<u32>) {
+        let (bin, main) = (dir.join("a.bin"), dir.join("a.gltf"));
+        let entries: Vec<Entry> = [&bin, &main]
+            .into_iter()
+            .map(|dst| Entry { dst: dst.clone(), backup: temp_path(dst), staged: Some(temp_path(dst)), existed: true })
+            .collect();
+        for e in &entries {
+            std::fs::hard_link(&e.dst, &e.backup).unwrap();
+        }
+        std::fs::write(dir.join("new"), "new a.bin").unwrap();
+        std::fs::rename(dir.join("new"), &bin).unwrap();
+        let text = match pid {
+            Some(_) => serde_json::to_vec(&Journal { pid, state: State::Pending, entries }),
+            None => serde_json::to_vec(&entries),
+        };
+        std::fs::write(journal_path(&main), text.unwrap()).unwrap();
+    }
+
+    /// A journal whose writer still runs (here the test's parent) is a commit in progress: it is
+    /// neither rolled back nor written over (the run fails, naming that process); one of a dead
+    /// process, of this process's id (an earlier process's), or without a PID (an earlier
+    /// version's) is rolled back.
+    #[cfg(unix)]
+    #[test]
+    fn a_live_runs_commit_is_left_alone() {
+        let old_set = |pid: Option<u32>| {
+            let d = tempfile::tempdir().unwrap();
+            std::fs::write(d.path().join("a.gltf"), "old gltf").unwrap();
+            std::fs::write(d.path().join("a.bin"), "old bin").unwrap();
+            killed_after_the_bin(d.path(), pid);
+            d
+        };
+        let live = std::os::unix::process::parent_id();
+        let d = old_set(Some(live));
+        let main = d.path().join("a.gltf");
+        let state = || (names(d.path()), read(d.path(), "a.bin"), std::fs::read(journal_path(&main)).unwrap());
+        let before = state();
+        assert_eq!(recover(&main), Err(Busy { pid: live }));
+        let mut temps: Vec<Temp> =
+            ["a.bin", "a.gltf"].iter().map(|n| Temp::create(&d.path().join(n)).unwrap()).collect();
+        let (dst, e) = commit_set(&mut temps).unwrap_err();
+        drop(temps);
+        assert_eq!((dst, e.to_string()), (main.clone(), Busy { pid: live }.to_string()), "nor written over");
+        assert_eq!(state(), before, "untouched");
+        for pid in [Some(dead_pid()), Some(std::process::id()), None] {
+            let d = old_set(pid);
+            assert_eq!(recover(&d.path().join("a.gltf")), Ok(Recovery::RolledBack), "{pid:?}");
+            assert_eq!(read(d.path(), "a.bin"), "old bin", "{pid:?}");
+            assert_eq!(names(d.path()), ["a.bin", "a.gltf"], "{pid:?}: no backup or journal left");
+        }
+    }
+
+    /// The id of a process that has ended (this binary, run to list its tests).
+    #[cfg(unix)]
+    fn dead_pid() -> u32 {
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .arg("--list")
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        child.wait().unwrap();
+        child.id()
     }
 
     /// Issue 17: the leftovers of dead processes named for the given outputs are removed (an
@@ -987,13 +1278,7 @@ mod tests {
     #[test]
     fn leftovers_of_dead_processes_are_removed_for_the_outputs_names_only() {
         let d = tempfile::tempdir().unwrap();
-        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-            .arg("--list")
-            .stdout(std::process::Stdio::null())
-            .spawn()
-            .unwrap();
-        let dead = child.id();
-        child.wait().unwrap();
+        let dead = dead_pid();
         let live = std::os::unix::process::parent_id();
         let me = std::process::id();
         let gone = [
