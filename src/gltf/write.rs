@@ -1257,6 +1257,59 @@ mod tests {
             assert_eq!(read(d.path(), "a.bin"), "old bin", "{pid:?}");
             assert_eq!(names(d.path()), ["a.bin", "a.gltf"], "{pid:?}: no backup or journal left");
         }
+        // a dead run's journal found when taking the journal's name: rolled back, then committed
+        let d = old_set(Some(dead_pid()));
+        let mut temps: Vec<Temp> = ["a.bin", "a.gltf"]
+            .iter()
+            .map(|n| {
+                let t = Temp::create(&d.path().join(n)).unwrap();
+                write_all_at(&t.file, format!("newer {n}").as_bytes(), 0).unwrap();
+                t
+            })
+            .collect();
+        commit_set(&mut temps).unwrap();
+        assert_eq!(names(d.path()), ["a.bin", "a.gltf"]);
+        assert_eq!([read(d.path(), "a.bin"), read(d.path(), "a.gltf")], ["newer a.bin", "newer a.gltf"]);
+    }
+
+    /// A journal that cannot be read, or names as a backup or hidden file anything but its
+    /// destination's hidden sibling, is not acted on (only removed): recovery renames and removes
+    /// no other file.
+    #[test]
+    fn a_journal_naming_other_files_is_not_acted_on() {
+        let d = tempfile::tempdir().unwrap();
+        let (main, bin, other) = (d.path().join("a.gltf"), d.path().join("a.bin"), d.path().join("notes.txt"));
+        for p in [&main, &bin, &other] {
+            std::fs::write(p, "kept").unwrap();
+        }
+        let entry = |backup: &Path, staged: &Path| Entry {
+            dst: bin.clone(),
+            backup: backup.to_path_buf(),
+            staged: Some(staged.to_path_buf()),
+            existed: false,
+        };
+        let sibling = temp_path(&bin);
+        // the name of a.bin's hidden sibling, in another folder
+        let elsewhere = d.path().join("sub").join(sibling.file_name().unwrap());
+        std::fs::create_dir(d.path().join("sub")).unwrap();
+        std::fs::write(&elsewhere, "kept").unwrap();
+        let journals = [
+            Journal { pid: None, state: State::Pending, entries: vec![entry(&other, &sibling)] },
+            Journal { pid: None, state: State::Committed, entries: vec![entry(&sibling, &main)] },
+            Journal { pid: None, state: State::Committed, entries: vec![entry(&elsewhere, &sibling)] },
+        ];
+        let untouched = || {
+            assert_eq!(names(d.path()), ["a.bin", "a.gltf", "notes.txt", "sub"]);
+            assert!(elsewhere.exists());
+        };
+        for j in &journals {
+            std::fs::write(journal_path(&main), serde_json::to_vec(j).unwrap()).unwrap();
+            assert_eq!(recover(&main), Ok(Recovery::Unreadable), "{j:?}");
+            untouched();
+        }
+        std::fs::write(journal_path(&main), "{not json").unwrap();
+        assert_eq!(recover(&main), Ok(Recovery::Unreadable));
+        untouched();
     }
 
     /// The id of a process that has ended (this binary, run to list its tests).
