@@ -156,7 +156,7 @@ fn a_batch_leaves_an_output_set_another_run_is_committing_alone() {
     let backup = props.join(format!(".cubic.bin.ease-gltf-{live}-0.tmp"));
     std::fs::hard_link(props.join("cubic.bin"), &backup).unwrap();
     let entry = serde_json::json!({"dst": props.join("cubic.bin"), "backup": backup, "existed": true});
-    let journal = serde_json::json!({"pid": live, "state": "pending", "entries": [entry]});
+    let journal = serde_json::json!({"pid": live, "entries": [entry]});
     std::fs::write(props.join(".cubic.gltf.ease-gltf-journal"), journal.to_string()).unwrap();
     let before = tree(&out);
     let o = batch(&[s(&lib), "-o", s(&out), "-j", "1", "--force"]);

@@ -609,7 +609,7 @@ fn an_output_set_another_run_is_committing_is_left_alone() {
     let backup = dir.path().join(format!(".a.bin.ease-gltf-{live}-0.tmp"));
     std::fs::hard_link(&bin, &backup).unwrap();
     let entry = serde_json::json!({"dst": bin, "backup": backup, "existed": true});
-    let journal = serde_json::json!({"pid": live, "state": "pending", "entries": [entry]});
+    let journal = serde_json::json!({"pid": live, "entries": [entry]});
     std::fs::write(dir.path().join(".a.gltf.ease-gltf-journal"), journal.to_string()).unwrap();
     let before = (std::fs::read(&main).unwrap(), hidden(dir.path()));
     let o = run(&[fixture("bouncing_ball.glb").as_os_str(), "-o".as_ref(), main.as_os_str()]);

@@ -285,13 +285,16 @@ pub struct Repaired {
 
 /// Repairs what killed runs left at `outputs` (see [`Repaired`]); run before writing them.
 pub fn repair_outputs(outputs: &[&Path]) -> Repaired {
-    use ease_gltf::gltf::write::{recover, remove_leftovers, Recovery};
+    use ease_gltf::gltf::write::{recover, remove_leftovers};
     let mut repaired = Repaired { restored: Vec::new(), removed: 0, busy: Vec::new() };
     for out in outputs {
         match recover(out) {
-            Ok(Recovery::RolledBack) => repaired.restored.push(out.to_path_buf()),
-            Ok(Recovery::Finished(n)) => repaired.removed += n,
-            Ok(Recovery::Clean | Recovery::Unreadable) => {}
+            Ok(done) => {
+                if done.rolled_back {
+                    repaired.restored.push(out.to_path_buf());
+                }
+                repaired.removed += done.removed;
+            }
             Err(busy) => repaired.busy.push((out.to_path_buf(), busy)),
         }
     }
