@@ -40,7 +40,9 @@
 //! ([`process_gone`]) or is this process (then it was an earlier process with the same id: one
 //! process commits an output once at a time, as `batch` refuses two inputs with one output); a
 //! live writer's journal is another run's commit in progress, which the run writing that
-//! output too does not undo: it fails, naming the output and that run's PID ([`Busy`]). Step
+//! output too does not undo: it fails, naming the output and that run's PID ([`Busy`]), unless
+//! the journal is over a minute old ([`STALE_JOURNAL`]: a commit takes milliseconds, so its
+//! writer is dead and its PID reused, or cannot be told, off Unix). Step
 //! 2's link makes the journal a lock over steps 2-4: a run reaching it while another one's
 //! journal is there recovers that one first (a dead writer's) or fails (steps 6-7 touch only
 //! the committing run's own hidden names). A journal without a PID (written by an earlier
@@ -911,7 +913,9 @@ pub fn recover(main: &Path) -> Result<Recovery, Busy> {
         let Ok(bytes) = std::fs::read(&path) else { continue };
         if let Some(journal) = Journal::parse(&bytes) {
             if let Some(pid) = journal.pid.filter(|&p| p != std::process::id() && !process_gone(p)) {
-                return Err(Busy { pid });
+                if !is_stale(&path) {
+                    return Err(Busy { pid });
+                }
             }
             if committed {
                 let hidden = journal.entries.iter().flat_map(|e| [Some(&e.backup), e.staged.as_ref()]).flatten();
@@ -924,6 +928,18 @@ pub fn recover(main: &Path) -> Result<Recovery, Busy> {
         let _ = std::fs::remove_file(&path);
     }
     Ok(done)
+}
+
+/// A journal older than this is a dead (or stopped) writer's whatever its PID says: steps 2-7
+/// are links, renames and removals, which take milliseconds, and a PID can be reused (or not be
+/// told at all, off Unix), where waiting for it would block that output for good.
+const STALE_JOURNAL: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// Whether the journal at `path` was last written more than [`STALE_JOURNAL`] ago (not when its
+/// time is unknown or in the future).
+fn is_stale(path: &Path) -> bool {
+    let modified = std::fs::metadata(path).and_then(|m| m.modified());
+    modified.ok().and_then(|t| t.elapsed().ok()).is_some_and(|age| age > STALE_JOURNAL)
 }
 
 /// Removes the hidden temporary files (`.NAME.ease-gltf-PID-N.tmp`, [`temp_path`]) that killed
@@ -1229,6 +1245,12 @@ mod tests {
         drop(temps);
         assert_eq!((dst, e.to_string()), (main.clone(), Busy { pid: live }.to_string()), "nor written over");
         assert_eq!(state(), before, "untouched");
+        // a live PID in a journal over a minute old: a reused id (the writer died long ago)
+        let d = old_set(Some(live));
+        let journal = std::fs::File::options().write(true).open(journal_path(&d.path().join("a.gltf"))).unwrap();
+        journal.set_modified(std::time::SystemTime::now() - 2 * STALE_JOURNAL).unwrap();
+        assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "a stale journal");
+        assert_eq!(read(d.path(), "a.bin"), "old bin", "a stale journal");
         for pid in [Some(dead_pid()), Some(std::process::id()), None] {
             let d = old_set(pid);
             assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "{pid:?}");
