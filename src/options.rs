@@ -74,9 +74,9 @@ pub struct EaseOptions {
     pub accels: Option<Vec<f64>>,
     /// Speed key-frames.
     pub keys: KeySpec,
-    /// Output frame rate.
-    /// Output frame rate; `None`: the input's when its retimed channels are sampled uniformly
-    /// at one rate (a DCC export samples every frame), else [`DEFAULT_FPS`].
+    /// Output frame rate; `None`: the input's ([`crate::rate::plan_rate`]: recorded by an
+    /// earlier easing, or its retimed channels sampled uniformly at one rate), else
+    /// [`DEFAULT_FPS`].
     pub fps: Option<f64>,
     /// 1: every frame, LINEAR; 2 or 3: a drawing every 2 or 3 frames, held (STEP).
     pub on: u32,

@@ -1,25 +1,40 @@
-//! The output frame rate: `--fps` when given, else the input's own when it has one, else 24.
+//! The output frame rate: `--fps` when given, else the rate the tool recorded in the input,
+//! else the input's own sampling rate when it has one, else 24.
 //!
-//! A DCC export samples every frame at the scene's rate (Blender's glTF exporter by default), so
-//! its keys sit at frame / fps; some exporters then drop keys where nothing moves, leaving gaps.
-//! A channel *has* a rate when its keys (4 or more) all sit on the frames of one whole or NTSC
-//! rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, fill at least half of its
-//! frames (24 fps frames with off-frame key-frames between them are not 120 fps), with two
-//! neighbouring frames somewhere (the rate is then 1 / the smallest gap, snapped: f32 times
-//! 1/30 s apart give exactly 30; a whole rate is tried before its NTSC neighbour, and over a
-//! second or more the 0.1 % between them moves the frames apart by more than the tolerance).
-//! The input has a rate when every retimed channel that has one (a driver's world path: the
-//! channels that follow it) has the same, and no channel with 4 or more keys has none. Channels
-//! keyed by hand (keys 0.1 s or more apart) have none; a file whose channels disagree keeps 24,
-//! and the report says why.
+//! Precedence, per sampler and then for the file: `--fps` > recorded > detected from the key
+//! grid > 24.
+//!
+//! *Recorded*: every sampler ease-gltf writes carries the rate it was written at, in
+//! `extras["ease-gltf"].fps` ([`record_rate`]; the sampler's other extras are kept). Its keys
+//! are the frames of that rate plus every key-frame time exactly, so they sit on no grid when
+//! a key-frame falls between frames (`--fps` other than the key-frames' own rate, `--keys`
+//! times, a chart's fractional frames, hand keys off the frames): detection alone then gave
+//! 24, or a finer rate the key-frames happen to fill (24 fps key-frames in a 60 fps output
+//! read as 120). A record that is not a rate `--fps` accepts is ignored.
+//!
+//! *Detected*: a DCC export samples every frame at the scene's rate (Blender's glTF exporter by
+//! default), so its keys sit at frame / fps; some exporters then drop keys where nothing moves,
+//! leaving gaps. A channel *has* a rate when its keys (4 or more) all sit on the frames of one
+//! whole or NTSC rate (n × 1000/1001) of 10 or more per second, to 1/1000 frame, fill at least
+//! half of its frames (24 fps frames with off-frame key-frames between them are not 120 fps),
+//! with two neighbouring frames somewhere (the rate is then 1 / the smallest gap, snapped: f32
+//! times 1/30 s apart give exactly 30; a whole rate is tried before its NTSC neighbour, and
+//! over a second or more the 0.1 % between them moves the frames apart by more than the
+//! tolerance). Channels keyed by hand (keys 0.1 s or more apart) have none.
+//!
+//! The input has a rate when every retimed channel (a driver's world path: the channels that
+//! follow it) that has one, recorded or detected, has the same, and no channel without a record
+//! and with 4 or more keys has none. A file whose channels disagree keeps 24, and the report
+//! says why.
 //!
 //! One rule for every command: easing ([`crate::ease_file`]) and the analysis (`analyze`,
 //! `chart`, `plot`, `fit`) count frames in the rate [`plan_rate`] gives.
 
 use crate::gltf::animation::sampler_times;
 use crate::gltf::Document;
-use crate::options::DEFAULT_FPS;
+use crate::options::{check_fps, DEFAULT_FPS};
 use crate::plan::Plan;
+use serde_json::{Map, Value};
 use std::collections::HashSet;
 use std::sync::Arc;
 
@@ -28,6 +43,8 @@ use std::sync::Arc;
 pub enum RateFrom {
     /// `--fps`.
     Given,
+    /// Recorded by ease-gltf in the samplers it wrote (and any others agreeing by their grid).
+    Recorded,
     /// The input's sampling rate.
     Input,
     /// 24: the input has no one rate.
@@ -38,6 +55,7 @@ impl RateFrom {
     pub fn as_str(self) -> &'static str {
         match self {
             RateFrom::Given => "--fps",
+            RateFrom::Recorded => "recorded",
             RateFrom::Input => "input",
             RateFrom::Default => "default",
         }
@@ -48,6 +66,7 @@ impl RateFrom {
 pub fn rate_note(fps_from: &str) -> &'static str {
     match fps_from {
         "input" => " as the input",
+        "recorded" => " as recorded in the input",
         "default" => " (the input has no one frame rate)",
         _ => "",
     }
@@ -88,11 +107,35 @@ fn on_frames(times: &[f64], rate: f64) -> bool {
     })
 }
 
+/// The member of a sampler's `extras` that holds what ease-gltf records about it.
+const RECORD: &str = "ease-gltf";
+
+/// Records in `sampler` (a sampler's JSON object) that its keys were written at `fps`: its
+/// `extras["ease-gltf"].fps`, every other extra kept. An `extras` or record that is not an
+/// object is left as it is (nothing can be added to it without losing it): that sampler's rate
+/// is then detected from its keys.
+pub fn record_rate(sampler: &mut Map<String, Value>, fps: f64) {
+    let extras = sampler.entry("extras").or_insert_with(|| Value::Object(Map::new()));
+    let Some(extras) = extras.as_object_mut() else { return };
+    let record = extras.entry(RECORD).or_insert_with(|| Value::Object(Map::new()));
+    if let Some(record) = record.as_object_mut() {
+        record.insert("fps".into(), Value::from(fps));
+    }
+}
+
+/// The rate recorded in sampler `s` of animation `a` ([`record_rate`]), when it is one `--fps`
+/// accepts (the record is the file's, so it is read as input).
+pub fn recorded_rate(doc: &Document, a: usize, s: usize) -> Option<f64> {
+    let sampler = doc.array("animations").get(a)?.get("samplers")?.get(s)?;
+    let fps = sampler.get("extras")?.get(RECORD)?.get("fps")?.as_f64()?;
+    check_fps(fps).is_ok().then_some(fps)
+}
+
 /// The frame rate for `plan`'s tracks of `doc`, and where it came from: `given`, else the rate
-/// every sampler with 4 or more keys sits on (see the module doc), else [`DEFAULT_FPS`]. A
-/// world path votes with the channels that follow it. `times_of(animation, sampler)` reads a
-/// sampler's times, and says whether they are kept (then equal kept times, the same `Arc`, are
-/// looked at once).
+/// every sampler has, recorded or else detected (4 or more keys; see the module doc), else
+/// [`DEFAULT_FPS`]. A world path votes with the channels that follow it. `times_of(animation,
+/// sampler)` reads a sampler's times (only those of samplers without a record), and says
+/// whether they are kept (then equal kept times, the same `Arc`, are looked at once).
 pub fn plan_rate(
     doc: &Document,
     plan: &Plan,
@@ -102,7 +145,7 @@ pub fn plan_rate(
     if let Some(fps) = given {
         return Ok((fps, RateFrom::Given));
     }
-    let mut rate: Option<f64> = None;
+    let mut rate: Option<(f64, RateFrom)> = None;
     let mut seen = HashSet::new();
     let mut same_times = HashSet::new();
     // a world path's own samplers are its node's and ancestors' channels: its followers
@@ -111,26 +154,35 @@ pub fn plan_rate(
         Some(_) => t.followers.iter().map(|f| (t.animation, f.sampler)).collect(),
     });
     for (a, s) in samplers {
-        let input = doc.array("animations")[a]["samplers"][s].get("input");
-        if input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
-            continue; // the same times as a track seen already
-        }
-        let (times, kept) = times_of(a, s)?;
-        // kept times live as long as their keeper, so their address names them; others are
-        // dropped below and their address may be reused
-        if kept && !same_times.insert(Arc::as_ptr(&times)) {
-            continue; // the same times as a sampler seen already
-        }
-        if times.len() < 4 {
-            continue; // too few keys to say
-        }
-        match (sampling_rate(&times), rate) {
-            (None, _) => return Ok((DEFAULT_FPS, RateFrom::Default)),
-            (Some(r), Some(q)) if r != q => return Ok((DEFAULT_FPS, RateFrom::Default)),
-            (Some(r), _) => rate = Some(r),
-        }
+        let vote = match recorded_rate(doc, a, s) {
+            Some(r) => (r, RateFrom::Recorded),
+            None => {
+                let input = doc.array("animations")[a]["samplers"][s].get("input");
+                if input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
+                    continue; // the same times as a track seen already
+                }
+                let (times, kept) = times_of(a, s)?;
+                // kept times live as long as their keeper, so their address names them; others
+                // are dropped below and their address may be reused
+                if kept && !same_times.insert(Arc::as_ptr(&times)) {
+                    continue; // the same times as a sampler seen already
+                }
+                if times.len() < 4 {
+                    continue; // too few keys to say
+                }
+                match sampling_rate(&times) {
+                    Some(r) => (r, RateFrom::Input),
+                    None => return Ok((DEFAULT_FPS, RateFrom::Default)),
+                }
+            }
+        };
+        rate = match rate {
+            Some((q, _)) if q != vote.0 => return Ok((DEFAULT_FPS, RateFrom::Default)),
+            Some((_, RateFrom::Recorded)) => rate, // one record is enough to name the source
+            _ => Some(vote),
+        };
     }
-    Ok(rate.map_or((DEFAULT_FPS, RateFrom::Default), |r| (r, RateFrom::Input)))
+    Ok(rate.unwrap_or((DEFAULT_FPS, RateFrom::Default)))
 }
 
 /// [`plan_rate`] reading each sampler's times from `doc` (nothing kept).

@@ -317,7 +317,11 @@ fn preservation_of_everything_not_touched() {
         .unwrap() as usize;
     for (i, s) in samplers.iter().enumerate() {
         if i == mover_sampler {
-            assert_eq!(s["extras"], ba["samplers"][i]["extras"], "retimed sampler keeps its extras");
+            // every extra kept, plus the rate the sampler was written at
+            let mut extras = ba["samplers"][i]["extras"].clone();
+            let record = extras.as_object_mut().unwrap().remove("ease-gltf");
+            assert_eq!(record, Some(serde_json::json!({"fps": 24.0})), "the retimed sampler records its rate");
+            assert_eq!(s["extras"], extras, "retimed sampler keeps its extras");
         } else {
             assert_eq!(s, &ba["samplers"][i]);
         }

@@ -146,3 +146,122 @@ fn analysis_counts_frames_at_the_rate_easing_uses() {
     let j = json(&["analyze", fixture("bouncing_ball.glb").to_str().unwrap(), "--json"]);
     assert_eq!((j["fps"].as_f64(), j["fps_from"].as_str()), (Some(24.0), Some("default")));
 }
+
+/// The `--json` output of an analysis command (panics on failure).
+fn analysis_json(args: &[&std::ffi::OsStr]) -> serde_json::Value {
+    let o = run(args);
+    assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+fn analyze(file: &Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["analyze".as_ref(), file.as_os_str(), "--json".as_ref()];
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    analysis_json(&args)
+}
+
+fn rate_of(j: &serde_json::Value) -> (Option<f64>, Option<&str>) {
+    (j["fps"].as_f64(), j["fps_from"].as_str())
+}
+
+/// Whether every key time of `out`'s translation sits on a frame of `fps` (to 1/1000 frame).
+fn on_grid(out: &Path, fps: f64) -> bool {
+    let (times, _, _) = read_translation(out, 0, 0);
+    times.iter().all(|&t| {
+        let f = t as f64 * fps;
+        (f - f.round()).abs() <= 1e-3
+    })
+}
+
+fn gltf_json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// An output whose key-frames fall between its frames (24 fps key-frames in a 30 or 60 fps
+/// output, `--keys` times off the frames) sits on no grid of its rate: it records the rate in
+/// its samplers and is analyzed and eased again at it (before, 24 "default", and 24 fps
+/// key-frames in a 60 fps output read as 120).
+#[test]
+fn an_output_with_key_frames_between_frames_is_read_at_its_recorded_rate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    // 2 s baked at 24 fps, its key-frames found at 24 fps frames (0.125 s, 0.708 s...)
+    let input = fixture("baked.glb");
+    for (fps, keys) in [(30.0, "auto"), (60.0, "auto"), (25.0, "0,0.77,2"), (24.0, "0,1.01,2")] {
+        let out = dir.join(format!("out{fps}.gltf"));
+        let fps_arg = fps.to_string();
+        let report = ease(&input, &out, &["--accel", "0.3", "--fps", &fps_arg, "--keys", keys]);
+        let key_frames = |r: &serde_json::Value| -> Vec<f64> {
+            let subs = r["channels"][0]["subsequences"].as_array().unwrap();
+            let mut k: Vec<f64> = subs.iter().map(|q| q["start"].as_f64().unwrap()).collect();
+            k.push(subs.last().unwrap()["end"].as_f64().unwrap());
+            k
+        };
+        let key_times = key_frames(&report);
+        assert!(!on_grid(&out, fps), "{fps} {keys}: the case needs key-frames between frames");
+        let sampler = &gltf_json(&out)["animations"][0]["samplers"][0];
+        assert_eq!(sampler["extras"]["ease-gltf"]["fps"].as_f64(), Some(fps), "{sampler}");
+        // analyzed at the recorded rate: its subsequences' frames add up to its span × fps
+        let a = analyze(&out, &[]);
+        assert_eq!(rate_of(&a), (Some(fps), Some("recorded")), "{fps} {keys}");
+        let frames: f64 =
+            a["channels"][0]["subsequences"].as_array().unwrap().iter().map(|q| q["frames"].as_f64().unwrap()).sum();
+        assert!((frames - 2.0 * fps).abs() < 1e-3, "{fps}: {frames}");
+        let text = String::from_utf8(run(&["analyze".as_ref(), out.as_os_str()]).stdout).unwrap();
+        assert!(text.contains(&format!("({fps} fps as recorded in the input,")), "{text}");
+        let chart = analysis_json(&["chart".as_ref(), out.as_os_str()]);
+        assert_eq!(chart["fps"].as_f64(), Some(fps), "{chart}");
+        // --fps still wins
+        assert_eq!(rate_of(&analyze(&out, &["--fps", "12"])), (Some(12.0), Some("--fps")));
+        // eased again: at the same rate, on its frames plus the same key-frame times
+        let again = dir.join(format!("again{fps}.glb"));
+        let report = ease(&out, &again, &["--accel", "-0.2"]);
+        assert_eq!(rate_of(&report), (Some(fps), Some("recorded")), "{report}");
+        assert_eq!(key_frames(&report), key_times, "the recorded key-frames");
+        let (times, _, _) = read_translation(&again, 0, 0);
+        for t in times {
+            let f = t as f64 * fps;
+            let is_key = key_times.iter().any(|k| (k - t as f64).abs() < 1e-6);
+            assert!(is_key || (f - f.round()).abs() < 1e-3, "{fps}: {t} is neither a frame nor a key-frame");
+        }
+        assert_valid(&[out, again]);
+    }
+}
+
+/// The record merges into the sampler's extras (every other extra kept, the record's other
+/// members too); extras that are not an object are left as they are (no record: the rate is
+/// detected); a record that is not a rate is ignored; a record beats the key grid.
+#[test]
+fn the_recorded_rate_merges_into_extras_and_is_read_as_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let input = baked_file(dir, "ball24", 24.0, 48);
+    let with_extras = |name: &str, extras: serde_json::Value| -> PathBuf {
+        let mut j = gltf_json(&input);
+        j["animations"][0]["samplers"][0]["extras"] = extras;
+        let path = dir.join(format!("{name}.gltf"));
+        std::fs::write(&path, serde_json::to_string(&j).unwrap()).unwrap();
+        path
+    };
+    let theirs = with_extras("theirs", serde_json::json!({"take": 3, "ease-gltf": {"note": "x", "fps": 12}}));
+    // their stale record does not decide: the input's keys sit on 24 fps frames, 12 is recorded
+    assert_eq!(rate_of(&analyze(&theirs, &[])), (Some(12.0), Some("recorded")), "a record beats the key grid");
+    let out = dir.join("merged.gltf");
+    let before = std::fs::read(&theirs).unwrap();
+    ease(&theirs, &out, &["--fps", "30", "--accel", "0.3"]);
+    let extras = &gltf_json(&out)["animations"][0]["samplers"][0]["extras"];
+    assert_eq!(extras, &serde_json::json!({"take": 3, "ease-gltf": {"note": "x", "fps": 30.0}}));
+    assert_eq!(std::fs::read(&theirs).unwrap(), before, "the input is not modified");
+    // extras that are not an object: kept as they are, the rate detected (a key-frame between
+    // frames: none)
+    let text = with_extras("text", serde_json::json!("take 3"));
+    let out = dir.join("text_out.gltf");
+    ease(&text, &out, &["--fps", "30", "--accel", "0.3", "--keys", "0,0.77,2"]);
+    assert_eq!(gltf_json(&out)["animations"][0]["samplers"][0]["extras"], "take 3");
+    assert_eq!(rate_of(&analyze(&out, &[])), (Some(24.0), Some("default")));
+    // records that are no rate --fps accepts: ignored, the rate detected from the keys
+    for bad in [serde_json::json!(-30), serde_json::json!("30"), serde_json::json!(1e9), serde_json::json!(null)] {
+        let file = with_extras("bad", serde_json::json!({"ease-gltf": {"fps": bad}}));
+        assert_eq!(rate_of(&analyze(&file, &[])), (Some(24.0), Some("input")), "{bad}");
+    }
+}

@@ -192,7 +192,8 @@ pub struct AnalyzeOptions {
     /// `fps_from_input` is set.
     pub fps: f64,
     /// Take the frame rate from the input as easing does ([`crate::rate::input_rate`]: the rate
-    /// its keys sit on, else 24) instead of `fps` (the analysis commands without `--fps`).
+    /// recorded in its samplers, else the one its keys sit on, else 24) instead of `fps` (the
+    /// analysis commands without `--fps`).
     pub fps_from_input: bool,
     pub selection: Selection,
     pub model: SpeedModel,

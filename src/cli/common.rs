@@ -21,8 +21,9 @@ pub struct Common {
     pub keys: String,
 
     /// Frame rate: non-baked channels are sampled at every frame; frames are counted in it.
-    /// [default: the input's, by the easing's rule (the keys of its analyzed channels sit on the
-    /// frames of one whole or NTSC rate of 10 or more per second), else 24]
+    /// [default: the input's, by the easing's rule (the rate an easing recorded in the analyzed
+    /// channels' samplers, else the one their keys sit on the frames of: a whole or NTSC rate of
+    /// 10 or more per second), else 24]
     #[arg(long)]
     pub fps: Option<f64>,
 

@@ -47,10 +47,11 @@ struct Cli {
     #[arg(long, default_value = "auto")]
     keys: String,
 
-    /// Output frame rate: the retimed track gets a key at every frame k/fps of its span.
-    /// [default: the input's, when the keys of its retimed channels sit on the frames of one
-    /// whole or NTSC rate of 10 or more per second (a DCC export: 24, 25, 30, 60, 29.97...),
-    /// else 24]
+    /// Output frame rate: the retimed track gets a key at every frame k/fps of its span; every
+    /// sampler written records it (extras["ease-gltf"].fps). [default: the rate an earlier
+    /// easing recorded in the retimed channels' samplers, else the input's, when their keys sit
+    /// on the frames of one whole or NTSC rate of 10 or more per second (a DCC export: 24, 25,
+    /// 30, 60, 29.97...), else 24]
     #[arg(long)]
     fps: Option<f64>,
 

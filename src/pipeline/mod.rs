@@ -7,7 +7,7 @@
 //!   or planned now as data and baked while the output is written, straight into the file;
 //!   `grids` (output grids shared by tracks), `times` (equal input times read once), `writer`
 //!   (new accessors and samplers), `report` (the report's rows).
-//! - `rate`: the output frame rate (`--fps`, else the input's own, else 24).
+//! - `rate`: the output frame rate (`--fps`, else recorded, else the input's own, else 24).
 //! - [`ease_with`] (here): the order of the stages, the checks before anything is written, the
 //!   report's frame.
 

@@ -188,7 +188,7 @@ pub(crate) fn retime_tracks(
     let timing = Timing::of(opts, fps, doc);
     let detailed = opts.detail.unwrap_or(plan.tracks.len() <= DETAIL_LIMIT);
     let baking = Baking::of(opts, fps, detailed);
-    let mut writer = TrackWriter::new(opts.on);
+    let mut writer = TrackWriter::new(opts.on, fps);
     let mut deferred = Vec::new();
     let mut key_frames = KeyFrames::default();
     let pool = work_keys(doc, plan, fps) >= POOL_FROM_KEYS;

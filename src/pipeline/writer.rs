@@ -1,5 +1,6 @@
 //! Writing retimed tracks into the document: new accessors (identical time tracks share one),
-//! samplers pointed at them (a copy when channels that are not retimed share the sampler).
+//! samplers pointed at them (a copy when channels that are not retimed share the sampler), each
+//! recording the rate it was written at ([`crate::rate::record_rate`]).
 
 use super::hash::{hash_f32s, same_bits};
 use super::tracks::DeferredTrack;
@@ -16,6 +17,8 @@ use std::sync::Arc;
 /// samplers pointed at them.
 pub(crate) struct TrackWriter {
     interpolation: Interpolation,
+    /// The output rate, recorded in every sampler written.
+    fps: f64,
     /// Time accessors written so far, by the hash of their times (with the times, to compare).
     time_accessors: HashMap<u64, Vec<(SharedTimes, usize)>>,
     /// Per animation (read from the document on first use, then kept up to date here) the
@@ -30,10 +33,11 @@ pub(crate) struct TrackWriter {
 pub(crate) type SharedTimes = Arc<Vec<f32>>;
 
 impl TrackWriter {
-    pub(crate) fn new(on: u32) -> Self {
+    pub(crate) fn new(on: u32, fps: f64) -> Self {
         let interpolation = if on == 1 { Interpolation::Linear } else { Interpolation::Step };
         TrackWriter {
             interpolation,
+            fps,
             time_accessors: HashMap::new(),
             channel_samplers: HashMap::new(),
             dropped: Vec::new(),
@@ -96,6 +100,7 @@ impl TrackWriter {
             t.sampler
         };
         let old = set_sampler(doc, t.animation, sampler, input, output, self.interpolation);
+        self.record_rate(doc, t.animation, sampler);
         if !t.shared {
             self.dropped.extend(old);
         }
@@ -125,8 +130,17 @@ impl TrackWriter {
             f.sampler
         };
         let old = set_sampler(doc, a, sampler, input, output, r.interpolation);
+        self.record_rate(doc, a, sampler);
         if !others_use_it {
             self.dropped.extend(old);
+        }
+    }
+
+    /// Records the output rate in sampler `s` of animation `a`, so that easing and the analysis
+    /// read it back when its keys sit on no grid (key-frames between frames).
+    fn record_rate(&self, doc: &mut Document, a: usize, s: usize) {
+        if let Some(sampler) = doc.array_mut("animations")[a]["samplers"][s].as_object_mut() {
+            crate::rate::record_rate(sampler, self.fps);
         }
     }
 

@@ -137,12 +137,29 @@ def compare_positions(scene, G: Gltf, anim: int, nodes, times, label: str, colle
 # the checker of one tool output
 
 
+def recorded_rate(G, anim, ch):
+    """The rate an earlier easing recorded in the channel's sampler (extras["ease-gltf"].fps),
+    when it is one --fps accepts, else None."""
+    a = G.animations[anim]
+    sampler = a["samplers"][a["channels"][ch]["sampler"]]
+    extras = sampler.get("extras")
+    record = extras.get("ease-gltf") if isinstance(extras, dict) else None
+    fps = record.get("fps") if isinstance(record, dict) else None
+    ok = isinstance(fps, (int, float)) and not isinstance(fps, bool) and 0 < fps <= 1000
+    return float(fps) if ok else None
+
+
 def input_rate(G, retimed) -> float:
-    """The output rate the tool must choose without --fps (docs/CLI.md): the whole or NTSC rate
-    of 10/s or more whose frames every retimed channel with 4 or more keys sits on (to 1/1000
-    frame), the same for all; else 24. Written here again on purpose, from the file's times."""
+    """The output rate the tool must choose without --fps (docs/CLI.md): per retimed channel the
+    rate recorded in its sampler, else the whole or NTSC rate of 10/s or more whose frames it
+    sits on (to 1/1000 frame; 4 or more keys), the same for all; else 24. Written here again on
+    purpose, from the file's times."""
     rates = set()
     for c in retimed:
+        recorded = recorded_rate(G, c["animation"], c["channel"])
+        if recorded is not None:
+            rates.add(recorded)
+            continue
         ts = np.asarray(G.channel_times(c["animation"], c["channel"]), dtype=np.float64)
         if len(ts) < 4:
             continue
