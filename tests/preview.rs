@@ -114,6 +114,7 @@ fn check_page(html: &Path, shot: &Path, files: [&Path; 2], mid: usize, select: &
     let info = &v["info"];
     assert_eq!(info["ready"], true, "the page did not load: {info}");
     assert_eq!(v["errors"], serde_json::json!([]), "console errors");
+    assert_eq!(v["problem"]["visible"], false, "nothing left out, no line: {}", v["problem"]);
     // the embedded textures are decoded through blob: URLs of the page's own bytes; nothing else
     for r in v["requests"].as_array().unwrap() {
         assert!(r.as_str().unwrap().starts_with("blob:"), "a request left the page: {r}");
@@ -305,6 +306,108 @@ fn the_menus_choose_the_animation_and_the_node() {
     assert!(apart > 3.0, "at frame 9 the easing moves B {apart} px: the check would not tell them apart");
     assert_eq!((v["info"]["anim"].as_u64(), v["info"]["node"].as_u64()), (Some(1), Some(1)));
     assert_eq!(v["info"]["frames"].as_u64(), Some(37), "Jump lasts 1.5 s: 37 frames at 24 fps");
+}
+
+/// Nodes that share a one-primitive mesh are each found and drawn where their file puts them
+/// (three.js r147 gives them one shared association, which named only the last: the page found
+/// no node 0 in fixtures/sparse.gltf and drew nothing).
+#[test]
+fn nodes_sharing_a_mesh_are_each_drawn_where_the_files_say() {
+    let dir = tempfile::tempdir().unwrap();
+    let sparse = fixture("sparse.gltf");
+    let eased = dir.path().join("eased.glb");
+    ease(&sparse, &eased, &["--accel", "0.3", "--fps", "24"]);
+    let html = dir.path().join("sparse.html");
+    page(&sparse, Some(&eased), &html, &[]);
+    // node 0 through every check; node 1 (its keys end at 1.5 s, before the clip) where drawn
+    for node in [0, 1] {
+        let shot = artifacts().join(format!("sparse{node}.png"));
+        let select = format!("0:{node}");
+        let v = match node {
+            0 => check_page(&html, &shot, [&sparse, &eased], 20, &select),
+            _ => browse(&html, &shot, &[0, 20], &select),
+        };
+        assert_eq!((v["info"]["node"].as_u64(), &v["errors"]), (Some(node as u64), &serde_json::json!([])));
+        let (d, apart) = assert_drawn_where_files_say(&v, [&sparse, &eased]);
+        eprintln!(
+            "sparse.gltf node {node}: drawn {:.3} / {:.3} px from the files' positions, {apart:.1} px apart",
+            d[0], d[1]
+        );
+    }
+}
+
+/// Writes the GLB `src` to `dst` without its animation channels that have no target node.
+fn without_nodeless_channels(src: &Path, dst: &Path) {
+    let bytes = std::fs::read(src).unwrap();
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let mut json: Value = serde_json::from_slice(&bytes[20..20 + len]).unwrap();
+    for a in json["animations"].as_array_mut().unwrap() {
+        a["channels"].as_array_mut().unwrap().retain(|c| c["target"].get("node").is_some());
+    }
+    let mut text = serde_json::to_vec(&json).unwrap();
+    text.resize(text.len().div_ceil(4) * 4, b' ');
+    let rest = &bytes[20 + len..]; // the BIN chunk, as it was
+    let mut out = b"glTF".to_vec();
+    for n in [2, 20 + text.len() + rest.len(), text.len()] {
+        out.extend_from_slice(&(n as u32).to_le_bytes());
+    }
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(rest);
+    std::fs::write(dst, out).unwrap();
+}
+
+/// Channels three.js r147 cannot play are left out of the views, and the page says so in one
+/// visible line (before, it loaded nothing and said nothing, the error in the console only):
+/// channels without a target node (KHR_animation_pointer: r147's GLTFLoader throws), samplers
+/// without keys (magnum's invalid test file: r147's KeyframeTrack throws). The rest plays where
+/// the files say (preserve.glb: its translation beside its pointer channel).
+#[test]
+fn what_three_r147_cannot_play_is_left_out_and_stated() {
+    let dir = tempfile::tempdir().unwrap();
+    let pointer = "without a target node (KHR_animation_pointer)";
+    let corpus = |name: &str| repo().join("tests/corpus").join(name);
+    for (file, why, n) in [
+        (corpus("validator-KHR_animation_pointer-valid.gltf"), pointer, 2),
+        (corpus("magnum-animation.gltf"), "without keys", 3),
+        (fixture("preserve.glb"), pointer, 1),
+    ] {
+        let name = file.file_name().unwrap().to_str().unwrap().to_string();
+        let html = dir.path().join(format!("{name}.html"));
+        let shot = artifacts().join(format!("{name}.png"));
+        let v = if name == "preserve.glb" {
+            let eased = dir.path().join("preserve_eased.glb");
+            ease(&file, &eased, &["--accel", "0.3", "--fps", "24", "--path", "translation"]);
+            page(&file, Some(&eased), &html, &[]);
+            let v = browse(&html, &shot, &[0, 1000, 10], "0:3");
+            // the `gltf` crate refuses a channel without a node too: it reads copies without
+            // the pointer channel (a material's colour: no node moves with it)
+            let truth = [&file, &eased].map(|f| {
+                let copy = dir.path().join(format!("truth_{}", f.file_name().unwrap().to_str().unwrap()));
+                without_nodeless_channels(f, &copy);
+                copy
+            });
+            let (d, _) = assert_drawn_where_files_say(&v, [&truth[0], &truth[1]]);
+            eprintln!("preserve.glb: drawn {:.3} / {:.3} px from the files' positions", d[0], d[1]);
+            v
+        } else {
+            page(&file, None, &html, &[]);
+            browse(&html, &shot, &[0], "")
+        };
+        assert_eq!(v["info"]["ready"], true, "{name}: the page did not load: {}", v["info"]);
+        assert_eq!(v["errors"], serde_json::json!([]), "{name}: console errors");
+        let left_out = serde_json::json!({ why: n });
+        assert_eq!(v["info"]["leftOut"], serde_json::json!([left_out, left_out]), "{name}");
+        let line = &v["problem"];
+        assert_eq!(line["visible"], true, "{name}: {line}");
+        let text = line["text"].as_str().unwrap();
+        assert!(
+            text.starts_with("three.js r147 (the viewer) cannot play these animation channels")
+                && text.contains(&format!("original: {n} channel{} {why}", if n == 1 { "" } else { "s" }))
+                && !text.contains('\n'),
+            "{name}: {text}"
+        );
+    }
 }
 
 #[test]

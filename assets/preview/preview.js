@@ -10,7 +10,7 @@
 
 const DATA = JSON.parse(document.getElementById('data').textContent);
 const FPS = DATA.fps;
-const state = { anim: 0, node: null, frame: 0, frames: 1, playing: false, ready: false, errors: [], marks: {} };
+const state = { anim: 0, node: null, frame: 0, frames: 1, playing: false, ready: false, errors: [], leftOut: [], marks: {} };
 const mark = (what) => { state.marks[what] = Math.round(performance.now()); };
 mark('script');
 const sides = [];
@@ -28,9 +28,67 @@ function base64Buffer(id) {
   return bytes.buffer;
 }
 
+// What three.js r147 cannot play, left out of the copy of the file it is given (a GLTFLoader
+// plugin, before anything is loaded) and stated on the page; the files and the tool's analysis
+// are untouched. r147 loads a channel without a target node (valid glTF: KHR_animation_pointer,
+// or "ignore the channel") as node `undefined` and throws (fixed after r147: three.js PR #24770);
+// its KeyframeTrack throws on a sampler without keys (invalid glTF: magnum's test file).
+const UNPLAYABLE = {
+  'without a target node (KHR_animation_pointer)': (ch) => ch.target === undefined || ch.target.node === undefined,
+  'without keys': (ch, an, json) => {
+    const sampler = (an.samplers || [])[ch.sampler];
+    const input = sampler && (json.accessors || [])[sampler.input];
+    return !input || !(input.count > 0);
+  },
+};
+
+// A file without a scene (valid glTF: nothing need be drawn) gets one of its root nodes (those
+// no node has as a child), so that its animated nodes are drawn and move (magnum's test files).
+function sceneOfRoots(json) {
+  if ((json.scenes || []).length || !(json.nodes || []).length) return false;
+  const children = new Set((json.nodes || []).flatMap((n) => n.children || []));
+  json.scenes = [{ nodes: json.nodes.map((_, i) => i).filter((i) => !children.has(i)) }];
+  json.scene = 0;
+  return true;
+}
+
+function leaveOutUnplayable(parser, leftOut) {
+  return {
+    name: 'EASE_GLTF_preview_unplayable',
+    beforeRoot() {
+      leftOut.sceneAdded = sceneOfRoots(parser.json);
+      for (const an of parser.json.animations || []) {
+        an.channels = (an.channels || []).filter((ch) => {
+          const why = Object.keys(UNPLAYABLE).find((k) => UNPLAYABLE[k](ch, an, parser.json));
+          if (why) leftOut.channels[why] = (leftOut.channels[why] || 0) + 1;
+          return !why;
+        });
+      }
+      return null;
+    },
+  };
+}
+
+// Parses one embedded GLB; resolves to the glTF with `leftOut` (channels left out, by reason;
+// whether a scene was added) and `nodeObjects` (glTF node index -> Object3D: the loader's own,
+// cached, not parser.associations: r147 shares one mapping between a mesh and its clones, so
+// every node instancing a one-primitive mesh maps to the last of them, fixtures/sparse.gltf).
 function parseGlb(id) {
   mark('decode ' + id);
-  return new Promise((resolve, reject) => new THREE.GLTFLoader().parse(base64Buffer(id), '', resolve, reject));
+  const leftOut = { channels: {}, sceneAdded: false };
+  const loader = new THREE.GLTFLoader().register((parser) => leaveOutUnplayable(parser, leftOut));
+  return new Promise((resolve, reject) => loader.parse(base64Buffer(id), '', resolve, reject)).then((gltf) =>
+    Promise.all((gltf.parser.json.nodes || []).map((_, i) => gltf.parser.getDependency('node', i))).then((nodeObjects) =>
+      Object.assign(gltf, { leftOut, nodeObjects })));
+}
+
+// One visible line on what the viewer left out, per side ('' when nothing).
+function leftOutLine(list) {
+  const parts = list.map((gltf, i) => {
+    const reasons = Object.entries(gltf.leftOut.channels).map(([why, n]) => `${n} ${n === 1 ? 'channel' : 'channels'} ${why}`);
+    return reasons.length ? `${DATA.sides[i].label}: ${reasons.join(', ')}` : '';
+  }).filter(Boolean);
+  return parts.length ? `three.js r${THREE.REVISION} (the viewer) cannot play these animation channels, left out of the views: ${parts.join('; ')}` : '';
 }
 
 // three.js binds each animation track to its node by searching the whole tree by name (a
@@ -63,7 +121,8 @@ const playBtn = el('button', { id: 'play', textContent: 'play' }, bar);
 const nextBtn = el('button', { id: 'next', textContent: 'frame ▶' }, bar);
 const scrub = el('input', { id: 'scrub', type: 'range', min: 0, max: 0, step: 1, value: 0 }, bar);
 const label = el('span', { id: 'label' }, bar);
-el('div', { id: 'notes', textContent: DATA.notes.join('; ') }, app);
+const notes = el('div', { id: 'notes', textContent: DATA.notes.join('; ') }, app);
+const problem = el('div', { id: 'problem' }, app); // what the viewer cannot show, one line
 const cols = el('div', { id: 'cols' }, app);
 
 // ---- one side: scene, camera, renderer, mixer, charts ----------------------------------------
@@ -87,11 +146,8 @@ function makeSide(d, gltf) {
   scene.add(root);
   const overlay = new THREE.Group(); // ghosts, path, key poses of the chosen node
   scene.add(overlay);
-  const nodes = new Map(); // glTF node index -> Object3D
-  root.traverse((o) => {
-    const a = gltf.parser.associations.get(o);
-    if (a && a.nodes !== undefined) nodes.set(a.nodes, o);
-  });
+  const nodes = new Map(); // glTF node index -> Object3D, for the nodes in the scene shown
+  gltf.nodeObjects.forEach((o, i) => { if (isAncestor(root, o)) nodes.set(i, o); });
   const camera = new THREE.PerspectiveCamera(40, canvas.width / canvas.height, 0.01, 1000);
   return { d, gltf, scene, root, overlay, nodes, camera, renderer, chart, deltas, mixer: new THREE.AnimationMixer(root), action: null, track: [] };
 }
@@ -503,6 +559,11 @@ window.preview = {
 Promise.all(DATA.sides.map((d) => parseGlb(d.glb)))
   .then((list) => {
     mark('parsed');
+    problem.textContent = leftOutLine(list);
+    state.leftOut = list.map((gltf) => gltf.leftOut.channels);
+    if (list.some((gltf) => gltf.leftOut.sceneAdded)) {
+      notes.textContent = [...DATA.notes, 'the file has no scene: its root nodes are shown'].join('; ');
+    }
     list.forEach((gltf, i) => sides.push(makeSide(DATA.sides[i], gltf)));
     const anims = sides[0].gltf.animations;
     anims.forEach((a, i) => el('option', { value: i, textContent: a.name || 'animation ' + i }, animMenu));
@@ -512,5 +573,6 @@ Promise.all(DATA.sides.map((d) => parseGlb(d.glb)))
   })
   .catch((e) => {
     state.errors.push(String(e));
+    problem.textContent = `the viewer (three.js r${THREE.REVISION}) cannot show the files: ${e}`;
     console.error('preview: cannot load the files:', e);
   });

@@ -18,7 +18,12 @@ if (select && (await p.evaluate(() => window.preview.state.ready))) {
   await p.selectOption('#node', node);
 }
 const info = await p.evaluate(() => ({ ...window.preview.state }));
-const out = { url, info, readings: [], steps: [], play: null };
+// the line saying what the viewer cannot show: its text, and whether it is drawn
+const problem = await p.evaluate(() => {
+  const e = document.getElementById('problem');
+  return { text: e.textContent, visible: e.offsetHeight > 0 };
+});
+const out = { url, info, problem, readings: [], steps: [], play: null };
 
 const read = () => p.evaluate(() => {
   const v = window.preview, n = v.state.node;
@@ -32,7 +37,8 @@ const read = () => p.evaluate(() => {
   };
 });
 
-if (info.ready) {
+// a page without an analyzed node (nothing to read back) stops at loading
+if (info.ready && info.node !== null) {
   // the scrubber: set its value as a user drags it, then read the scene
   for (const k of frameArgs.map(Number)) {
     await p.$eval('#scrub', (e, k) => { e.value = k; e.dispatchEvent(new Event('input')); }, k);
