@@ -10,7 +10,9 @@
 //! a key-frame falls between frames (`--fps` other than the key-frames' own rate, `--keys`
 //! times, a chart's fractional frames, hand keys off the frames): detection alone then gave
 //! 24, or a finer rate the key-frames happen to fill (24 fps key-frames in a 60 fps output
-//! read as 120). A record that is not a rate `--fps` accepts is ignored.
+//! read as 120). A record that is not a rate `--fps` accepts is ignored, and so is one whose
+//! frames hold fewer than two thirds of the sampler's keys (stale: another tool resampled the
+//! keys and kept the extras).
 //!
 //! *Detected*: a DCC export samples every frame at the scene's rate (Blender's glTF exporter by
 //! default), so its keys sit at frame / fps; some exporters then drop keys where nothing moves,
@@ -107,6 +109,14 @@ fn on_frames(times: &[f64], rate: f64) -> bool {
     })
 }
 
+/// Whether two thirds of the keys or more sit on frames of `rate` (as [`on_frames`]): a
+/// recorded rate counts only then. ease-gltf writes every frame plus the key-frame times (a
+/// few); a tool that later resampled the keys at another rate but copied the extras along left
+/// a stale record (every frame of 24 fps puts half its keys on 12 fps's frames).
+fn mostly_on_frames(times: &[f64], rate: f64) -> bool {
+    3 * times.iter().filter(|&&t| on_frames(&[t], rate)).count() >= 2 * times.len()
+}
+
 /// The member of a sampler's `extras` that holds what ease-gltf records about it.
 const RECORD: &str = "ease-gltf";
 
@@ -154,7 +164,11 @@ pub fn plan_rate(
         Some(_) => t.followers.iter().map(|f| (t.animation, f.sampler)).collect(),
     });
     for (a, s) in samplers {
-        let vote = match recorded_rate(doc, a, s) {
+        let recorded = match recorded_rate(doc, a, s) {
+            Some(r) => Some(r).filter(|&r| times_of(a, s).is_ok_and(|(times, _)| mostly_on_frames(&times, r))),
+            None => None,
+        };
+        let vote = match recorded {
             Some(r) => (r, RateFrom::Recorded),
             None => {
                 let input = doc.array("animations")[a]["samplers"][s].get("input");

@@ -230,7 +230,8 @@ fn an_output_with_key_frames_between_frames_is_read_at_its_recorded_rate() {
 
 /// The record merges into the sampler's extras (every other extra kept, the record's other
 /// members too); extras that are not an object are left as they are (no record: the rate is
-/// detected); a record that is not a rate is ignored; a record beats the key grid.
+/// detected); a record that is not a rate, or whose frames hold fewer than two thirds of the
+/// keys (a stale one), is ignored.
 #[test]
 fn the_recorded_rate_merges_into_extras_and_is_read_as_input() {
     let tmp = tempfile::tempdir().unwrap();
@@ -244,8 +245,10 @@ fn the_recorded_rate_merges_into_extras_and_is_read_as_input() {
         path
     };
     let theirs = with_extras("theirs", serde_json::json!({"take": 3, "ease-gltf": {"note": "x", "fps": 12}}));
-    // their stale record does not decide: the input's keys sit on 24 fps frames, 12 is recorded
-    assert_eq!(rate_of(&analyze(&theirs, &[])), (Some(12.0), Some("recorded")), "a record beats the key grid");
+    // a stale record does not decide: the keys sit on 24 fps frames, about half on 12 fps's
+    assert_eq!(rate_of(&analyze(&theirs, &[])), (Some(24.0), Some("input")), "a stale record (12)");
+    let stale = with_extras("stale", serde_json::json!({"ease-gltf": {"fps": 30}}));
+    assert_eq!(rate_of(&analyze(&stale, &[])), (Some(24.0), Some("input")), "a stale record (30)");
     let out = dir.join("merged.gltf");
     let before = std::fs::read(&theirs).unwrap();
     ease(&theirs, &out, &["--fps", "30", "--accel", "0.3"]);
