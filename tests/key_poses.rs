@@ -123,3 +123,33 @@ fn a_broken_record_in_the_input_is_ignored_not_trusted() {
     assert!(!report["channels"].as_array().unwrap().is_empty());
     assert_valid(&[out]);
 }
+
+/// `asset.extras["ease-gltf"].key_frames` as (animation, node) → times.
+fn recorded_key_frames(gltf: &Path) -> std::collections::BTreeMap<(u64, u64), Vec<f64>> {
+    let j: Value = serde_json::from_slice(&std::fs::read(gltf).unwrap()).unwrap();
+    let mut out = std::collections::BTreeMap::new();
+    for g in j["asset"]["extras"]["ease-gltf"]["key_frames"].as_array().expect("a record") {
+        let times: Vec<f64> = g["times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+        for p in g["nodes"].as_array().unwrap() {
+            out.insert((p[0].as_u64().unwrap(), p[1].as_u64().unwrap()), times.clone());
+        }
+    }
+    out
+}
+
+/// A run that eases one animation keeps what an earlier run recorded for the others: easing a
+/// file's two animations one run each records the key-frames of both, those of the first as
+/// the first run wrote them.
+#[test]
+fn a_run_on_one_animation_keeps_the_record_of_the_others() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (first, second) = (tmp.path().join("first.gltf"), tmp.path().join("second.gltf"));
+    ease(&fixture("two_animations.glb"), &first, &["--animation", "0", "--accel", "0.2"]);
+    ease(&first, &second, &["--animation", "1", "--accel", "-0.2"]);
+    let (once, twice) = (recorded_key_frames(&first), recorded_key_frames(&second));
+    assert!(!once.is_empty() && once.keys().all(|(a, _)| *a == 0), "{once:?}");
+    assert!(twice.keys().any(|(a, _)| *a == 1), "the second run's own: {twice:?}");
+    for (pair, times) in &once {
+        assert_eq!(twice.get(pair), Some(times), "{pair:?} kept");
+    }
+}

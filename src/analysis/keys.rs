@@ -102,6 +102,19 @@ impl KeyFrames {
         self.groups.is_empty()
     }
 
+    /// Adds the `recorded` key-frames ([`KeyFrames::recorded_in`]) of every (animation, node)
+    /// this record does not have, in that order: a run that eased some of a file's channels
+    /// (`--animation`, `--nodes`) keeps what an earlier run recorded for the others.
+    pub fn keep_recorded(&mut self, recorded: HashMap<(usize, usize), Vec<f64>>) {
+        let have: std::collections::HashSet<[usize; 2]> =
+            self.groups.iter().flat_map(|g| g.1.iter().copied()).collect();
+        let mut others: Vec<_> = recorded.into_iter().filter(|((a, n), _)| !have.contains(&[*a, *n])).collect();
+        others.sort_by_key(|(pair, _)| *pair);
+        for ((a, n), times) in others {
+            self.add(a, n, &times);
+        }
+    }
+
     /// The `key_frames` member.
     pub fn to_json(&self) -> Value {
         Value::Array(self.groups.iter().map(|(times, nodes)| json!({"times": times, "nodes": nodes})).collect())

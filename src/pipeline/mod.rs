@@ -134,12 +134,15 @@ fn new_report(input: &Path, output: &Path, opts: &EaseOptions, (fps, fps_from): 
 }
 
 /// Writes `asset.extras["ease-gltf"]` (keeping every other extra): the members of `stamp` (a
-/// batch's up-to-date stamp) and the key-frames the run used (analysis::keys::KeyFrames).
-/// Nothing when there is neither.
+/// batch's up-to-date stamp) and the key-frames the run used (analysis::keys::KeyFrames), with
+/// those the input recorded for the channels this run did not ease. Nothing when there is
+/// neither stamp nor key-frames.
 fn record_run(doc: &mut Document, stamp: Option<&Value>, key_frames: &KeyFrames) {
     if stamp.is_none() && key_frames.is_empty() {
         return;
     }
+    let mut key_frames = key_frames.clone();
+    key_frames.keep_recorded(KeyFrames::recorded_in(doc));
     let mut record = match stamp {
         Some(Value::Object(m)) => m.clone(),
         _ => serde_json::Map::new(),
