@@ -91,17 +91,24 @@ fn no_temp_files(dir: &Path) {
     assert!(temps.is_empty(), "temporary files left: {temps:?}");
 }
 
+/// A library of a .glb and a .gltf set (`props/cubic.gltf` + .bin) below `dir`, eased once:
+/// (the library, the outputs' folder).
+fn eased_library(dir: &Path) -> (PathBuf, PathBuf) {
+    let (lib, out) = (dir.join("lib"), dir.join("out"));
+    copy(&fixture("bouncing_ball.glb"), &lib.join("ball.glb"));
+    copy(&fixture("cubic.gltf"), &lib.join("props/cubic.gltf"));
+    copy(&fixture("cubic.bin"), &lib.join("props/cubic.bin"));
+    assert_eq!(batch(&[s(&lib), "-o", s(&out), "-q"]).status.code(), Some(0));
+    (lib, out)
+}
+
 /// Issue 17: before easing, batch rolls back an output set a kill interrupted mid-commit (one
 /// line naming it) and removes dead processes' temporary files beside its outputs (counted in
 /// its first line), by the single-file command's rule: a live process's file (the test's) stays.
 #[test]
 fn a_batch_repairs_what_killed_runs_left_beside_its_outputs() {
     let t = tempfile::tempdir().unwrap();
-    let (lib, out) = (t.path().join("lib"), t.path().join("out"));
-    copy(&fixture("bouncing_ball.glb"), &lib.join("ball.glb"));
-    copy(&fixture("cubic.gltf"), &lib.join("props/cubic.gltf"));
-    copy(&fixture("cubic.bin"), &lib.join("props/cubic.bin"));
-    assert_eq!(batch(&[s(&lib), "-o", s(&out), "-q"]).status.code(), Some(0));
+    let (lib, out) = eased_library(t.path());
     let (props, main) = (out.join("props"), out.join("props/cubic.gltf"));
     let set = || (std::fs::read(&main).unwrap(), std::fs::read(props.join("cubic.bin")).unwrap());
     let previous = set();
@@ -146,11 +153,7 @@ fn a_batch_repairs_what_killed_runs_left_beside_its_outputs() {
 #[test]
 fn a_batch_leaves_an_output_set_another_run_is_committing_alone() {
     let t = tempfile::tempdir().unwrap();
-    let (lib, out) = (t.path().join("lib"), t.path().join("out"));
-    copy(&fixture("bouncing_ball.glb"), &lib.join("ball.glb"));
-    copy(&fixture("cubic.gltf"), &lib.join("props/cubic.gltf"));
-    copy(&fixture("cubic.bin"), &lib.join("props/cubic.bin"));
-    assert_eq!(batch(&[s(&lib), "-o", s(&out), "-q"]).status.code(), Some(0));
+    let (lib, out) = eased_library(t.path());
     let (props, main) = (out.join("props"), out.join("props/cubic.gltf"));
     let live = std::process::id();
     let backup = props.join(format!(".cubic.bin.ease-gltf-{live}-0.tmp"));
