@@ -37,7 +37,9 @@
 //!
 //! So every hidden name a commit gives a file, an image's included, is in its journal until
 //! it is gone. Recovery acts only on a journal whose writer is known not to run
-//! ([`process_gone`]) or is this process (then it was an earlier process with the same id: one
+//! ([`process_gone`], for a PID of this host and PID namespace: [`writer_gone`]; one of
+//! another, a container's or a host's sharing the folder, cannot be told) or is this process
+//! (then it was an earlier process with the same id: one
 //! process commits an output once at a time, as `batch` refuses two inputs with one output); a
 //! live writer's journal is another run's commit in progress, which the run writing that
 //! output too does not undo: it fails, naming the output and that run's PID ([`Busy`]), unless
@@ -753,6 +755,10 @@ struct Journal {
     /// The process committing the set; `None` in a journal written by an earlier version
     /// (taken for a dead process's).
     pid: Option<u32>,
+    /// Where `pid` is a process id ([`pid_space`]): absent in an earlier version's journal and
+    /// where it cannot be read (then `pid` is taken for one of this process's space).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pid_space: Option<String>,
     entries: Vec<Entry>,
 }
 
@@ -780,7 +786,7 @@ impl Journal {
         }
         let journal = match serde_json::from_slice(bytes).ok()? {
             Stored::Current(j) => j,
-            Stored::Entries(entries) => Journal { pid: None, entries },
+            Stored::Entries(entries) => Journal { pid: None, pid_space: None, entries },
         };
         let sibling = |e: &Entry, p: &Path| {
             p.parent() == e.dst.parent()
@@ -822,7 +828,7 @@ fn begin_journal(main: &Path, temps: &[Temp]) -> std::io::Result<(Journal, Optio
                 existed: t.dst.exists(),
             })
             .collect();
-        let journal = Journal { pid: Some(std::process::id()), entries };
+        let journal = Journal { pid: Some(std::process::id()), pid_space: pid_space(), entries };
         let utf8 = |p: &Path| p.to_str().is_some();
         if !journal.entries.iter().all(|e| utf8(&e.dst) && utf8(&e.backup) && e.staged.as_deref().is_none_or(utf8)) {
             return Ok((journal, None));
@@ -912,8 +918,8 @@ pub fn recover(main: &Path) -> Result<Recovery, Busy> {
     for (path, committed) in [(committed_path(main), true), (journal_path(main), false)] {
         let Ok(bytes) = std::fs::read(&path) else { continue };
         if let Some(journal) = Journal::parse(&bytes) {
-            if let Some(pid) = journal.pid.filter(|&p| p != std::process::id() && !process_gone(p)) {
-                if !is_stale(&path) {
+            if let Some(pid) = journal.pid.filter(|_| !is_stale(&path)) {
+                if !writer_gone(pid, journal.pid_space.as_deref()) {
                     return Err(Busy { pid });
                 }
             }
@@ -928,6 +934,23 @@ pub fn recover(main: &Path) -> Result<Recovery, Busy> {
         let _ = std::fs::remove_file(&path);
     }
     Ok(done)
+}
+
+/// Whether the writer `pid` of a journal is known not to run: it is an id of this process's
+/// [`pid_space`] (or the journal does not say) and no process has it ([`process_gone`]) or this
+/// one does (an earlier process had the same id). A writer in another space (another host
+/// sharing the folder, another container's PID namespace) cannot be told: not gone.
+fn writer_gone(pid: u32, space: Option<&str>) -> bool {
+    let here = space.is_none_or(|s| pid_space().as_deref() == Some(s));
+    here && (pid == std::process::id() || process_gone(pid))
+}
+
+/// This process's PID space: its host name and PID namespace (`/proc/self/ns/pid`, Linux);
+/// `None` where they cannot be read.
+fn pid_space() -> Option<String> {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname").ok()?;
+    let ns = std::fs::read_link("/proc/self/ns/pid").ok()?;
+    Some(format!("{} {}", host.trim(), ns.to_string_lossy()))
 }
 
 /// A journal older than this is a dead (or stopped) writer's whatever its PID says: steps 2-7
@@ -1213,7 +1236,7 @@ mod tests {
         std::fs::write(dir.join("new"), "new a.bin").unwrap();
         std::fs::rename(dir.join("new"), &bin).unwrap();
         let text = match pid {
-            Some(_) => serde_json::to_vec(&Journal { pid, entries }),
+            Some(_) => serde_json::to_vec(&Journal { pid, pid_space: pid_space(), entries }),
             None => serde_json::to_vec(&entries),
         };
         std::fs::write(journal_path(&main), text.unwrap()).unwrap();
@@ -1251,6 +1274,25 @@ mod tests {
         journal.set_modified(std::time::SystemTime::now() - 2 * STALE_JOURNAL).unwrap();
         assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "a stale journal");
         assert_eq!(read(d.path(), "a.bin"), "old bin", "a stale journal");
+        // a dead PID of another PID space (another host or container) cannot be told from a live
+        // one there: left alone until its journal is stale; a journal naming no space is this one's
+        let in_space = |d: &tempfile::TempDir, space: Option<&str>| {
+            let path = journal_path(&d.path().join("a.gltf"));
+            let mut j: Journal = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+            j.pid_space = space.map(String::from);
+            std::fs::write(&path, serde_json::to_vec(&j).unwrap()).unwrap();
+            path
+        };
+        let dead = dead_pid();
+        let d = old_set(Some(dead));
+        let path = in_space(&d, Some("elsewhere pid:[1]"));
+        assert_eq!(recover(&d.path().join("a.gltf")), Err(Busy { pid: dead }), "another space");
+        let journal = std::fs::File::options().write(true).open(&path).unwrap();
+        journal.set_modified(std::time::SystemTime::now() - 2 * STALE_JOURNAL).unwrap();
+        assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "another space, stale");
+        let d = old_set(Some(dead_pid()));
+        in_space(&d, None);
+        assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "no space named");
         for pid in [Some(dead_pid()), Some(std::process::id()), None] {
             let d = old_set(pid);
             assert_eq!(recover(&d.path().join("a.gltf")), Ok(ROLLED_BACK), "{pid:?}");
@@ -1303,7 +1345,7 @@ mod tests {
             assert!(elsewhere.exists());
         };
         for (path, entry) in journals {
-            let j = Journal { pid: None, entries: vec![entry] };
+            let j = Journal { pid: None, pid_space: None, entries: vec![entry] };
             std::fs::write(&path, serde_json::to_vec(&j).unwrap()).unwrap();
             assert_eq!(recover(&main), Ok(Recovery::default()), "{j:?}");
             untouched();
