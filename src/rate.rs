@@ -144,8 +144,8 @@ pub fn recorded_rate(doc: &Document, a: usize, s: usize) -> Option<f64> {
 /// The frame rate for `plan`'s tracks of `doc`, and where it came from: `given`, else the rate
 /// every sampler has, recorded or else detected (4 or more keys; see the module doc), else
 /// [`DEFAULT_FPS`]. A world path votes with the channels that follow it. `times_of(animation,
-/// sampler)` reads a sampler's times (only those of samplers without a record), and says
-/// whether they are kept (then equal kept times, the same `Arc`, are looked at once).
+/// sampler)` reads a sampler's times, and says whether they are kept (then equal kept times,
+/// the same `Arc`, of samplers without a record are looked at once).
 pub fn plan_rate(
     doc: &Document,
     plan: &Plan,
@@ -164,31 +164,25 @@ pub fn plan_rate(
         Some(_) => t.followers.iter().map(|f| (t.animation, f.sampler)).collect(),
     });
     for (a, s) in samplers {
-        let recorded = match recorded_rate(doc, a, s) {
-            Some(r) => Some(r).filter(|&r| times_of(a, s).is_ok_and(|(times, _)| mostly_on_frames(&times, r))),
-            None => None,
-        };
-        let vote = match recorded {
+        let recorded = recorded_rate(doc, a, s);
+        // equal times detect the same rate: a sampler without a record is looked at once
+        let input = doc.array("animations")[a]["samplers"][s].get("input");
+        if recorded.is_none() && input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
+            continue; // the same times as a track seen already
+        }
+        let (times, kept) = times_of(a, s)?;
+        // kept times live as long as their keeper, so their address names them; others are
+        // dropped below and their address may be reused
+        if recorded.is_none() && kept && !same_times.insert(Arc::as_ptr(&times)) {
+            continue; // the same times as a sampler seen already
+        }
+        let vote = match recorded.filter(|&r| mostly_on_frames(&times, r)) {
             Some(r) => (r, RateFrom::Recorded),
-            None => {
-                let input = doc.array("animations")[a]["samplers"][s].get("input");
-                if input.and_then(|i| i.as_u64()).is_some_and(|i| !seen.insert(i)) {
-                    continue; // the same times as a track seen already
-                }
-                let (times, kept) = times_of(a, s)?;
-                // kept times live as long as their keeper, so their address names them; others
-                // are dropped below and their address may be reused
-                if kept && !same_times.insert(Arc::as_ptr(&times)) {
-                    continue; // the same times as a sampler seen already
-                }
-                if times.len() < 4 {
-                    continue; // too few keys to say
-                }
-                match sampling_rate(&times) {
-                    Some(r) => (r, RateFrom::Input),
-                    None => return Ok((DEFAULT_FPS, RateFrom::Default)),
-                }
-            }
+            None if times.len() < 4 => continue, // too few keys to say
+            None => match sampling_rate(&times) {
+                Some(r) => (r, RateFrom::Input),
+                None => return Ok((DEFAULT_FPS, RateFrom::Default)),
+            },
         };
         rate = match rate {
             Some((q, _)) if q != vote.0 => return Ok((DEFAULT_FPS, RateFrom::Default)),
