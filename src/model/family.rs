@@ -104,19 +104,6 @@ pub struct FamilyGrid {
     pub coarse: Vec<f64>,
 }
 
-impl FamilyGrid {
-    /// a(p_x)ᵀ G a(p_y) for nodes x, y of `span` at most 3 apart.
-    pub fn q_between(&self, x: usize, y: usize) -> f64 {
-        let (lo, hi) = if x <= y { (x, y) } else { (y, x) };
-        self.q_pairs[lo - self.span.start][hi - lo]
-    }
-
-    /// Q at node j of `span`.
-    pub fn q_at_node(&self, j: usize) -> f64 {
-        self.q_pairs[j - self.span.start][0]
-    }
-}
-
 impl Family {
     /// The family of `model`'s calibrated spacing, built once per process and model.
     pub fn of(model: &SpeedModel) -> Arc<Family> {
