@@ -39,16 +39,15 @@
 //! it is gone. Recovery acts only on a journal whose writer is known not to run
 //! ([`process_gone`], for a PID of this host and PID namespace: [`writer_gone`]; one of
 //! another, a container's or a host's sharing the folder, cannot be told) or is this process
-//! (then it was an earlier process with the same id: one
-//! process commits an output once at a time, as `batch` refuses two inputs with one output); a
-//! live writer's journal is another run's commit in progress, which the run writing that
-//! output too does not undo: it fails, naming the output and that run's PID ([`Busy`]), unless
-//! the journal is over a minute old ([`STALE_JOURNAL`]: a commit takes milliseconds, so its
-//! writer is dead and its PID reused, or cannot be told, off Unix). Step
-//! 2's link makes the journal a lock over steps 2-4: a run reaching it while another one's
-//! journal is there recovers that one first (a dead writer's) or fails (steps 6-7 touch only
-//! the committing run's own hidden names). A journal without a PID (written by an earlier
-//! version) is taken for a dead writer's.
+//! (then it was an earlier process with the same id: one process commits an output once at a
+//! time, as `batch` refuses two inputs with one output). A live writer's journal is another
+//! run's commit in progress, which the run writing that output too does not undo: it fails,
+//! naming the output and that run's PID ([`Busy`]), unless the journal is over a minute old
+//! ([`STALE_JOURNAL`]: a commit takes milliseconds, so its writer is dead and its PID reused,
+//! or cannot be told, off Unix). Step 2's link makes the journal a lock over steps 2-4: a run
+//! reaching it while another one's journal is there recovers that one first (a dead writer's)
+//! or fails (steps 6-7 touch only the committing run's own hidden names). A journal without a
+//! PID (written by an earlier version) is taken for a dead writer's.
 //!
 //! A failure in step 4 or 5 (a folder in the way, an immutable file) rolls back in process the
 //! same way. Where hard links are not available, a replaced destination cannot be restored and
@@ -801,14 +800,18 @@ impl Journal {
 /// `.NAME.ease-gltf-journal` beside the main file `main` of a set: its journal until the commit
 /// point (steps 2-4).
 pub fn journal_path(main: &Path) -> PathBuf {
-    let name = main.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    main.with_file_name(format!(".{name}.ease-gltf-journal"))
+    beside(main, "journal")
 }
 
 /// `.NAME.ease-gltf-committed`: the journal of a set past its commit point (steps 5-7).
 pub fn committed_path(main: &Path) -> PathBuf {
+    beside(main, "committed")
+}
+
+/// `.NAME.ease-gltf-STATE` beside `main` (NAME its file name).
+fn beside(main: &Path, state: &str) -> PathBuf {
     let name = main.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    main.with_file_name(format!(".{name}.ease-gltf-committed"))
+    main.with_file_name(format!(".{name}.ease-gltf-{state}"))
 }
 
 /// Step 2: the pending journal of the set of `temps` (main file `main`), in place, and its
@@ -983,7 +986,8 @@ pub fn remove_leftovers(outputs: &[&Path]) -> usize {
             let stem = out.file_stem().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
             names.extend([format!("{stem}.bin"), format!("{stem}_")]);
         }
-        names.extend([format!(".{name}.ease-gltf-journal"), name]);
+        let journal = journal_path(out).file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        names.extend([journal, name]);
     }
     let mut removed = 0;
     for (dir, names) in by_dir {
