@@ -602,12 +602,12 @@ pub fn noise_sigma(times: &[f64], w: &[f64]) -> f64 {
     if r.is_empty() {
         return 0.0;
     }
-    median(&mut r)
+    robust_sd(&mut r)
 }
 
-/// 1.4826 × the median of `r` (the upper one of an even count), by selection: the value a
-/// sort finds, in O(n).
-fn median(r: &mut [f64]) -> f64 {
+/// The SD of normal values whose absolute values are `r`: 1.4826 × their median (the upper one
+/// of an even count), by selection: the value a sort finds, in O(n).
+fn robust_sd(r: &mut [f64]) -> f64 {
     let mid = r.len() / 2;
     1.4826 * *r.select_nth_unstable_by(mid, f64::total_cmp).1
 }
@@ -668,7 +668,7 @@ pub fn position_noise(positions: &[DVec3]) -> f64 {
     if d.is_empty() {
         return 0.0;
     }
-    median(&mut d) / 20f64.sqrt()
+    robust_sd(&mut d) / 20f64.sqrt()
 }
 
 /// Arc lengths through noisy positions with the noise's bias removed from each step: position
